@@ -1,0 +1,38 @@
+# The README's two commands: `make repro` (set up + the whole pipeline on the active profile)
+# and `make test` (set up + the test suite). `make setup` is idempotent: it reinstalls only when
+# requirements.lock, pyproject.toml or the checkout's location change.
+PYTHON ?= python3.11
+VENV ?= .venv
+BIN := $(VENV)/bin
+KEY := $(shell cat requirements.lock pyproject.toml | sha256sum | cut -c1-12)-$(shell echo $(CURDIR) | sha256sum | cut -c1-8)
+STAMP := $(VENV)/.installed-$(KEY)
+RUN := env PATH="$(CURDIR)/$(BIN):$$PATH" HF_HUB_OFFLINE=1 WANDB_MODE=disabled DVC_NO_ANALYTICS=1 \
+	MUJOCO_GL=$${MUJOCO_GL:-egl} NUMBA_CACHE_DIR="$(CURDIR)/.cache/numba" HF_HOME="$(CURDIR)/.cache/hf"
+PYTEST_ARGS ?= -n 2
+
+.PHONY: setup repro test test-slow bench clean-venv
+
+setup: $(STAMP)
+
+$(STAMP): requirements.lock pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(BIN)/python -m pip check
+	rm -f $(VENV)/.installed-*
+	touch $@
+
+repro: setup
+	$(RUN) $(BIN)/dvc repro
+
+test: setup
+	$(RUN) $(BIN)/python -m pytest -q $(PYTEST_ARGS)
+
+test-slow: setup
+	$(RUN) $(BIN)/python -m pytest -q -m slow $(PYTEST_ARGS)
+
+bench: setup
+	$(RUN) $(BIN)/python benchmarks/collect.py
+
+clean-venv:
+	rm -rf $(VENV)

@@ -1,0 +1,1 @@
+"""copolicy closed-loop evaluation, co-creation study and reports."""

@@ -1,0 +1,46 @@
+# copolicy parameters (units in the key names: _m metres, _deg degrees, _s seconds, _hz hertz).
+# Profiles select sizes only; every profile runs the same code path.
+# Pick one: edit `profile:` below, run `dvc exp run -S profile=smoke`, or pass
+# `--profile smoke` to a single `copolicy` command.
+profile: default
+
+profiles:
+  smoke:            # CI, a few minutes
+    collect: {episodes: 8}
+  default:          # a 2-core laptop
+    collect: {episodes: 240}
+  paper:            # the paper's 350 demonstrations
+    collect: {episodes: 350}
+
+collect:
+  seed: 0           # episode i depends only on (seed, i)
+  workers: 2        # processes per shard
+  shards: [0, 1]    # DVC stages collect@0, collect@1; each takes a contiguous block of episodes
+
+world:
+  rack:
+    notes: [C4, D4, E4, F4, G4, A4, B4]   # the pentatonic rack: [C4, D4, E4, G4, A4]
+    spacing_m: 0.065
+    position_m: [0.43, 0.0, 1.0]          # crossbar centre
+    joint_damping: 0.015                  # N·m·s/rad, ball joints
+  camera:
+    width: 128
+    height: 128
+  physics:
+    timestep_s: 0.002
+    control_hz: 20.0
+    audio_rate_hz: 22050
+  randomization:
+    rack_xy_m: 0.025
+    rack_z_m: 0.02
+    rack_yaw_deg: 8.0
+    p_occluded: 0.12
+    max_occluded: 2
+    p_vibrating: 0.2
+    vibration_deg: [0.4, 1.5]
+  contacts:
+    audible_impulse_ns: [0.004, 0.25]     # N·s band of a clean, audible strike
+
+teleop:
+  horizon_steps: 32                       # H: ticks per demonstration segment (1.6 s at 20 Hz)
+  modes: [front, swing_left, swing_right, high, low, tap]

@@ -1,0 +1,1 @@
+"""copolicy data pipeline: simulation, scripted teleoperation, recording, datasets, music."""

@@ -1,0 +1,1 @@
+"""Pitch names, tuned instruments and note plans."""

@@ -1,0 +1,75 @@
+"""`params.yaml`: one file, profiles that select sizes only.
+
+Top-level keys: `profile` (the active one), `profiles` (name -> overrides, deep-merged over the
+base sections), and the base sections `world`, `teleop`, `collect`. Pick a profile by editing
+`profile:`, with `dvc exp run -S profile=smoke`, or per command with `--profile`.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pipeline.config_loading import ConfigError, build_config, read_yaml
+from pipeline.sim.config import WorldConfig
+from pipeline.teleop.operator import TeleopConfig
+
+PROFILES = ("smoke", "default", "paper")
+
+
+@dataclass(frozen=True)
+class CollectParams:
+    episodes: int = 240
+    seed: int = 0
+    workers: int = 1  # processes per collect invocation
+    shards: tuple[int, ...] = (0, 1)  # DVC foreach items; episodes are split into len(shards) blocks
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            raise ValueError(f"episodes must be >= 1, got {self.episodes}")
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {self.workers}")
+        if sorted(self.shards) != list(range(len(self.shards))):
+            raise ValueError(f"shards must be 0..K-1, got {list(self.shards)}")
+
+
+@dataclass(frozen=True)
+class ProjectParams:
+    profile: str = "default"
+    world: WorldConfig = field(default_factory=WorldConfig)
+    teleop: TeleopConfig = field(default_factory=TeleopConfig)
+    collect: CollectParams = field(default_factory=CollectParams)
+
+
+def _deep_merge(base: dict, override: dict) -> dict:
+    out = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def resolve_params(raw: dict[str, Any], profile: str | None = None, source: str = "params") -> ProjectParams:
+    """Apply the chosen profile's overrides and build typed params; errors name `source` and the field."""
+    raw = dict(raw)
+    chosen = profile or raw.pop("profile", "default")
+    raw.pop("profile", None)
+    profiles = raw.pop("profiles", {}) or {}
+    if chosen not in profiles and chosen not in PROFILES:
+        raise ConfigError(f"{source}: profile {chosen!r} is not defined; expected one of {sorted(set(profiles) | set(PROFILES))}")
+    merged = _deep_merge(raw, profiles.get(chosen, {}) or {})
+    try:
+        return build_config(ProjectParams, {"profile": chosen, **merged})
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: {exc}") from None
+
+
+def load_params(path: Path | str | None, profile: str | None = None) -> ProjectParams:
+    """Load `path` (or the built-in defaults when None) with `profile` applied."""
+    if path is None:
+        return resolve_params({}, profile, "defaults")
+    return resolve_params(read_yaml(Path(path)), profile, str(path))

@@ -1,0 +1,1 @@
+"""MuJoCo chime world: configuration, MJCF generation, physics, contacts, sound, constraints."""

@@ -1,0 +1,97 @@
+"""One demonstration d = (O, N^r, c, tau): scene draw, target choice, scripted strike, recording.
+
+The episode is `horizon_steps` control ticks. Frame k is rendered before command k is applied,
+so frame 0 is the pre-action frame O and commands[0:H] is the action segment tau (H, 12) rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.music.plan import Note, NotePlan
+from pipeline.sim.audio import synthesize
+from pipeline.sim.config import WorldConfig
+from pipeline.sim.constraints import estimate_constraints
+from pipeline.sim.contacts import ContactEvent
+from pipeline.sim.mjcf import ARMS
+from pipeline.sim.outcome import StrikeOutcome, assess_strike
+from pipeline.sim.scene import Scene, sample_scene
+from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.operator import ScriptedOperator, StrikePlan, TeleopConfig
+
+
+@dataclass
+class Demonstration:
+    episode_index: int
+    seed: int
+    scene: Scene
+    plan: NotePlan  # N^r, with the operator's hand choice filled in
+    target_tube: int
+    strike: StrikePlan
+    constraints: np.ndarray  # (43,) see pipeline.sim.constraints
+    times_s: np.ndarray  # (H,) control tick times
+    frames: np.ndarray  # (H, height, width, 3) uint8 egocentric RGB, frame k before command k
+    joint_positions: np.ndarray  # (H, 12) rad, measured at each frame
+    joint_velocities: np.ndarray  # (H, 12) rad/s
+    commands: np.ndarray  # (H, 12) rad joint targets = tau
+    events: list[ContactEvent]
+    outcome: StrikeOutcome
+    audio: np.ndarray  # (n,) float32 at the configured audio rate
+    tube_frequencies_hz: np.ndarray  # (N,)
+    tube_lengths_m: np.ndarray  # (N,)
+    reachable: dict[str, list[bool]]
+
+
+def episode_rngs(seed: int, episode_index: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:
+    """Independent (scene, operator, audio) generators for one episode, from (seed, index) only."""
+    children = np.random.SeedSequence([seed, episode_index]).spawn(3)
+    return tuple(np.random.default_rng(c) for c in children)  # type: ignore[return-value]
+
+
+def tempo_limit_bpm(teleop: TeleopConfig, control_hz: float) -> float:
+    """Single-arm repetition limit: one approach + a two-tick drive + retreat per beat."""
+    return 60.0 / (teleop.min_approach_s + 2.0 / control_hz + teleop.retreat_s)
+
+
+def run_demonstration(config: WorldConfig, teleop: TeleopConfig, seed: int, episode_index: int) -> Demonstration:
+    """Simulate, render and record one scripted single-note demonstration."""
+    scene_rng, op_rng, audio_rng = episode_rngs(seed, episode_index)
+    scene = sample_scene(config.rack, config.randomization, config.sound.detune_cents_max, scene_rng)
+    H = teleop.horizon_steps
+    dt = 1.0 / config.physics.control_hz
+    with ChimeWorld(config, scene) as world:
+        operator = ScriptedOperator(world, teleop, op_rng)
+        world.reset(operator.home)
+        operator = ScriptedOperator(world, teleop, op_rng)  # obstacles snapshot at the reset pose
+        n = world.n_tubes
+        reachable = {arm: [operator.reachable(i, arm) for i in range(n)] for arm in ARMS}
+        candidates = [i for i in range(n) if i not in scene.occluded and i not in scene.vibrating_tubes and (reachable["left"][i] or reachable["right"][i])]
+        if not candidates:
+            raise RuntimeError(f"episode {episode_index}: no playable tube in scene {scene}")
+        target = int(candidates[int(op_rng.integers(len(candidates)))])
+        velocity = float(op_rng.uniform(*teleop.demo_velocity))
+        tempo = float(op_rng.uniform(80.0, 140.0))
+        lead_in = float(op_rng.uniform(*teleop.demo_contact_s))
+        request = NotePlan((Note(config.rack.notes[target], 0.0, 1.0, velocity),), tempo, "4/4", lead_in)
+        performance = operator.perform(request, n_steps=H)
+        strike = performance.strikes[0].plan
+        plan = NotePlan((Note(config.rack.notes[target], 0.0, 1.0, velocity, strike.arm),), tempo, "4/4", lead_in)
+        constraints = estimate_constraints(n, reachable, scene.occluded, scene.vibrating_tubes, strike.arm, tempo_limit_bpm(teleop, config.physics.control_hz))
+        frames = np.empty((H, config.camera.height, config.camera.width, 3), dtype=np.uint8)
+        positions = np.empty((H, 12))
+        velocities = np.empty((H, 12))
+        for k in range(H):
+            frames[k] = world.render()
+            positions[k] = world.joint_positions()
+            velocities[k] = world.joint_velocities()
+            world.step(performance.commands[k])
+        events = world.events()
+        outcome = assess_strike(events, target, config.contacts)
+        audio = synthesize(events, world.tube_frequencies_hz, scene.vibrating, H * dt, config.sound, config.physics.audio_rate_hz, audio_rng)
+        return Demonstration(
+            episode_index, seed, scene, plan, target, strike, constraints, np.arange(H) * dt, frames, positions,
+            velocities, performance.commands, events, outcome, audio, world.tube_frequencies_hz.copy(),
+            world.tube_lengths_m.copy(), reachable,
+        )

@@ -1,0 +1,30 @@
+"""Shared fixtures. Rendering is headless (EGL) and every world is seeded."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import pytest
+
+from pipeline.sim.config import WorldConfig
+from pipeline.teleop.operator import TeleopConfig
+
+
+@pytest.fixture(scope="session")
+def world_config() -> WorldConfig:
+    return WorldConfig()
+
+
+@pytest.fixture(scope="session")
+def teleop_config() -> TeleopConfig:
+    return TeleopConfig()
+
+
+@pytest.fixture(scope="session")
+def collected(tmp_path_factory, world_config, teleop_config):
+    """Three real collected episodes (seed 7) shared by the recording tests."""
+    from pipeline.record.collect import collect
+
+    out = tmp_path_factory.mktemp("raw")
+    result = collect(out, range(3), 7, world_config, teleop_config, workers=1, progress=False)
+    return out, result

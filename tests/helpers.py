@@ -1,0 +1,23 @@
+"""Test helpers shared across test modules."""
+
+import numpy as np
+
+from pipeline.sim.config import WorldConfig
+from pipeline.sim.scene import Scene
+from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.operator import ScriptedOperator, TeleopConfig
+
+
+def make_world(config: WorldConfig, scene: Scene, teleop: TeleopConfig, seed: int = 0) -> tuple[ChimeWorld, ScriptedOperator]:
+    """A reset world and an operator whose obstacle snapshot matches the reset pose."""
+    world = ChimeWorld(config, scene)
+    rng = np.random.default_rng(seed)
+    world.reset(ScriptedOperator(world, teleop, rng).home)
+    return world, ScriptedOperator(world, teleop, rng)
+
+
+def run_commands(world: ChimeWorld, commands: np.ndarray) -> list:
+    """Step `commands` (T, 12) rad and return the contact events."""
+    for q in commands:
+        world.step(q)
+    return world.events()

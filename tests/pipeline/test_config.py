@@ -1,0 +1,70 @@
+import numpy as np
+import pytest
+
+from pipeline.cli import build_parser, main
+from pipeline.config_loading import ConfigError
+from pipeline.params import load_params, resolve_params
+from pipeline.sim.constraints import CONSTRAINT_DIM, constraint_names, estimate_constraints
+
+
+def test_repo_params_load_for_every_profile():
+    sizes = {p: load_params("params.yaml", p).collect.episodes for p in ("smoke", "default", "paper")}
+    assert sizes["smoke"] < sizes["default"] < sizes["paper"] == 350
+    # profiles select sizes only: the world is the same
+    assert load_params("params.yaml", "smoke").world == load_params("params.yaml", "paper").world
+
+
+@pytest.mark.parametrize(
+    "raw, message",
+    [
+        ({"world": {"rack": {"notez": ["C4"]}}}, r"world\.rack: unknown key\(s\) \['notez'\]"),
+        ({"collect": {"episodes": "many"}}, r"collect\.episodes: expected an integer"),
+        ({"collect": {"episodes": 0}}, r"episodes must be >= 1"),
+        ({"world": {"rack": {"notes": ["E4", "C4"]}}}, r"strictly ascending"),
+        ({"world": {"rack": {"notes": ["C4", "X9"]}}}, r"'X9'"),
+        ({"world": {"physics": {"control_hz": 30.0}}}, r"whole number of physics steps"),
+        ({"world": {"camera": {"position_m": [0, 0]}}}, r"camera\.position_m: expected 3 values"),
+        ({"teleop": {"modes": ["front", "kick"]}}, r"unknown strike mode"),
+        ({"surprise": 1}, r"unknown key\(s\) \['surprise'\]"),
+    ],
+)
+def test_bad_params_name_the_field(raw, message):
+    with pytest.raises(ConfigError, match=message):
+        resolve_params(raw, source="test.yaml")
+
+
+def test_unknown_profile_and_missing_file():
+    with pytest.raises(ConfigError, match="profile 'huge'"):
+        resolve_params({}, "huge")
+    with pytest.raises(ConfigError, match="nope.yaml: file not found"):
+        load_params("nope.yaml")
+
+
+def test_cli_lists_subcommands_and_documents_units(capsys):
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--help"])
+    assert "collect" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["collect", "--help"])
+    text = capsys.readouterr().out
+    assert "--episodes" in text and "rad" in text and "N·s" in text
+
+
+def test_cli_reports_bad_params_with_exit_code_2(tmp_path, capsys):
+    bad = tmp_path / "params.yaml"
+    bad.write_text("collect:\n  episodes: lots\n")
+    assert main(["collect", "--out", str(tmp_path / "o"), "--params", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "collect.episodes" in err
+
+
+def test_constraint_vector_layout():
+    names = constraint_names()
+    assert len(names) == CONSTRAINT_DIM == 43
+    c = estimate_constraints(5, {"left": [1, 1, 1, 0, 0], "right": [0, 1, 1, 1, 1]}, (2,), (4,), "right", 150.0)
+    named = dict(zip(names, c))
+    assert named["tube2.occluded"] == 1 and named["tube4.vibrating"] == 1 and named["tube3.reachable_left"] == 0
+    assert named["tube5.present"] == 0 and named["hand_right"] == 1 and named["hand_left"] == 0
+    assert named["tempo_limit_bpm"] == 150.0 and c.dtype == np.float32
+    with pytest.raises(ValueError, match="hand"):
+        estimate_constraints(5, {"left": [1] * 5, "right": [1] * 5}, (), (), "both", 120.0)

@@ -1,0 +1,1 @@
+"""copolicy policies and trainer."""
