@@ -19,7 +19,7 @@ from pipeline.sim.mjcf import ARMS
 from pipeline.sim.outcome import StrikeOutcome, assess_strike
 from pipeline.sim.scene import Scene, sample_scene
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import ScriptedOperator, StrikePlan, TeleopConfig
+from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikePlan, TeleopConfig
 
 
 @dataclass
@@ -70,12 +70,19 @@ def run_demonstration(config: WorldConfig, teleop: TeleopConfig, seed: int, epis
         candidates = [i for i in range(n) if i not in scene.occluded and i not in scene.vibrating_tubes and (reachable["left"][i] or reachable["right"][i])]
         if not candidates:
             raise RuntimeError(f"episode {episode_index}: no playable tube in scene {scene}")
-        target = int(candidates[int(op_rng.integers(len(candidates)))])
         velocity = float(op_rng.uniform(*teleop.demo_velocity))
         tempo = float(op_rng.uniform(80.0, 140.0))
         lead_in = float(op_rng.uniform(*teleop.demo_contact_s))
-        request = NotePlan((Note(config.rack.notes[target], 0.0, 1.0, velocity),), tempo, "4/4", lead_in)
-        performance = operator.perform(request, n_steps=H)
+        for target in op_rng.permutation(candidates):  # a uniform draw among the playable tubes
+            target = int(target)
+            request = NotePlan((Note(config.rack.notes[target], 0.0, 1.0, velocity),), tempo, "4/4", lead_in)
+            try:
+                performance = operator.perform(request, n_steps=H)
+                break
+            except InfeasibleStrike:
+                continue
+        else:
+            raise InfeasibleStrike(f"episode {episode_index}: no tube of {candidates} can be struck cleanly with modes {list(teleop.modes)}")
         strike = performance.strikes[0].plan
         plan = NotePlan((Note(config.rack.notes[target], 0.0, 1.0, velocity, strike.arm),), tempo, "4/4", lead_in)
         constraints = estimate_constraints(n, reachable, scene.occluded, scene.vibrating_tubes, strike.arm, tempo_limit_bpm(teleop, config.physics.control_hz))

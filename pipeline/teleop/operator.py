@@ -158,17 +158,23 @@ class ScriptedOperator:
             self._reach_cache[key] = self.plan_strike(tube, arm, "front", jitter=False) is not None
         return self._reach_cache[key]
 
-    def choose_strike(self, tube: int, velocity: float, hand: str | None = None) -> StrikePlan:
-        """Draw a strike mode and arm uniformly among the feasible ones (the human's choice):
+    def choose_strike(self, tube: int, velocity: float, arms: tuple[str, ...] = ARMS) -> StrikePlan:
+        """Draw an arm and strike mode uniformly among the feasible ones (the human's choice):
         the first feasible pair in a random permutation of all (arm, mode) pairs."""
-        arms = [hand] if hand is not None else list(ARMS)
         pairs = [(arm, mode) for arm in arms for mode in self.config.modes]
         for k in self.rng.permutation(len(pairs)):
             arm, mode = pairs[int(k)]
             plan = self.plan_strike(tube, arm, mode, velocity)
             if plan is not None:
                 return plan
-        raise InfeasibleStrike(f"tube {tube} ({self.world.config.rack.notes[tube]}): no clear strike with arms {arms} and modes {list(self.config.modes)}")
+        raise InfeasibleStrike(f"tube {tube} ({self.world.config.rack.notes[tube]}): no clear strike with arms {list(arms)} and modes {list(self.config.modes)}")
+
+    def _schedule(self, strike: StrikePlan, onset_s: float) -> tuple[float, float]:
+        """(pre-strike time on a control tick, planned first-touch time) for contact at `onset_s`."""
+        drive = strike.strike_ticks * self.dt
+        touch_fraction = strike.standoff_m / (strike.standoff_m + self.config.overshoot_m)
+        t_pre = round((onset_s - drive * touch_fraction) / self.dt) * self.dt
+        return t_pre, t_pre + drive * touch_fraction
 
     # ------------------------------------------------------------ performance
     def perform(self, plan: NotePlan, n_steps: int | None = None) -> Performance:
@@ -184,22 +190,19 @@ class ScriptedOperator:
             if note.pitch not in notes:
                 raise InfeasibleStrike(f"note {note.pitch} is not on this rack {list(notes)}")
             onset = plan.onset_s(note) + float(self.rng.uniform(-cfg.timing_jitter_s, cfg.timing_jitter_s))
-            hands = [note.hand] if note.hand else sorted(HANDS, key=lambda a: free_at[a])
-            scheduled = None
             tube = notes.index(note.pitch)
-            for arm in hands:
-                if note.hand is None and not self.reachable(tube, arm):
-                    continue
+            candidates = (note.hand,) if note.hand else tuple(HANDS)
+            scheduled = None
+            while candidates and scheduled is None:
                 try:
-                    strike = self.choose_strike(tube, note.velocity, arm)
+                    strike = self.choose_strike(tube, note.velocity, candidates)
                 except InfeasibleStrike:
-                    continue
-                drive = strike.strike_ticks * dt
-                touch_fraction = strike.standoff_m / (strike.standoff_m + cfg.overshoot_m)
-                t_pre = round((onset - drive * touch_fraction) / dt) * dt
-                if t_pre - free_at[arm] >= cfg.min_approach_s:
-                    scheduled = (arm, strike, t_pre, t_pre + drive * touch_fraction)
                     break
+                t_pre, t_touch = self._schedule(strike, onset)
+                if t_pre - free_at[strike.arm] >= cfg.min_approach_s:
+                    scheduled = (strike.arm, strike, t_pre, t_touch)
+                else:  # that arm is still busy with the previous note
+                    candidates = tuple(a for a in candidates if a != strike.arm)
             if scheduled is None:
                 raise InfeasibleStrike(f"note {idx} ({note.pitch} at {onset:.2f} s): no arm is free and able to strike it")
             arm, strike, t_pre, t_touch = scheduled

@@ -29,7 +29,15 @@ def test_ik_reaches_a_pre_strike_pose_for_every_tube_with_both_arms(world_config
 @pytest.mark.parametrize("mode", sorted(STRIKE_MODES))
 def test_each_strike_mode_hits_its_target(mode, world_config):
     teleop = TeleopConfig(modes=(mode,))
-    results = [run_demonstration(world_config, teleop, seed=11, episode_index=i) for i in range(2)]
+    results = []
+    for index in range(8):  # the first two episodes whose target this mode can reach
+        try:
+            results.append(run_demonstration(world_config, teleop, seed=11, episode_index=index))
+        except InfeasibleStrike:
+            continue
+        if len(results) == 2:
+            break
+    assert len(results) == 2
     for demo in results:
         assert demo.strike.mode == mode
         assert demo.outcome.success, (mode, demo.outcome, [e.to_dict() for e in demo.events])
@@ -95,17 +103,27 @@ def test_impulse_grows_with_strike_velocity(world_config, teleop_config):
     assert impulses[1] > 1.2 * impulses[0], impulses
 
 
-def test_perform_plays_a_multi_note_plan_with_both_arms(world_config, teleop_config):
+def test_perform_plays_a_multi_note_plan_alternating_arms_on_time(world_config, teleop_config):
     world, operator = make_world(world_config, Scene.nominal(7), teleop_config, seed=2)
-    plan = NotePlan(tuple(Note(p, float(i), 1.0, 0.6) for i, p in enumerate(["C4", "G4", "E4", "B4"])), tempo_bpm=100.0)
+    # at 150 BPM one arm cannot retreat and re-approach within a beat, so the arms must alternate
+    pitches = ["D4", "G4", "E4", "A4", "F4"]
+    plan = NotePlan(tuple(Note(p, float(i), 1.0, 0.6) for i, p in enumerate(pitches)), tempo_bpm=150.0)
     with world:
         performance = operator.perform(plan)
         events = run_commands(world, np.vstack([performance.commands, np.tile(performance.commands[-1], (10, 1))]))
     strikes = [e for e in events if e.kind == "strike"]
-    assert [world_config.rack.notes[e.tube] for e in strikes] == ["C4", "G4", "E4", "B4"]
-    assert {s.plan.arm for s in performance.strikes} == {"left", "right"}
+    assert [world_config.rack.notes[e.tube] for e in strikes] == pitches
+    arms = [s.plan.arm for s in performance.strikes]
+    assert all(a != b for a, b in zip(arms, arms[1:])), arms
     for scheduled, event in zip(performance.strikes, strikes):
-        assert abs(event.t_start_s - plan.onset_s(plan.notes[scheduled.note_index])) < 0.08  # timing within 80 ms
+        assert abs(event.t_start_s - plan.onset_s(plan.notes[scheduled.note_index])) < 0.08  # within 80 ms
+
+
+def test_the_arm_is_drawn_at_random_among_feasible_ones(world_config, teleop_config):
+    world, operator = make_world(world_config, Scene.nominal(7), teleop_config, seed=5)
+    with world:
+        arms = [operator.choose_strike(3, 0.5).arm for _ in range(40)]  # the centre tube suits both
+    assert 10 <= arms.count("left") <= 30, arms
 
 
 def test_a_note_not_on_the_rack_is_infeasible(world_config, teleop_config):
