@@ -26,12 +26,12 @@ from pipeline.teleop.modes import STRIKE_MODES
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.scene import Scene
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import ScriptedOperator, TeleopConfig
+from pipeline.teleop.operator import TeleopConfig, home_pose
 
 
 def render_fps(config: WorldConfig, frames: int = 300) -> float:
     with ChimeWorld(config, Scene.nominal(len(config.rack.notes))) as world:
-        world.reset(ScriptedOperator(world, TeleopConfig(), np.random.default_rng(0)).home)
+        world.reset(home_pose(TeleopConfig()))
         world.render()  # context creation is not part of the rate
         start = time.perf_counter()
         for _ in range(frames):
@@ -42,7 +42,7 @@ def render_fps(config: WorldConfig, frames: int = 300) -> float:
 def physics_rates(config: WorldConfig, steps: int = 20000) -> tuple[float, float]:
     """(bare mj_step/s, mj_step/s with the contact monitor)."""
     with ChimeWorld(config, Scene.nominal(len(config.rack.notes))) as world:
-        world.reset(ScriptedOperator(world, TeleopConfig(), np.random.default_rng(0)).home)
+        world.reset(home_pose(TeleopConfig()))
         for _ in range(2000):  # warm-up
             mujoco.mj_step(world.model, world.data)
         start = time.perf_counter()

@@ -5,15 +5,14 @@ import numpy as np
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.scene import Scene
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import ScriptedOperator, TeleopConfig
+from pipeline.teleop.operator import ScriptedOperator, TeleopConfig, home_pose
 
 
 def make_world(config: WorldConfig, scene: Scene, teleop: TeleopConfig, seed: int = 0) -> tuple[ChimeWorld, ScriptedOperator]:
     """A reset world and an operator whose obstacle snapshot matches the reset pose."""
     world = ChimeWorld(config, scene)
-    rng = np.random.default_rng(seed)
-    world.reset(ScriptedOperator(world, teleop, rng).home)
-    return world, ScriptedOperator(world, teleop, rng)
+    world.reset(home_pose(teleop))
+    return world, ScriptedOperator(world, teleop, np.random.default_rng(seed))
 
 
 def run_commands(world: ChimeWorld, commands: np.ndarray) -> list:

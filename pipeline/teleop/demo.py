@@ -19,7 +19,7 @@ from pipeline.sim.mjcf import ARMS
 from pipeline.sim.outcome import StrikeOutcome, assess_strike
 from pipeline.sim.scene import Scene, sample_scene
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikePlan, TeleopConfig
+from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikePlan, TeleopConfig, home_pose
 
 
 @dataclass
@@ -62,9 +62,8 @@ def run_demonstration(config: WorldConfig, teleop: TeleopConfig, seed: int, epis
     H = teleop.horizon_steps
     dt = 1.0 / config.physics.control_hz
     with ChimeWorld(config, scene) as world:
+        world.reset(home_pose(teleop))
         operator = ScriptedOperator(world, teleop, op_rng)
-        world.reset(operator.home)
-        operator = ScriptedOperator(world, teleop, op_rng)  # obstacles snapshot at the reset pose
         n = world.n_tubes
         reachable = {arm: [operator.reachable(i, arm) for i in range(n)] for arm in ARMS}
         candidates = [i for i in range(n) if i not in scene.occluded and i not in scene.vibrating_tubes and (reachable["left"][i] or reachable["right"][i])]

@@ -47,6 +47,11 @@ class TeleopConfig:
             raise ValueError(f"modes: unknown strike mode(s) {unknown}; expected some of {sorted(STRIKE_MODES)}")
 
 
+def home_pose(config: TeleopConfig) -> np.ndarray:
+    """Both arms' home pose (12,) rad: left j1..j6 then right j1..j6."""
+    return np.radians(np.tile(np.asarray(config.home_deg, dtype=np.float64), len(ARMS)))
+
+
 class InfeasibleStrike(RuntimeError):
     """No strike mode and arm can reach the note cleanly at the requested time."""
 
@@ -81,7 +86,8 @@ class Performance:
 
 
 class ScriptedOperator:
-    """Plans strikes in `world`'s current scene (call after `world.reset`)."""
+    """Plans strikes in `world`'s current scene; create it after `world.reset(home_pose(...))`,
+    since it snapshots the obstacles (tubes may be swinging) at construction."""
 
     def __init__(self, world: ChimeWorld, config: TeleopConfig, rng: np.random.Generator):
         self.world = world
@@ -91,13 +97,9 @@ class ScriptedOperator:
         self.iks = {arm: ArmIK(world.model, arm, config.ik) for arm in ARMS}
         self.obstacles = Obstacles(world.model, world.data)
         self.tip_radius = world.config.arms.tip_radius_m
-        self.home_arm = {arm: np.radians(np.array(config.home_deg)) for arm in ARMS}
+        self.home = home_pose(config)
+        self.home_arm = {arm: self.home[arm_slice(arm)] for arm in ARMS}
         self._reach_cache: dict[tuple[int, str], bool] = {}
-
-    @property
-    def home(self) -> np.ndarray:
-        """Both arms' home pose (12,) rad."""
-        return np.concatenate([self.home_arm[a] for a in ARMS])
 
     # ------------------------------------------------------------ geometry
     def _contact_frame(self, tube: int, mode: StrikeMode, height: float, yaw_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
