@@ -17,3 +17,14 @@ stages:
         - teleop
       outs:
         - datasets/raw/shard-${item}
+
+  build:
+    cmd: copolicy build --params params.yaml --raw datasets/raw --out datasets/chime
+    deps:
+      - datasets/raw
+      - pipeline/dataset
+      - pipeline/record/mcap_io.py
+    params:
+      - build
+    outs:
+      - datasets/chime

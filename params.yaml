@@ -44,3 +44,9 @@ world:
 teleop:
   horizon_steps: 32                       # H: ticks per demonstration segment (1.6 s at 20 Hz)
   modes: [front, swing_left, swing_right, high, low, tap]
+
+build:
+  repo_id: copolicy/chime
+  split_fractions: {train: 0.8, val: 0.1, test: 0.1}   # by scene
+  split_seed: 0
+  vcodec: libsvtav1                                    # AV1 decodes ~15x faster than h264

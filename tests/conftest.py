@@ -28,3 +28,14 @@ def collected(tmp_path_factory, world_config, teleop_config):
     out = tmp_path_factory.mktemp("raw")
     result = collect(out, range(3), 7, world_config, teleop_config, workers=1, progress=False)
     return out, result
+
+
+@pytest.fixture(scope="session")
+def built_dataset(collected, tmp_path_factory):
+    """A LeRobot dataset built from the three collected episodes."""
+    from pipeline.dataset.build import BuildConfig, build_dataset
+
+    raw, _ = collected
+    out = tmp_path_factory.mktemp("ds") / "chime"
+    report = build_dataset(raw, out, BuildConfig(split_fractions={"train": 0.34, "val": 0.33, "test": 0.33}), progress=False)
+    return out, report

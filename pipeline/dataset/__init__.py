@@ -1,0 +1,1 @@
+"""MCAP sessions -> LeRobot v3 dataset: feature layout, splits, validation, card, info."""

@@ -1,0 +1,93 @@
+"""Dataset card (README.md, Hugging Face format with a YAML header) for the built dataset."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+from pipeline.dataset.layout import ENV_STATE_DIM
+from pipeline.sim.constraints import CONSTRAINT_DIM
+
+FEATURE_ROWS = (
+    ("observation.images.ego", "video (AV1)", "H×W×3 uint8", "egocentric RGB between the arms, one frame per control tick; frame 0 is the pre-action frame O"),
+    ("observation.state", "float32", "12", "measured joint positions, rad (left j1–j6, right j1–j6)"),
+    ("action", "float32", "12", "commanded joint-position targets, rad; an episode's actions are the segment τ (H×12)"),
+    ("observation.environment_state", "float32", str(ENV_STATE_DIM), "note plan N^r (target one-hot ×8, velocity, onset_in_s) + constraints c (43), layout below"),
+    ("task", "string", "", "e.g. 'strike E4 with the right arm'"),
+)
+
+
+def dataset_card(root: Path, config: Any, side_rows: list[dict], meta: dict) -> str:
+    info = json.loads((root / "meta" / "info.json").read_text())
+    modes = Counter(r["mode"] for r in side_rows)
+    arms = Counter(r["arm"] for r in side_rows)
+    splits = Counter(r["split"] for r in side_rows)
+    success = sum(r["expert_success"] for r in side_rows)
+    feature_table = "\n".join(f"| `{k}` | {d} | {s} | {t} |" for k, d, s, t in FEATURE_ROWS)
+    hist = lambda c: ", ".join(f"{k} {v}" for k, v in sorted(c.items()))  # noqa: E731
+    return f"""---
+license: {config.license}
+task_categories:
+- robotics
+tags:
+- LeRobot
+- copolicy
+- simulation
+- mujoco
+- music
+- chime
+configs:
+- config_name: default
+  data_files: data/*/*.parquet
+---
+
+# {config.repo_id}
+
+Scripted demonstrations of two 6-DoF arms striking a tuned chime rack in MuJoCo, built by
+[copolicy](https://github.com/) `copolicy build` from the raw MCAP sessions of `copolicy collect`.
+Each episode is one demonstration d = (O, N^r, c, τ): a pre-action egocentric frame, the target
+note, the constraint vector, and the commanded joint segment. LeRobot v3 format
+(codebase_version {info.get("codebase_version")}), {info["total_episodes"]} episodes,
+{info["total_frames"]} frames at {info["fps"]} fps, robot type `{info.get("robot_type")}`.
+
+## Features
+
+| key | dtype | shape | meaning |
+|---|---|---|---|
+{feature_table}
+
+`observation.environment_state` layout: `[0:8]` one-hot target tube (slot = tube index, lowest
+pitch first), `[8]` velocity in [0, 1], `[9]` seconds from this frame to the planned contact,
+`[10:{10 + CONSTRAINT_DIM}]` c: per tube slot present / reachable_left / reachable_right / occluded /
+vibrating, then hand_left, hand_right, tempo_limit_bpm. Names are in `meta/info.json`.
+
+Per-episode metadata (strike mode, arm, velocity, tempo, expert outcome, occluded and vibrating
+tubes, full scene parameters) is in `meta/copolicy_episodes.parquet`, keyed by `episode_index`.
+
+## Splits
+
+By scene (collection seed, episode index), fractions {config.split_fractions}, split seed
+{config.split_seed}: {hist(splits)}. Episodes are stored train first, then val, then test;
+`meta/info.json` `splits` gives the index ranges and `meta/splits.json` the lists.
+
+## How it was made
+
+- World: {len(meta["notes"])} aluminium tubes ({", ".join(meta["notes"])}) with bar-law lengths on damped ball
+  joints, two position-controlled arms with sprung felt mallet heads, per-episode randomisation
+  of rack pose, lighting, camera, occluders, residual vibration and detuning.
+- Operator: damped-least-squares IK, strike modes drawn at random among the feasible ones
+  ({hist(modes)}); arms {hist(arms)}.
+- Expert outcome (target struck first, audible impulse, nothing else touched, no muting):
+  {success}/{len(side_rows)} clean.
+- Raw sessions (camera JPEG, joint states/commands, contact events with impulses, 22.05 kHz
+  audio) are the MCAP files listed in `source_file`.
+
+## What is simulated and what is ground truth
+
+Everything is simulated: images are MuJoCo renders (OpenGL, llvmpipe), sound is modal
+synthesis from contact impulses. The constraint vector c is **computed from simulator ground
+truth** (IK reachability in the true scene, the randomiser's record of occluded and vibrating
+tubes), not estimated from pixels. The note plan is the operator's target, not a transcription.
+"""

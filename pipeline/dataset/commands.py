@@ -1,0 +1,59 @@
+"""`copolicy build` and `copolicy dataset info`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from pipeline.record.collect_command import DEFAULT_PARAMS
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "build",
+        help="convert collected MCAP sessions into a LeRobot v3 dataset",
+        description=(
+            "Validate every session under RAW (manifests, frame counts, timestamps, NaN, joint limits in rad) "
+            "and write a LeRobot v3 dataset (AV1 video at the control rate, 12 joint states/actions in rad, "
+            "53-d environment state = note plan + constraints) with splits by scene, a side table of "
+            "per-episode metadata and a dataset card. Built in a temp dir and swapped in when complete."
+        ),
+    )
+    p.add_argument("--raw", type=Path, required=True, help="directory with collected sessions (searched recursively)")
+    p.add_argument("--out", type=Path, required=True, help="dataset root to write (replaced atomically)")
+    p.add_argument("--params", type=Path, help="params file (default: ./params.yaml if present)")
+    p.add_argument("--profile", help="params profile")
+    p.add_argument("--repo-id", help="dataset repo id (default: params build.repo_id)")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(handler=run_build)
+
+    d = sub.add_parser("dataset", help="inspect a built dataset")
+    dsub = d.add_subparsers(dest="dataset_command", required=True, metavar="ACTION")
+    info = dsub.add_parser("info", help="episodes, frames, fps, features with shapes, splits, mode/arm histograms, stats")
+    info.add_argument("root", type=Path)
+    info.add_argument("--json", action="store_true", help="print JSON instead of text")
+    info.set_defaults(handler=run_info)
+
+
+def run_build(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from pipeline.dataset.build import build_dataset
+    from pipeline.params import load_params
+
+    params_path = args.params if args.params is not None else (DEFAULT_PARAMS if DEFAULT_PARAMS.exists() else None)
+    config = load_params(params_path, args.profile).build
+    if args.repo_id:
+        config = replace(config, repo_id=args.repo_id)
+    report = build_dataset(args.raw, args.out, config, progress=not args.no_progress)
+    print(report.summary_line())
+    return 0
+
+
+def run_info(args: argparse.Namespace) -> int:
+    from pipeline.dataset.info import dataset_info, format_info
+
+    info = dataset_info(args.root)
+    print(json.dumps(info, indent=2) if args.json else format_info(info))
+    return 0
