@@ -28,3 +28,16 @@ stages:
       - build
     outs:
       - datasets/chime
+
+  anchors:
+    cmd: copolicy anchors build --params params.yaml --out datasets/anchors
+    deps:
+      - pipeline/anchors
+      - pipeline/music
+    params:
+      - profile
+      - profiles
+      - anchors
+      - world.rack.notes
+    outs:
+      - datasets/anchors

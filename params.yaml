@@ -7,10 +7,13 @@ profile: default
 profiles:
   smoke:            # CI, a few minutes
     collect: {episodes: 8}
+    anchors: {count: 160}
   default:          # a 2-core laptop
     collect: {episodes: 240}
+    anchors: {count: 240}
   paper:            # the paper's 350 demonstrations
     collect: {episodes: 350}
+    anchors: {count: 400}
 
 collect:
   seed: 0           # episode i depends only on (seed, i)
@@ -50,3 +53,11 @@ build:
   split_fractions: {train: 0.8, val: 0.1, test: 0.1}   # by scene
   split_seed: 0
   vcodec: libsvtav1                                    # AV1 decodes ~15x faster than h264
+
+anchors:
+  seed: 0
+  max_tunes_read: 3000      # corpus tunes parsed at most
+  max_latency_ms: 500.0     # written into each anchor's expected plan
+  tempo_limit_bpm: 133.0    # single-arm repetition limit (playability tags use two arms)
+  tempo_weight: 0.15        # retrieval score = cosine + tempo term + metre term
+  meter_weight: 0.1

@@ -1,7 +1,7 @@
 """`params.yaml`: one file, profiles that select sizes only.
 
 Top-level keys: `profile` (the active one), `profiles` (name -> overrides, deep-merged over the
-base sections), and the base sections `world`, `teleop`, `collect`, `build`. Pick a profile by editing
+base sections), and the base sections `world`, `teleop`, `collect`, `build`, `anchors`. Pick a profile by editing
 `profile:`, with `dvc exp run -S profile=smoke`, or per command with `--profile`.
 """
 
@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.config_loading import ConfigError, build_config, read_yaml
+from pipeline.anchors.bank import AnchorConfig
 from pipeline.dataset.build import BuildConfig
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.operator import TeleopConfig
@@ -43,6 +44,7 @@ class ProjectParams:
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     collect: CollectParams = field(default_factory=CollectParams)
     build: BuildConfig = field(default_factory=BuildConfig)
+    anchors: AnchorConfig = field(default_factory=AnchorConfig)
 
 
 def _deep_merge(base: dict, override: dict) -> dict:

@@ -39,3 +39,14 @@ def built_dataset(collected, tmp_path_factory):
     out = tmp_path_factory.mktemp("ds") / "chime"
     report = build_dataset(raw, out, BuildConfig(split_fractions={"train": 0.34, "val": 0.33, "test": 0.33}), progress=False)
     return out, report
+
+
+@pytest.fixture(scope="session")
+def small_bank(tmp_path_factory):
+    """A 24-anchor bank from a bounded corpus read (forces the hand-made fill for rare styles)."""
+    from pipeline.anchors.bank import AnchorConfig, build_bank
+    from pipeline.sim.config import DIATONIC7
+
+    out = tmp_path_factory.mktemp("anchors")
+    stats = build_bank(out, DIATONIC7, AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5), progress=False)
+    return out, stats

@@ -5,7 +5,7 @@ import pytest
 from pipeline.sim.config import PENTATONIC5, RackConfig, WorldConfig
 from pipeline.sim.mjcf import build_mjcf, tube_y_positions
 from pipeline.sim.scene import Scene, Vibration, sample_scene
-from pipeline.sim.world import ChimeWorld, N_JOINTS
+from pipeline.sim.world import N_JOINTS
 from tests.helpers import make_world
 
 

@@ -1,0 +1,1 @@
+"""Semantic anchor bank: musical seeds with style, tempo/metre, score image, playability, plan."""
