@@ -1,0 +1,1 @@
+"""Expert-rating tables: blinded clips and assignments, ratings, the unblinding key, aggregation."""

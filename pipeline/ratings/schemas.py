@@ -1,0 +1,35 @@
+"""Arrow schemas of the rating study. Rater-facing tables live in `<study>/blind/`; the key that
+maps clips to conditions lives in `<study>/key/` and is never written to a rater-facing file."""
+
+from __future__ import annotations
+
+import pyarrow as pa
+
+AXES = ("intent", "novelty", "coherence", "complementarity")
+SCORE_RANGE = (0.0, 100.0)
+
+CLIPS = pa.schema([
+    pa.field("clip_id", pa.string(), nullable=False),  # anonymised, random; reveals nothing about the condition
+    pa.field("audio_path", pa.string(), nullable=False),  # audio/<clip_id>.<ext>, relative to the study root
+    pa.field("duration_s", pa.float64(), nullable=False),
+])
+
+ASSIGNMENTS = pa.schema([
+    pa.field("rater_id", pa.string(), nullable=False),
+    pa.field("clip_id", pa.string(), nullable=False),
+    pa.field("position", pa.int32(), nullable=False),  # presentation order for this rater, 0-based
+])
+
+RATINGS = pa.schema([
+    pa.field("rater_id", pa.string(), nullable=False),
+    pa.field("clip_id", pa.string(), nullable=False),
+    pa.field("axis", pa.string(), nullable=False),  # one of AXES
+    pa.field("score", pa.float64(), nullable=False),  # 0..100
+    pa.field("time", pa.timestamp("ms", tz="UTC"), nullable=False),
+    pa.field("source", pa.string(), nullable=False),  # "human" or "proxy:<panel>"
+])
+
+KEY = pa.schema([
+    pa.field("clip_id", pa.string(), nullable=False),
+    pa.field("condition", pa.string(), nullable=False),
+])

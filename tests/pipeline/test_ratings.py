@@ -1,0 +1,150 @@
+import datetime as dt
+
+import numpy as np
+import pytest
+
+from pipeline.ratings.aggregate import agreement_per_axis, bootstrap_mean_ci, krippendorff_alpha, summarize
+from pipeline.ratings.schemas import ASSIGNMENTS, CLIPS, RATINGS
+from pipeline.ratings.study import (
+    ASSIGNMENTS_FILE, CLIPS_FILE, KEY_FILE, RATINGS_FILE, ClipSpec, RatingImportError, append_ratings, create_study, import_csv, read_table,
+)
+
+CONDITIONS = ("anchored/gmp", "unanchored/gmp", "anchored/diffusion")
+
+
+@pytest.fixture
+def study(tmp_path):
+    import soundfile as sf
+
+    source = tmp_path / "performed"
+    source.mkdir()
+    clips = []
+    for c in CONDITIONS:
+        for i in range(4):
+            path = source / f"{c.replace('/', '_')}_{i}.wav"  # source names reveal the condition
+            sf.write(path, np.zeros(2205, np.float32), 22050)
+            clips.append(ClipSpec(str(path), 0.1, c))
+    root = tmp_path / "study"
+    create_study(root, clips, [f"rater{r}" for r in range(3)], seed=1)
+    return root
+
+
+def test_blinded_tables_hide_the_condition(study):
+    clips = read_table(study, CLIPS_FILE)
+    assignments = read_table(study, ASSIGNMENTS_FILE)
+    assert clips.schema.equals(CLIPS) and assignments.schema.equals(ASSIGNMENTS)
+    for path in [*(study / "blind").iterdir(), *(study / "audio").iterdir()]:
+        text = path.read_bytes() + path.name.encode()
+        assert not any(c.encode() in text for c in ("anchored", "unanchored", "diffusion", "condition")), path
+    for row in clips.to_pylist():
+        assert row["audio_path"] == f"audio/{row['clip_id']}.wav" and (study / row["audio_path"]).is_file()
+    ids = clips.column("clip_id").to_pylist()
+    assert len(set(ids)) == 12 and all(i.startswith("clip-") for i in ids)
+    key = read_table(study, KEY_FILE).to_pylist()
+    assert sorted(k["clip_id"] for k in key) == sorted(ids)
+
+
+def test_every_rater_gets_all_clips_in_an_own_random_order(study):
+    rows = read_table(study, ASSIGNMENTS_FILE).to_pylist()
+    orders = {}
+    for r in sorted(rows, key=lambda r: (r["rater_id"], r["position"])):
+        orders.setdefault(r["rater_id"], []).append(r["clip_id"])
+    assert len(orders) == 3 and all(sorted(o) == sorted(orders["rater0"]) for o in orders.values())
+    assert len({tuple(o) for o in orders.values()}) == 3  # different orders
+
+
+def test_unequal_conditions_and_missing_audio_are_refused(tmp_path):
+    for name in "abc":
+        (tmp_path / f"{name}.wav").write_bytes(b"RIFF")
+    specs = [ClipSpec(str(tmp_path / "a.wav"), 1, "x"), ClipSpec(str(tmp_path / "b.wav"), 1, "x"), ClipSpec(str(tmp_path / "c.wav"), 1, "y")]
+    with pytest.raises(ValueError, match="same number of clips"):
+        create_study(tmp_path / "s", specs, ["r"], 0)
+    with pytest.raises(FileNotFoundError, match="nope.wav: clip audio not found"):
+        create_study(tmp_path / "s", [ClipSpec(str(tmp_path / "nope.wav"), 1, "x")], ["r"], 0)
+
+
+def _csv(path, rows):
+    path.write_text("rater_id,clip_id,axis,score,time\n" + "".join(f"{','.join(map(str, r))}\n" for r in rows))
+    return path
+
+
+def test_import_appends_valid_ratings(study, tmp_path):
+    clip = read_table(study, CLIPS_FILE).column("clip_id")[0].as_py()
+    n = import_csv(study, _csv(tmp_path / "r.csv", [("rater0", clip, "intent", 80, "2026-12-01T10:00:00"), ("rater1", clip, "intent", 65.5, "2026-12-01T10:01:00+00:00")]))
+    table = read_table(study, RATINGS_FILE)
+    assert n == 2 and table.num_rows == 2 and table.schema.equals(RATINGS)
+    assert table.column("source").to_pylist() == ["human", "human"]
+
+
+@pytest.mark.parametrize(
+    "row, message",
+    [
+        (("rater0", "clip-nope", "intent", 50, "2026-12-01T10:00:00"), "clip_id 'clip-nope' is not a clip"),
+        (("stranger", "{clip}", "intent", 50, "2026-12-01T10:00:00"), "rater_id 'stranger' is not a rater"),
+        (("rater0", "{clip}", "beauty", 50, "2026-12-01T10:00:00"), "axis 'beauty'"),
+        (("rater0", "{clip}", "intent", 101, "2026-12-01T10:00:00"), r"score 101.0 is outside \[0.0, 100.0\]"),
+        (("rater0", "{clip}", "intent", "great", "2026-12-01T10:00:00"), "score 'great' is not a number"),
+        (("rater0", "{clip}", "intent", 50, "yesterday"), "not ISO 8601"),
+    ],
+)
+def test_bad_rows_are_rejected_and_nothing_is_written(study, tmp_path, row, message):
+    clip = read_table(study, CLIPS_FILE).column("clip_id")[0].as_py()
+    good = ("rater2", clip, "novelty", 40, "2026-12-01T09:00:00")
+    bad = tuple(clip if v == "{clip}" else v for v in row)
+    before = (study / RATINGS_FILE).read_bytes()
+    with pytest.raises(RatingImportError, match=message) as info:
+        import_csv(study, _csv(tmp_path / "bad.csv", [good, bad]))
+    assert "row 2" in str(info.value) and (study / RATINGS_FILE).read_bytes() == before
+
+
+def test_duplicates_within_a_file_and_across_imports(study, tmp_path):
+    clip = read_table(study, CLIPS_FILE).column("clip_id")[0].as_py()
+    row = ("rater0", clip, "intent", 50, "2026-12-01T10:00:00")
+    with pytest.raises(RatingImportError, match="duplicate"):
+        import_csv(study, _csv(tmp_path / "dup.csv", [row, row]))
+    import_csv(study, _csv(tmp_path / "one.csv", [row]))
+    with pytest.raises(RatingImportError, match="row 1: duplicate"):
+        import_csv(study, _csv(tmp_path / "again.csv", [row]))
+    with pytest.raises(RatingImportError, match="missing column"):
+        (tmp_path / "cols.csv").write_text("rater,clip\n")
+        import_csv(study, tmp_path / "cols.csv")
+
+
+def test_summary_keeps_every_rating_and_reports_cis(study):
+    key = {r["clip_id"]: r["condition"] for r in read_table(study, KEY_FILE).to_pylist()}
+    now = dt.datetime(2026, 12, 1, tzinfo=dt.timezone.utc)
+    rng = np.random.default_rng(0)
+    rows = []
+    for rater in ("rater0", "rater1", "rater2"):
+        for clip, condition in key.items():
+            base = {"anchored/gmp": 75, "unanchored/gmp": 60, "anchored/diffusion": 65}[condition]
+            score = 0.0 if (rater, condition) == ("rater2", "anchored/gmp") else float(np.clip(base + rng.normal(0, 5), 0, 100))
+            rows.append({"rater_id": rater, "clip_id": clip, "axis": "coherence", "score": score, "time": now, "source": "proxy:test"})
+    append_ratings(study, rows)
+    cells = {c.condition: c for c in summarize(study)}
+    gmp = cells["anchored/gmp"]
+    assert gmp.n_ratings == 12 and gmp.n_clips == 4 and gmp.n_raters == 3
+    all_scores = [r["score"] for r in rows if key[r["clip_id"]] == "anchored/gmp"]
+    assert gmp.mean == pytest.approx(np.mean(all_scores))  # the extreme zeros are kept, not trimmed
+    assert gmp.ci_low < gmp.mean < gmp.ci_high
+    assert -1.0 <= agreement_per_axis(study)["coherence"] <= 1.0
+
+
+def test_krippendorff_alpha_matches_the_reference_example():
+    n = np.nan  # Krippendorff (2011), "Computing Krippendorff's alpha-reliability", 4 coders x 12 units
+    data = np.array([
+        [1, 2, 3, 3, 2, 1, 4, 1, 2, n, n, n],
+        [1, 2, 3, 3, 2, 2, 4, 1, 2, 5, n, 3],
+        [n, 3, 3, 3, 2, 3, 4, 2, 2, 5, 1, n],
+        [1, 2, 3, 3, 2, 4, 4, 1, 2, 5, 1, n],
+    ])
+    assert krippendorff_alpha(data, "nominal") == pytest.approx(0.743, abs=1e-3)
+    assert krippendorff_alpha(data, "interval") == pytest.approx(0.849, abs=1e-3)
+    assert krippendorff_alpha(np.array([[1.0, 2, 3], [1, 2, 3]])) == 1.0
+
+
+def test_bootstrap_ci_covers_the_mean_and_shrinks_with_n():
+    rng = np.random.default_rng(1)
+    small = bootstrap_mean_ci(rng.normal(50, 10, 10))
+    large = bootstrap_mean_ci(rng.normal(50, 10, 1000))
+    assert small[1] < small[0] < small[2] and (large[2] - large[1]) < (small[2] - small[1]) / 5
