@@ -77,3 +77,15 @@ def load_params(path: Path | str | None, profile: str | None = None) -> ProjectP
     if path is None:
         return resolve_params({}, profile, "defaults")
     return resolve_params(read_yaml(Path(path)), profile, str(path))
+
+
+DEFAULT_PARAMS = Path("params.yaml")
+
+
+def params_from_args(args: Any) -> ProjectParams:
+    """Params for a CLI command: `--params` (default ./params.yaml when present, else the
+    built-in defaults) with `--profile` applied."""
+    path = getattr(args, "params", None)
+    if path is None and DEFAULT_PARAMS.exists():
+        path = DEFAULT_PARAMS
+    return load_params(path, getattr(args, "profile", None))

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from pipeline.record.collect_command import DEFAULT_PARAMS
-
 DEFAULT_BANK = Path("datasets/anchors")
 
 
@@ -38,19 +36,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     q.set_defaults(handler=run_query)
 
 
-def _params(args: argparse.Namespace):
-    from pipeline.params import load_params
-
-    path = args.params if getattr(args, "params", None) is not None else (DEFAULT_PARAMS if DEFAULT_PARAMS.exists() else None)
-    return load_params(path, getattr(args, "profile", None))
-
-
 def run_build(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from pipeline.anchors.bank import build_bank
+    from pipeline.params import params_from_args
 
-    params = _params(args)
+    params = params_from_args(args)
     config = params.anchors if args.count is None else replace(params.anchors, count=args.count)
     stats = build_bank(args.out, params.world.rack.notes, config, progress=not args.no_progress)
     styles = ", ".join(f"{k} {v}" for k, v in stats["styles"].items())
@@ -60,8 +52,9 @@ def run_build(args: argparse.Namespace) -> int:
 
 def run_query(args: argparse.Namespace) -> int:
     from pipeline.anchors.bank import AnchorBank
+    from pipeline.params import params_from_args
 
-    bank = AnchorBank.load(args.bank, _params(args).anchors)
+    bank = AnchorBank.load(args.bank, params_from_args(args).anchors)
     for score, row in bank.query(args.text, args.k, args.tempo, args.meter):
         print(f"{score:.3f}  {row['anchor_id']}  {row['style']:<10s} {row['tempo_bpm']:.0f} bpm {row['meter']:<5s} {row['key']:<10s} seed {' '.join(row['seed_notes'])}  [{row['title'][:40]}]")
     return 0

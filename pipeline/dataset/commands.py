@@ -6,8 +6,6 @@ import argparse
 import json
 from pathlib import Path
 
-from pipeline.record.collect_command import DEFAULT_PARAMS
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -40,10 +38,9 @@ def run_build(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from pipeline.dataset.build import build_dataset
-    from pipeline.params import load_params
+    from pipeline.params import params_from_args
 
-    params_path = args.params if args.params is not None else (DEFAULT_PARAMS if DEFAULT_PARAMS.exists() else None)
-    config = load_params(params_path, args.profile).build
+    config = params_from_args(args).build
     if args.repo_id:
         config = replace(config, repo_id=args.repo_id)
     report = build_dataset(args.raw, args.out, config, progress=not args.no_progress)

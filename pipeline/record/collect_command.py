@@ -5,9 +5,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-DEFAULT_PARAMS = Path("params.yaml")
-
-
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "collect",
@@ -33,12 +30,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.params import load_params
+    from pipeline.params import params_from_args
     from pipeline.record.collect import collect, episode_filename, shard_indices
     from pipeline.record.preview import write_contact_sheet
 
-    params_path = args.params if args.params is not None else (DEFAULT_PARAMS if DEFAULT_PARAMS.exists() else None)
-    params = load_params(params_path, args.profile)
+    params = params_from_args(args)
     episodes = args.episodes if args.episodes is not None else params.collect.episodes
     seed = args.seed if args.seed is not None else params.collect.seed
     workers = args.workers if args.workers is not None else params.collect.workers
