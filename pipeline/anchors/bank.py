@@ -71,7 +71,9 @@ class Anchor:
 
     @property
     def retrieval_text(self) -> str:
-        return f"{self.descriptor}. {self.annotation}"
+        """What is embedded: the descriptor only; appending the technical annotation dilutes the
+        style words (measured: 'joyful' then retrieved sad anchors first)."""
+        return self.descriptor
 
 
 def _contour(midi: tuple[int, ...]) -> str:

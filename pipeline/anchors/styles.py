@@ -25,9 +25,9 @@ STYLES: dict[str, Style] = {
     for s in (
         Style("joyful", "happy, bright, cheerful, celebratory, light", (112, 132), "mf", "accompaniment", "allegro"),
         Style("energetic", "fast, driving, lively, vigorous, busy", (132, 160), "f", "accompaniment", "presto"),
-        Style("peaceful", "calm, gentle, serene, relaxed, flowing", (60, 80), "p", "harmony", "andante"),
+        Style("peaceful", "calm, gentle, serene, relaxed, flowing, tender, lullaby", (60, 80), "p", "harmony", "andante"),
         Style("dramatic", "intense, urgent, tense, powerful, stormy", (100, 128), "f", "counter_melody", "agitato"),
-        Style("sad", "melancholy, sorrowful, mournful, tender, lament", (56, 72), "p", "harmony", "adagio"),
+        Style("sad", "melancholy, sorrowful, mournful, grieving, lament", (56, 72), "p", "harmony", "adagio"),
         Style("playful", "bouncy, witty, jaunty, skipping, cheeky", (104, 124), "mf", "call_response", "allegretto"),
         Style("solemn", "stately, dignified, grave, ceremonial, march-like", (60, 84), "mp", "harmony", "maestoso"),
         Style("mysterious", "dark, eerie, strange, modal, hushed", (66, 90), "pp", "counter_melody", "misterioso"),

@@ -1,0 +1,107 @@
+"""`copolicy plan`: instruction + seed + constraints -> structured plan Z_t and response N^r (JSON)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+
+from pipeline.anchors.commands import DEFAULT_BANK
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "plan",
+        help="plan a complementary response to a human seed under the rack's constraints",
+        description="Parse the instruction into a structured plan (backends: anchored, unanchored, transformers, openai), "
+        "then choose the response N^r = argmax alpha*S_sem + beta*S_mus + gamma*S_nov - eta*C_phy over playable "
+        "variations of the seed. Onsets/durations in beats, tempo in quarter-note BPM. Prints JSON.",
+    )
+    p.add_argument("--instruction", required=True)
+    seed = p.add_mutually_exclusive_group(required=True)
+    seed.add_argument("--seed-notes", help="comma-separated, optional :beats, e.g. C4,E4,G4:2")
+    seed.add_argument("--seed-audio", type=Path, help="transcribe the seed from this audio file")
+    p.add_argument("--occluded", default="", help="comma-separated tubes hidden by occluders")
+    p.add_argument("--vibrating", default="", help="comma-separated tubes still swinging")
+    p.add_argument("--unreachable", default="", help="comma-separated tubes no arm can reach")
+    p.add_argument("--tempo", type=float, help="tempo in BPM (default: the planner's choice)")
+    p.add_argument("--planner", default="anchored", choices=sorted(PLANNERS))
+    p.add_argument("--bank", type=Path, default=DEFAULT_BANK)
+    p.add_argument("--model-path", type=Path, help="transformers: local Qwen2-VL-family checkpoint")
+    p.add_argument("--endpoint", help="openai: base URL, e.g. http://127.0.0.1:8000/v1")
+    p.add_argument("--model", default="Qwen/Qwen2.5-VL-7B-Instruct", help="openai: served model name")
+    p.add_argument("--midi", type=Path, help="also write seed + response as MIDI")
+    p.add_argument("--params", type=Path)
+    p.add_argument("--profile")
+    p.set_defaults(handler=run)
+
+
+def _anchored(args, bank):
+    from pipeline.planner.parsers import AnchoredParser
+
+    return AnchoredParser(bank())
+
+
+def _unanchored(args, bank):
+    from pipeline.planner.parsers import UnanchoredParser
+
+    return UnanchoredParser()
+
+
+def _transformers(args, bank):
+    from pipeline.planner.parsers import AnchoredParser, TransformersParser
+
+    if args.model_path is None:
+        raise ValueError("--planner transformers needs --model-path (a local checkpoint; nothing is downloaded)")
+    return TransformersParser(args.model_path, AnchoredParser(bank()), bank())
+
+
+def _openai(args, bank):
+    from pipeline.planner.parsers import AnchoredParser, OpenAIParser
+
+    if args.endpoint is None:
+        raise ValueError("--planner openai needs --endpoint (an OpenAI-compatible base URL)")
+    return OpenAIParser(args.endpoint, args.model, AnchoredParser(bank()), bank())
+
+
+PLANNERS = {"anchored": _anchored, "unanchored": _unanchored, "transformers": _transformers, "openai": _openai}
+
+
+def _notes(text: str) -> tuple[str, ...]:
+    return tuple(n.strip() for n in text.split(",") if n.strip())
+
+
+def run(args: argparse.Namespace) -> int:
+    from functools import lru_cache
+
+    from pipeline.anchors.bank import AnchorBank
+    from pipeline.music.instrument import Instrument
+    from pipeline.music.transcribe import load_audio, transcribe
+    from pipeline.params import params_from_args
+    from pipeline.planner.midi import write_midi
+    from pipeline.planner.request import PlanRequest
+    from pipeline.planner.variation import respond
+
+    logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
+    params = params_from_args(args)
+    instrument = params.world.rack.notes
+    if args.seed_notes:
+        items = [s.split(":") for s in _notes(args.seed_notes)]
+        seed = tuple(i[0] for i in items)
+        durations = tuple(float(i[1]) if len(i) > 1 else 1.0 for i in items)
+    else:
+        audio, sr = load_audio(args.seed_audio)
+        heard = transcribe(audio, sr, args.tempo or 100.0, Instrument.nominal(instrument))
+        if not heard:
+            raise ValueError(f"{args.seed_audio}: no notes heard")
+        seed, durations = tuple(n.note for n in heard), tuple(n.duration_beats for n in heard)
+    request = PlanRequest(args.instruction, seed, durations, instrument, _notes(args.occluded), _notes(args.vibrating), _notes(args.unreachable), args.tempo)
+    bank = lru_cache(maxsize=1)(lambda: AnchorBank.load(args.bank, params.anchors))
+    parsed = PLANNERS[args.planner](args, bank).parse(request)
+    response = respond(parsed.plan, seed, durations)
+    if args.midi:
+        write_midi(args.midi, seed, durations, response.plan)
+    print(json.dumps({"backend": parsed.backend, "fallback_reason": parsed.fallback_reason, "anchors": list(parsed.anchor_ids),
+                      "parse_latency_ms": round(parsed.latency_ms, 1), "plan": parsed.plan.to_dict(), "response": response.to_dict()}, indent=2))
+    return 0
