@@ -1,7 +1,8 @@
 """Parse backends: PlanRequest -> StructuredPlan Z_t, all validated by `validate_plan`.
 
-- anchored: top-M anchor retrieval (cosine on MiniLM + explicit tempo/metre terms); style,
-  tempo, metre, role and dynamics come from the retrieved anchors' expected plans. The F-Qwen analog.
+- anchored: anchor retrieval (cosine on MiniLM + explicit tempo/metre terms); the best match
+  sets the style, and the top-M anchors of that style give tempo, metre, role and dynamics
+  from their expected plans. The F-Qwen analog.
 - unanchored: the same instruction parsing without the bank: style by zero-shot similarity of
   the instruction to the style *names*, and generic defaults (tempo from the words or 100 BPM,
   4/4, role call_response, dynamics mf). The Qwen-vl analog: it knows words, not the bank's plans.
@@ -100,13 +101,10 @@ class AnchoredParser:
 
     def parse(self, request: PlanRequest) -> ParseResult:
         start = time.perf_counter()
-        hits = self.bank.query(request.instruction, self.top_m, request.tempo_bpm)
-        votes: Counter = Counter()
-        for score, row in hits:
-            votes[row["style"]] += score
-        style = votes.most_common(1)[0][0]
-        same = [row for _, row in hits if row["style"] == style]
-        plans = [json.loads(row["expected_plan"]) for row in same]
+        ranked = self.bank.query(request.instruction, len(self.bank.rows), request.tempo_bpm)
+        style = ranked[0][1]["style"]  # the best match decides the style (a vote over near-ties is fragile)
+        hits = [(score, row) for score, row in ranked if row["style"] == style][: self.top_m]
+        plans = [json.loads(row["expected_plan"]) for _, row in hits]
         tempo = request.tempo_bpm or parse_tempo(request.instruction) or sum(p["tempo_bpm"] for p in plans) / len(plans)
         meter = parse_meter(request.instruction) or Counter(p["meter"] for p in plans).most_common(1)[0][0]
         role = Counter(p["robot_role"] for p in plans).most_common(1)[0][0]

@@ -16,7 +16,7 @@ from pipeline.planner.prompt import PlanParseError, build_prompt, extract_plan
 from pipeline.planner.request import PlanRequest
 from pipeline.planner.variation import VariationConfig, motif_similarity, respond
 from pipeline.sim.config import DIATONIC7, PENTATONIC5
-from tests.qwen_fixture import make_tiny_qwen2vl
+from pipeline.planner.tiny_qwen2vl import make_tiny_qwen2vl
 
 PAPER = PlanRequest("make it joyful", ("C4", "E4", "G4"), (1.0, 1.0, 2.0), DIATONIC7, occluded=("F4",))
 

@@ -1,5 +1,6 @@
 """A tiny randomly initialised Qwen2-VL checkpoint with a word-level tokenizer, written to disk,
-so the transformers planner backend runs its real loading and generation path offline."""
+so the transformers planner backend runs its real loading and generation path offline (tests,
+benchmarks, smoke runs). It is not a planner: its output is random and exercises the fallback."""
 
 from pathlib import Path
 

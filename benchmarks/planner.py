@@ -1,0 +1,104 @@
+"""Planner latency per parse backend (median and p90 over repeated calls, warm, 1 torch thread)
+plus f_plan latency, and three example plans.
+
+Backends measured: anchored and unanchored (MiniLM, CPU), transformers on a tiny random
+Qwen2-VL (a code-path timing, not a real model: real weights are not available offline), and
+openai against a local stub server answering with a fixed valid plan (HTTP round trip only).
+Run: `.venv/bin/python benchmarks/planner.py [--bank datasets/anchors] [--calls 20]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import http.server
+import json
+import logging
+import os
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+import numpy as np
+import torch
+
+from pipeline.anchors.bank import AnchorBank
+from pipeline.planner.parsers import AnchoredParser, OpenAIParser, TransformersParser, UnanchoredParser
+from pipeline.planner.request import PlanRequest
+from pipeline.planner.variation import respond
+from pipeline.sim.config import DIATONIC7
+from pipeline.planner.tiny_qwen2vl import make_tiny_qwen2vl
+
+EXAMPLES = (
+    PlanRequest("make it joyful", ("C4", "E4", "G4"), (1.0, 1.0, 2.0), DIATONIC7, occluded=("F4",)),
+    PlanRequest("a sad, slow answer", ("A4", "G4", "E4", "D4"), (1.0, 1.0, 1.0, 1.0), DIATONIC7, vibrating=("B4",)),
+    PlanRequest("something playful and bouncy", ("G4", "E4", "G4", "A4", "G4"), (0.5, 0.5, 0.5, 0.5, 1.0), DIATONIC7, occluded=("C4", "D4")),
+)
+
+
+def timed(fn, calls: int) -> tuple[float, float]:
+    fn()  # warm
+    samples = []
+    for _ in range(calls):
+        start = time.perf_counter()
+        fn()
+        samples.append((time.perf_counter() - start) * 1e3)
+    return float(np.median(samples)), float(np.percentile(samples, 90))
+
+
+class _Stub(http.server.BaseHTTPRequestHandler):
+    def do_POST(self):  # noqa: N802
+        self.rfile.read(int(self.headers["Content-Length"]))
+        plan = {"intent": "create", "style": "joyful", "tempo_bpm": 120, "meter": "4/4", "key": "C major", "human_seed": ["C4", "E4", "G4"],
+                "robot_role": "accompaniment", "available_notes": ["C4", "D4", "E4", "G4", "A4", "B4"], "max_latency_ms": 500,
+                "hand_assignment": "alternate", "dynamics": "mf"}
+        body = json.dumps({"choices": [{"message": {"content": json.dumps(plan)}}]}).encode()
+        self.send_response(200)
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, *args):
+        pass
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--bank", type=Path, default=Path("datasets/anchors"))
+    parser.add_argument("--calls", type=int, default=20)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    logging.getLogger("copolicy.planner").setLevel(logging.ERROR)  # the random model falls back on every call
+    bank = AnchorBank.load(args.bank)
+    anchored = AnchoredParser(bank)
+    request = EXAMPLES[0]
+    server = http.server.HTTPServer(("127.0.0.1", 0), _Stub)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    with tempfile.TemporaryDirectory() as tmp:
+        backends = {
+            "anchored": anchored,
+            "unanchored": UnanchoredParser(),
+            "transformers (tiny random Qwen2-VL, 64 new tokens)": TransformersParser(make_tiny_qwen2vl(Path(tmp) / "q"), fallback=anchored, bank=bank, max_new_tokens=64),
+            "openai (local stub server)": OpenAIParser(f"http://127.0.0.1:{server.server_port}/v1", "stub", fallback=anchored, bank=bank),
+        }
+        for name, backend in backends.items():
+            med, p90 = timed(lambda: backend.parse(request), args.calls)
+            print(f"parse[{name}]: median {med:.1f} ms, p90 {p90:.1f} ms ({args.calls} warm calls, 1 thread)")
+    plan = anchored.parse(request).plan
+    med, p90 = timed(lambda: respond(plan, request.seed_notes, request.seed_durations_beats), args.calls)
+    print(f"f_plan: median {med:.1f} ms, p90 {p90:.1f} ms")
+    server.shutdown()
+    for example in EXAMPLES:
+        parsed = anchored.parse(example)
+        response = respond(parsed.plan, example.seed_notes, example.seed_durations_beats)
+        notes = " ".join(f"{n.pitch}@{n.onset_beats:g}{n.hand[0].upper()}" for n in response.plan.notes)
+        p = parsed.plan
+        print(f"example {example.instruction!r} seed {' '.join(example.seed_notes)} blocked {list(example.occluded + example.vibrating)}: "
+              f"style {p.style}, {p.tempo_bpm:.0f} BPM {p.meter} {p.key}, role {p.robot_role}, {p.dynamics} -> {response.operation}: {notes} "
+              f"(S_sem {response.scores['S_sem']:.2f} S_mus {response.scores['S_mus']:.2f} S_nov {response.scores['S_nov']:.2f} C_phy {response.scores['C_phy']:.2f})")
+
+
+if __name__ == "__main__":
+    main()
