@@ -209,3 +209,20 @@ def test_prompt_has_the_papers_sections():
     prompt = build_prompt(PAPER, [{"style": "joyful", "tempo_bpm": 120.0, "meter": "4/4", "key": "C major", "seed_notes": ["C4"], "expected_plan": "{}"}])
     for section in ("Anchors", "Motif (human seed, note:beats): C4:1 E4:1 G4:2", "Vision", "occluded: F4", "Task: 'make it joyful'"):
         assert section in prompt
+
+
+def test_plan_cli_takes_the_seed_from_audio(tmp_path, capsys):
+    import soundfile as sf
+
+    from pipeline.sim.audio import synthesize
+    from pipeline.sim.config import SoundConfig
+    from pipeline.sim.contacts import ContactEvent
+    from pipeline.music.pitch import note_to_hz
+
+    rng = np.random.default_rng(0)
+    events = [ContactEvent("strike", "left", k, -1, 0.3 + 0.5 * i, 0.304 + 0.5 * i, 0.02, (0.0, 0.0, 0.0), 0.5, 0.6, False) for i, k in enumerate((0, 2, 4))]
+    wav = tmp_path / "seed.wav"
+    sf.write(wav, synthesize(events, np.array([note_to_hz(n) for n in DIATONIC7]), (), 1.8, SoundConfig(), 22050, rng), 22050)
+    assert main(["plan", "--instruction", "answer me", "--seed-audio", str(wav), "--tempo", "120", "--planner", "unanchored"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["plan"]["human_seed"] == ["C4", "E4", "G4"] and out["plan"]["tempo_bpm"] == 120.0
