@@ -3,6 +3,9 @@
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# One numba cache per pytest-xdist worker: workers compiling librosa's kernels into one fresh
+# cache directory at the same time crashed a worker (segfault) in CI.
+os.environ["NUMBA_CACHE_DIR"] = os.path.join(os.environ.get("NUMBA_CACHE_DIR", os.path.join(".cache", "numba")), os.environ.get("PYTEST_XDIST_WORKER", "main"))
 
 import pytest
 
@@ -50,3 +53,17 @@ def small_bank(tmp_path_factory):
     out = tmp_path_factory.mktemp("anchors")
     stats = build_bank(out, DIATONIC7, AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5), progress=False)
     return out, stats
+
+
+@pytest.fixture(scope="session")
+def chunk_batch(built_dataset):
+    """A real batch of 4 samples (frame + 16-step action chunk) from the built dataset, with its metadata."""
+    import torch
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
+
+    root, _ = built_dataset
+    meta = LeRobotDatasetMetadata("copolicy/chime", root=root)
+    ds = LeRobotDataset("copolicy/chime", root=root, delta_timestamps={"action": [k / 20 for k in range(16)]}, video_backend="pyav")
+    samples = [ds[i] for i in (0, 5, 32, 40)]
+    batch = {k: torch.stack([s[k] for s in samples]) for k in samples[0] if isinstance(samples[0][k], torch.Tensor)}
+    return meta, batch

@@ -267,7 +267,7 @@ class Variator:
             pool = self.candidates(seed, seed_durations)
         considered = len(pool)
         echo = pool[0].operation == "echo"
-        playable = [c for c in pool if self.timing_ok(c) and (echo or motif_similarity(seed_steps, c.steps) >= cfg.min_similarity)]
+        playable = [c for c in pool if self.timing_ok(c) and (echo or (c.steps != seed_steps and motif_similarity(seed_steps, c.steps) >= cfg.min_similarity))]
         if not playable:
             raise ValueError(f"no candidate response is playable at {self.plan.tempo_bpm:.0f} BPM with tubes {list(self.available)}")
         best, best_value, best_scores = None, -np.inf, {}

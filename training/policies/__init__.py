@@ -1,0 +1,1 @@
+"""Policies: each in its own folder with LeRobot's configuration / modeling / processor split."""

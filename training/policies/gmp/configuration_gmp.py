@@ -1,0 +1,107 @@
+"""GMP configuration (LeRobot `PreTrainedConfig` subclass registered as "gmp")."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.configs.policies import PreTrainedConfig
+from lerobot.configs.types import NormalizationMode
+from lerobot.optim.optimizers import AdamWConfig
+from lerobot.optim.schedulers import CosineDecayWithWarmupSchedulerConfig
+
+from training.policies.gsa import GSAConfig
+
+MODES = ("keyframe", "chunk")
+HEADS = ("mdn", "mse")
+INFERENCE = ("mode", "mean")
+
+
+@PreTrainedConfig.register_subclass("gmp")
+@dataclass
+class GMPConfig(PreTrainedConfig):
+    """Inputs: one egocentric frame, `observation.environment_state` (note plan + constraints) and
+    `observation.state`; output: the action segment tau (horizon, action_dim) in one call.
+
+    mode: "keyframe" trains on pre-action frames -> whole segment (executed open loop);
+    "chunk" on any frame -> next `horizon` actions (executed receding-horizon).
+    """
+
+    n_obs_steps: int = 1
+    horizon: int = 32  # H
+    n_action_steps: int = 32  # actions executed per policy call
+    mode: str = "keyframe"
+    normalization_mapping: dict[str, NormalizationMode] = field(
+        default_factory=lambda: {
+            "VISUAL": NormalizationMode.IDENTITY,
+            "STATE": NormalizationMode.MEAN_STD,
+            "ENV": NormalizationMode.MEAN_STD,
+            "ACTION": NormalizationMode.MEAN_STD,
+        }
+    )
+    # GSA encoder (sizes for a CPU; larger for the paper profile)
+    image_size: int = 128
+    swin_dim: int = 32
+    dense_growth: int = 12
+    model_dim: int = 64
+    attention_heads: int = 4
+    use_swin: bool = True
+    use_densenet: bool = True
+    use_gsa: bool = True
+    # conditioning and fusion
+    cond_dim: int = 128
+    fusion_dim: int = 256
+    # head
+    head: str = "mdn"
+    num_components: int = 6  # K
+    min_scale: float = 1e-3
+    lowrank_rank: int = 0
+    mean_weight: float = 1.0  # lambda in L = L_MDN + lambda·||sum pi mu - tau||^2
+    inference: str = "mode"
+    # optimisation presets (used by lerobot-train; copolicy train reads them too)
+    optimizer_lr: float = 3e-4
+    optimizer_weight_decay: float = 1e-4
+    warmup_steps: int = 100
+    decay_steps: int = 5000
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name, value, allowed in (("mode", self.mode, MODES), ("head", self.head, HEADS), ("inference", self.inference, INFERENCE)):
+            if value not in allowed:
+                raise ValueError(f"gmp.{name}: expected one of {allowed}, got {value!r}")
+        if self.n_obs_steps != 1:
+            raise ValueError(f"gmp.n_obs_steps: GMP reads one frame, got {self.n_obs_steps}")
+        if not 1 <= self.n_action_steps <= self.horizon:
+            raise ValueError(f"gmp.n_action_steps must be in [1, horizon={self.horizon}], got {self.n_action_steps}")
+        if self.num_components < 1:
+            raise ValueError(f"gmp.num_components must be >= 1, got {self.num_components}")
+        self.gsa_config()  # validates the encoder sizes
+
+    def gsa_config(self) -> GSAConfig:
+        return GSAConfig(image_size=self.image_size, swin_dim=self.swin_dim, dense_growth=self.dense_growth, model_dim=self.model_dim,
+                         heads=self.attention_heads, use_swin=self.use_swin, use_densenet=self.use_densenet, use_gsa=self.use_gsa)
+
+    @property
+    def observation_delta_indices(self) -> None:
+        return None
+
+    @property
+    def action_delta_indices(self) -> list[int]:
+        return list(range(self.horizon))
+
+    @property
+    def reward_delta_indices(self) -> None:
+        return None
+
+    def get_optimizer_preset(self) -> AdamWConfig:
+        return AdamWConfig(lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay)
+
+    def get_scheduler_preset(self) -> CosineDecayWithWarmupSchedulerConfig:
+        return CosineDecayWithWarmupSchedulerConfig(num_warmup_steps=self.warmup_steps, num_decay_steps=self.decay_steps, peak_lr=self.optimizer_lr, decay_lr=self.optimizer_lr * 0.05)
+
+    def validate_features(self) -> None:
+        if len(self.image_features) != 1:
+            raise ValueError(f"gmp needs exactly one image input, got {list(self.image_features)}")
+        if self.env_state_feature is None:
+            raise ValueError("gmp needs observation.environment_state (note plan + constraints)")
+        if self.action_feature is None:
+            raise ValueError("gmp needs an action output feature")
