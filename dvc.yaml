@@ -41,3 +41,18 @@ stages:
       - world.rack.notes
     outs:
       - datasets/anchors
+
+  train:
+    matrix:
+      policy: ${train_matrix.policies}
+      seed: ${train_matrix.seeds}
+    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --out runs/train/${item.policy}/${item.seed} --no-progress
+    deps:
+      - datasets/chime
+      - training
+    params:
+      - profile
+      - profiles
+      - train
+    outs:
+      - runs/train/${item.policy}/${item.seed}

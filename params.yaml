@@ -8,12 +8,15 @@ profiles:
   smoke:            # CI, a few minutes
     collect: {episodes: 8}
     anchors: {count: 160}
+    train: {steps: 2, batch_size: 4, val_every: 2, checkpoint_every: 2, val_batches: 1}
   default:          # a 2-core laptop
     collect: {episodes: 240}
     anchors: {count: 240}
-  paper:            # the paper's 350 demonstrations
+    train: {steps: 300}
+  paper:            # the paper's 350 demonstrations; train on a GPU (--device cuda)
     collect: {episodes: 350}
     anchors: {count: 400}
+    train: {steps: 20000, batch_size: 64, val_every: 1000, checkpoint_every: 1000}
 
 collect:
   seed: 0           # episode i depends only on (seed, i)
@@ -61,3 +64,17 @@ anchors:
   tempo_limit_bpm: 133.0    # single-arm repetition limit (playability tags use two arms)
   tempo_weight: 0.15        # retrieval score = cosine + tempo term + metre term
   meter_weight: 0.1
+
+train:
+  batch_size: 16
+  threads: 2                # torch.set_num_threads
+  warmup_steps: 30          # linear warm-up, then cosine decay to 5 % of the peak lr
+  ema_decay: 0.0            # 0 = off, e.g. 0.995
+  val_every: 100            # steps between validation losses (val split)
+  checkpoint_every: 100
+  val_batches: 4
+  overrides: {}             # policy config fields, e.g. {mode: chunk}
+
+train_matrix:               # DVC stage train@<policy>-<seed>
+  policies: [gmp, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse]
+  seeds: [0, 1, 2]

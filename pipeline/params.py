@@ -1,7 +1,7 @@
 """`params.yaml`: one file, profiles that select sizes only.
 
 Top-level keys: `profile` (the active one), `profiles` (name -> overrides, deep-merged over the
-base sections), and the base sections `world`, `teleop`, `collect`, `build`, `anchors`. Pick a profile by editing
+base sections), and the base sections `world`, `teleop`, `collect`, `build`, `anchors`, `train`. Pick a profile by editing
 `profile:`, with `dvc exp run -S profile=smoke`, or per command with `--profile`.
 """
 
@@ -15,6 +15,7 @@ from typing import Any
 from pipeline.config_loading import ConfigError, build_config, read_yaml
 from pipeline.anchors.bank import AnchorConfig
 from pipeline.dataset.build import BuildConfig
+from training.trainer import TrainConfig
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.operator import TeleopConfig
 
@@ -38,6 +39,14 @@ class CollectParams:
 
 
 @dataclass(frozen=True)
+class TrainMatrix:
+    """The DVC `train` stage's policy x seed matrix (fixed lists: DVC reads them before profiles apply)."""
+
+    policies: tuple[str, ...] = ("gmp",)
+    seeds: tuple[int, ...] = (0, 1, 2)
+
+
+@dataclass(frozen=True)
 class ProjectParams:
     profile: str = "default"
     world: WorldConfig = field(default_factory=WorldConfig)
@@ -45,6 +54,8 @@ class ProjectParams:
     collect: CollectParams = field(default_factory=CollectParams)
     build: BuildConfig = field(default_factory=BuildConfig)
     anchors: AnchorConfig = field(default_factory=AnchorConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    train_matrix: TrainMatrix = field(default_factory=TrainMatrix)
 
 
 def _deep_merge(base: dict, override: dict) -> dict:

@@ -1,0 +1,65 @@
+import csv
+import json
+
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from training.trainer import TrainConfig, train
+
+SMALL = {"image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64, "horizon": 32, "n_action_steps": 32}
+
+
+def weights(path):
+    return load_file(str(path / "model" / "model.safetensors"))
+
+
+def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, monkeypatch):
+    import training.trainer as trainer
+    root, _ = built_dataset
+    config = TrainConfig(steps=6, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=2, threads=1, overrides=SMALL)
+    a = train(root, tmp_path / "a", config, progress=False)
+    b = train(root, tmp_path / "b", config, progress=False)
+    wa, wb = weights(tmp_path / "a"), weights(tmp_path / "b")
+    assert all(torch.equal(wa[k], wb[k]) for k in wa) and a["final_train_loss"] == b["final_train_loss"]
+    # the same run killed right after its step-3 checkpoint, then started again
+    original = trainer._save_checkpoint
+
+    def crash_after_step_3(out, step, *args):
+        original(out, step, *args)
+        if step == 3:
+            raise KeyboardInterrupt("simulated kill")
+
+    monkeypatch.setattr(trainer, "_save_checkpoint", crash_after_step_3)
+    with pytest.raises(KeyboardInterrupt):
+        train(root, tmp_path / "c", config, progress=False)
+    monkeypatch.setattr(trainer, "_save_checkpoint", original)
+    assert not (tmp_path / "c" / "model").exists()
+    resumed = train(root, tmp_path / "c", config, progress=False)
+    wc = weights(tmp_path / "c")
+    assert all(torch.equal(wa[k], wc[k]) for k in wa) and resumed["final_train_loss"] == a["final_train_loss"]
+    rows = list(csv.DictReader(open(tmp_path / "c" / "curve.csv")))
+    assert [int(r["step"]) for r in rows] == list(range(1, 7)) and rows[2]["val_loss"] != ""
+    metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
+    assert metrics["train_samples"] == len(json.loads((root / "meta" / "splits.json").read_text())["episodes"]["train"])
+    assert (tmp_path / "a" / "checkpoints" / "step_0000006" / "training_state" / "optimizer_state.safetensors").exists()
+
+
+def test_gmp_overfits_a_tiny_real_dataset(built_dataset, tmp_path):
+    root, _ = built_dataset
+    config = TrainConfig(steps=150, batch_size=4, val_every=150, checkpoint_every=150, warmup_steps=10, threads=2,
+                         overrides={**SMALL, "optimizer_lr": 2e-3, "optimizer_weight_decay": 0.0})
+    train(root, tmp_path / "fit", config, progress=False)
+    rows = list(csv.DictReader(open(tmp_path / "fit" / "curve.csv")))
+    first = sum(float(r["train_loss"]) for r in rows[:5]) / 5
+    last = sum(float(r["train_loss"]) for r in rows[-5:]) / 5
+    assert last < first - 1.0, (first, last)  # the mixture's NLL per dim drops by > 1 nat
+
+
+def test_bad_training_options_are_rejected(built_dataset, tmp_path):
+    with pytest.raises(ValueError, match="train.steps"):
+        TrainConfig(steps=0)
+    with pytest.raises(ValueError, match="unknown gmp config field"):
+        train(built_dataset[0], tmp_path / "x", TrainConfig(steps=1, overrides={"num_heads_typo": 3}), progress=False)
+    with pytest.raises(ValueError, match="unknown policy"):
+        train(built_dataset[0], tmp_path / "x", TrainConfig(policy="gpt", steps=1), progress=False)

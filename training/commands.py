@@ -1,0 +1,58 @@
+"""`copolicy train`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def _value(text: str):
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from training.registry import POLICIES
+
+    p = sub.add_parser(
+        "train",
+        help="train one policy with one seed on the LeRobot dataset",
+        description="AdamW, warm-up + cosine, optional EMA, validation loss, resumable safetensors checkpoints, "
+        "metrics.json and curve.csv under --out. Policies: " + ", ".join(f"{k} ({v.description})" for k, v in POLICIES.items()),
+    )
+    p.add_argument("--policy", required=True, choices=sorted(POLICIES))
+    p.add_argument("--dataset", type=Path, required=True)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--seed", type=int)
+    p.add_argument("--steps", type=int)
+    p.add_argument("--batch-size", type=int)
+    p.add_argument("--device", choices=["cpu", "cuda"])
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="policy config field, e.g. mode=chunk, num_components=4 (JSON values)")
+    p.add_argument("--params", type=Path)
+    p.add_argument("--profile")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from pipeline.params import params_from_args
+    from training.trainer import train
+
+    config = params_from_args(args).train
+    overrides = dict(config.overrides)
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+        overrides[key] = _value(value)
+    changes = {k: v for k, v in (("policy", args.policy), ("seed", args.seed), ("steps", args.steps), ("batch_size", args.batch_size), ("device", args.device)) if v is not None}
+    config = replace(config, overrides=overrides, **changes)
+    metrics = train(args.dataset, args.out, config, progress=not args.no_progress)
+    print(f"train: {metrics['policy']} seed {metrics['seed']} {metrics['steps']} steps ({metrics['mode']}), train loss {metrics['final_train_loss']:.4f}, "
+          f"val loss {metrics['final_val_loss']:.4f}, {metrics['parameters']:,} parameters, {metrics['samples_per_s']:.1f} samples/s -> {args.out}")
+    return 0

@@ -1,0 +1,204 @@
+"""`copolicy train`: one policy, one seed, on the LeRobot dataset.
+
+AdamW with linear warm-up and cosine decay, optional EMA of the weights, validation loss on the
+val split, tqdm progress, resumable checkpoints (policy safetensors + JSON config, processors,
+and LeRobot's training state: optimizer and RNG as safetensors), `metrics.json` and a
+`curve.csv` DVC can plot. Batches are drawn from a generator seeded by (seed, step), so a run
+resumed from a checkpoint continues exactly as an uninterrupted one would; on CPU the result
+is deterministic for a seed.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+from tqdm import tqdm
+
+from pipeline.atomic import atomic_open, atomic_write_json
+from training.data import SegmentSamples
+from training.registry import policy_spec
+
+CHECKPOINTS = "checkpoints"
+LAST = "last.json"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    policy: str = "gmp"
+    steps: int = 300
+    batch_size: int = 16
+    seed: int = 0
+    device: str = "cpu"
+    threads: int = 2
+    warmup_steps: int = 30
+    ema_decay: float = 0.0  # 0 = off
+    val_every: int = 100
+    checkpoint_every: int = 100
+    val_batches: int = 4
+    overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "batch_size", "val_every", "checkpoint_every", "threads"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"train.{name} must be >= 1, got {getattr(self, name)}")
+        if not 0.0 <= self.ema_decay < 1.0:
+            raise ValueError(f"train.ema_decay must be in [0, 1), got {self.ema_decay}")
+
+
+def _lr_lambda(warmup: int, total: int):
+    def f(step: int) -> float:
+        if step < warmup:
+            return (step + 1) / warmup
+        progress = (step - warmup) / max(1, total - warmup)
+        return 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(1.0, progress)))
+    return f
+
+
+def build_policy(config: TrainConfig, meta):
+    """(policy, preprocessor, postprocessor, policy config) for the dataset's features and stats."""
+    from lerobot.datasets.utils import dataset_to_policy_features
+
+    spec = policy_spec(config.policy)
+    config_cls, policy_cls, make_processors = spec.make()
+    features = dataset_to_policy_features(meta.features)
+    inputs = {k: v for k, v in features.items() if k.startswith("observation")}
+    outputs = {k: v for k, v in features.items() if k == "action"}
+    unknown = set(config.overrides) - set(config_cls.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"--set: unknown {config.policy} config field(s) {sorted(unknown)}")
+    policy_config = config_cls(device=config.device, push_to_hub=False, input_features=inputs, output_features=outputs, **{**spec.overrides, **config.overrides})
+    torch.manual_seed(config.seed)
+    policy = policy_cls(policy_config).to(config.device)
+    pre, post = make_processors(policy_config, dataset_stats=meta.stats)
+    return policy, pre, post, policy_config
+
+
+def _batch_positions(n: int, batch: int, seed: int, step: int) -> list[int]:
+    g = torch.Generator().manual_seed(seed * 1_000_003 + step)
+    return torch.randint(0, n, (batch,), generator=g).tolist()
+
+
+@torch.no_grad()
+def validation_loss(policy, pre, samples: SegmentSamples, config: TrainConfig) -> float:
+    policy.eval()
+    losses = []
+    for b in range(config.val_batches):
+        positions = [(b * config.batch_size + i) % len(samples) for i in range(config.batch_size)]
+        loss, _ = policy.forward(pre(samples.batch(positions)))
+        losses.append(float(loss))
+    policy.train()
+    return sum(losses) / len(losses)
+
+
+def _save_checkpoint(out: Path, step: int, policy, pre, post, optimizer, scheduler, ema: list | None, curve: list[dict]) -> None:
+    from lerobot.utils.train_utils import save_training_state
+
+    final = out / CHECKPOINTS / f"step_{step:07d}"
+    tmp = out / CHECKPOINTS / f".step_{step:07d}.partial"
+    shutil.rmtree(tmp, ignore_errors=True)
+    policy.save_pretrained(tmp / "pretrained_model")
+    pre.save_pretrained(tmp / "pretrained_model")
+    post.save_pretrained(tmp / "pretrained_model")
+    if ema is not None:
+        from safetensors.torch import save_file
+
+        save_file({f"p{i}": t.contiguous() for i, t in enumerate(ema)}, str(tmp / "ema.safetensors"))
+    save_training_state(tmp, step, optimizer, scheduler)
+    atomic_write_json(tmp / "curve.json", curve)
+    shutil.rmtree(final, ignore_errors=True)
+    tmp.rename(final)
+    atomic_write_json(out / CHECKPOINTS / LAST, {"step": step, "dir": final.name})
+
+
+def _resume(out: Path, policy, optimizer, scheduler, ema: list | None) -> tuple[int, list[dict]]:
+    from lerobot.utils.train_utils import load_training_state
+    from safetensors.torch import load_file
+
+    pointer = out / CHECKPOINTS / LAST
+    if not pointer.exists():
+        return 0, []
+    last = out / CHECKPOINTS / json.loads(pointer.read_text())["dir"]
+    state = load_file(str(last / "pretrained_model" / "model.safetensors"))
+    policy.load_state_dict(state, strict=True)
+    step, _, _ = load_training_state(last, optimizer, scheduler)
+    if ema is not None:
+        saved = load_file(str(last / "ema.safetensors"))
+        for i, t in enumerate(ema):
+            t.copy_(saved[f"p{i}"])
+    return step, json.loads((last / "curve.json").read_text())
+
+
+def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: bool = True) -> dict:
+    """Train and write `out/model/` (final weights, EMA if enabled), `metrics.json`, `curve.csv`."""
+    torch.set_num_threads(config.threads)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    policy, pre, post, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=Path(dataset)))
+    train_samples = SegmentSamples(dataset, "train", policy_config.horizon, policy_config.mode)
+    val_samples = SegmentSamples(dataset, "val", policy_config.horizon, policy_config.mode)
+    optimizer = torch.optim.AdamW(policy.parameters(), lr=policy_config.optimizer_lr, weight_decay=policy_config.optimizer_weight_decay)
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps))
+    ema = [p.detach().clone() for p in policy.parameters()] if config.ema_decay > 0 else None
+    step, curve = _resume(out, policy, optimizer, scheduler, ema)
+    start, samples_seen = time.perf_counter(), 0
+    bar = tqdm(total=config.steps, initial=step, desc=f"train {config.policy} seed {config.seed}", unit="step", disable=not progress)
+    policy.train()
+    while step < config.steps:
+        batch = pre(train_samples.batch(_batch_positions(len(train_samples), config.batch_size, config.seed, step)))
+        loss, info = policy.forward(batch)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
+        optimizer.step()
+        scheduler.step()
+        if ema is not None:
+            with torch.no_grad():
+                for e, p in zip(ema, policy.parameters()):
+                    e.mul_(config.ema_decay).add_(p.detach(), alpha=1 - config.ema_decay)
+        step += 1
+        samples_seen += config.batch_size
+        row = {"step": step, "train_loss": loss.item(), "lr": scheduler.get_last_lr()[0]}
+        if step % config.val_every == 0 or step == config.steps:
+            row["val_loss"] = validation_loss(policy, pre, val_samples, config)
+        curve.append(row)
+        bar.set_postfix(loss=f"{row['train_loss']:.3f}")
+        bar.update()
+        if step % config.checkpoint_every == 0 or step == config.steps:
+            _save_checkpoint(out, step, policy, pre, post, optimizer, scheduler, ema, curve)
+    bar.close()
+    seconds = time.perf_counter() - start
+    if ema is not None:
+        with torch.no_grad():
+            for e, p in zip(ema, policy.parameters()):
+                p.copy_(e)
+    model_dir = out / "model"
+    shutil.rmtree(model_dir, ignore_errors=True)
+    policy.save_pretrained(model_dir)
+    pre.save_pretrained(model_dir)
+    post.save_pretrained(model_dir)
+    vals = [r["val_loss"] for r in curve if "val_loss" in r]
+    metrics = {
+        "policy": config.policy, "seed": config.seed, "steps": config.steps, "batch_size": config.batch_size, "mode": policy_config.mode,
+        "final_train_loss": curve[-1]["train_loss"], "final_val_loss": vals[-1] if vals else None, "best_val_loss": min(vals) if vals else None,
+        "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": len(train_samples), "val_samples": len(val_samples),
+        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "threads": config.threads, "device": config.device,
+    }
+    atomic_write_json(out / "metrics.json", metrics)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=["step", "train_loss", "val_loss", "lr"])
+    writer.writeheader()
+    writer.writerows(curve)
+    with atomic_open(out / "curve.csv", "w") as handle:
+        handle.write(buffer.getvalue())
+    return metrics
