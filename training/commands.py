@@ -53,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
     changes = {k: v for k, v in (("policy", args.policy), ("seed", args.seed), ("steps", args.steps), ("batch_size", args.batch_size), ("device", args.device)) if v is not None}
     config = replace(config, overrides=overrides, **changes)
     metrics = train(args.dataset, args.out, config, progress=not args.no_progress)
+    val = "n/a (empty val split)" if metrics["final_val_loss"] is None else f"{metrics['final_val_loss']:.4f}"
     print(f"train: {metrics['policy']} seed {metrics['seed']} {metrics['steps']} steps ({metrics['mode']}), train loss {metrics['final_train_loss']:.4f}, "
-          f"val loss {metrics['final_val_loss']:.4f}, {metrics['parameters']:,} parameters, {metrics['samples_per_s']:.1f} samples/s -> {args.out}")
+          f"val loss {val}, {metrics['parameters']:,} parameters, {metrics['samples_per_s']:.1f} samples/s -> {args.out}")
     return 0

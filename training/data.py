@@ -8,6 +8,10 @@ from pathlib import Path
 import torch
 
 
+class EmptySplitError(ValueError):
+    """The requested split has no episodes."""
+
+
 class SegmentSamples:
     """Indexable samples (frame, state, env state, action segment (H, 12)) of one split.
 
@@ -27,7 +31,7 @@ class SegmentSamples:
             raise ValueError(f"{root}: split {split!r} not in {sorted(splits)}")
         episodes = splits[split]
         if not episodes:
-            raise ValueError(f"{root}: split {split!r} is empty")
+            raise EmptySplitError(f"{root}: split {split!r} is empty")
         self.meta = LeRobotDatasetMetadata("copolicy/chime", root=root)
         fps = self.meta.fps
         self.dataset = LeRobotDataset("copolicy/chime", root=root, video_backend=video_backend, delta_timestamps={"action": [k / fps for k in range(horizon)]})

@@ -15,6 +15,7 @@ import io
 import json
 import math
 import shutil
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,7 +25,7 @@ import torch
 from tqdm import tqdm
 
 from pipeline.atomic import atomic_open, atomic_write_json
-from training.data import SegmentSamples
+from training.data import EmptySplitError, SegmentSamples
 from training.registry import policy_spec
 
 CHECKPOINTS = "checkpoints"
@@ -146,7 +147,11 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
 
     policy, pre, post, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=Path(dataset)))
     train_samples = SegmentSamples(dataset, "train", policy_config.horizon, policy_config.mode)
-    val_samples = SegmentSamples(dataset, "val", policy_config.horizon, policy_config.mode)
+    try:
+        val_samples = SegmentSamples(dataset, "val", policy_config.horizon, policy_config.mode)
+    except EmptySplitError as exc:  # tiny datasets (e.g. the smoke profile) may have no val scene
+        print(f"train: {exc}; training without validation loss", file=sys.stderr)
+        val_samples = None
     optimizer = torch.optim.AdamW(policy.parameters(), lr=policy_config.optimizer_lr, weight_decay=policy_config.optimizer_weight_decay)
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps))
     ema = [p.detach().clone() for p in policy.parameters()] if config.ema_decay > 0 else None
@@ -169,7 +174,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
         step += 1
         samples_seen += config.batch_size
         row = {"step": step, "train_loss": loss.item(), "lr": scheduler.get_last_lr()[0]}
-        if step % config.val_every == 0 or step == config.steps:
+        if val_samples is not None and (step % config.val_every == 0 or step == config.steps):
             row["val_loss"] = validation_loss(policy, pre, val_samples, config)
         curve.append(row)
         bar.set_postfix(loss=f"{row['train_loss']:.3f}")
@@ -191,7 +196,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     metrics = {
         "policy": config.policy, "seed": config.seed, "steps": config.steps, "batch_size": config.batch_size, "mode": policy_config.mode,
         "final_train_loss": curve[-1]["train_loss"], "final_val_loss": vals[-1] if vals else None, "best_val_loss": min(vals) if vals else None,
-        "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": len(train_samples), "val_samples": len(val_samples),
+        "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": len(train_samples), "val_samples": len(val_samples) if val_samples is not None else 0,
         "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "threads": config.threads, "device": config.device,
     }
     atomic_write_json(out / "metrics.json", metrics)

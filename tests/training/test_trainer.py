@@ -1,5 +1,6 @@
 import csv
 import json
+import shutil
 
 import pytest
 import torch
@@ -63,3 +64,18 @@ def test_bad_training_options_are_rejected(built_dataset, tmp_path):
         train(built_dataset[0], tmp_path / "x", TrainConfig(steps=1, overrides={"num_heads_typo": 3}), progress=False)
     with pytest.raises(ValueError, match="unknown policy"):
         train(built_dataset[0], tmp_path / "x", TrainConfig(policy="gpt", steps=1), progress=False)
+
+
+def test_training_without_a_val_scene_still_works(built_dataset, tmp_path, capsys):
+    import json as _json
+
+    root = tmp_path / "ds"
+    shutil.copytree(built_dataset[0], root)
+    splits_path = root / "meta" / "splits.json"
+    splits = _json.loads(splits_path.read_text())
+    splits["episodes"]["train"] += splits["episodes"]["val"]
+    splits["episodes"]["val"] = []
+    splits_path.write_text(_json.dumps(splits))
+    metrics = train(root, tmp_path / "out", TrainConfig(steps=2, batch_size=2, val_every=1, checkpoint_every=2, threads=1, overrides=SMALL), progress=False)
+    assert metrics["final_val_loss"] is None and metrics["val_samples"] == 0
+    assert "split 'val' is empty; training without validation loss" in capsys.readouterr().err

@@ -1,0 +1,78 @@
+"""Post-command latency and Freq per policy variant, parameter counts, training samples/s.
+
+Latency = preprocess (normalise) + one `predict_action_chunk` call (the whole segment) +
+unnormalise, batch 1, warm, in one process, 1 torch thread; median and p90 over --calls calls
+on real dataset frames. Freq = 1 / median. Training samples/s: --train-steps optimiser steps at
+batch 16 (2 threads, as the trainer runs).
+Run: `.venv/bin/python benchmarks/latency.py [--dataset datasets/chime] [--calls 60]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+import numpy as np
+import torch
+
+from training.data import SegmentSamples
+from training.registry import POLICIES
+from training.trainer import TrainConfig, build_policy
+
+
+def latency(policy, pre, post, samples: SegmentSamples, calls: int) -> tuple[float, float]:
+    policy.eval()
+    times = []
+    for i in range(calls + 5):
+        batch = samples.batch([i % len(samples)])
+        start = time.perf_counter()
+        with torch.no_grad():
+            post(policy.predict_action_chunk(pre(batch))[:, 0])
+        if i >= 5:  # warm-up calls are not counted
+            times.append(time.perf_counter() - start)
+    return float(np.median(times)), float(np.percentile(times, 90))
+
+
+def train_rate(policy, pre, samples: SegmentSamples, steps: int, batch_size: int = 16) -> float:
+    policy.train()
+    optimizer = torch.optim.AdamW(policy.parameters(), lr=1e-4)
+    batches = [samples.batch([(s * batch_size + j) % len(samples) for j in range(batch_size)]) for s in range(steps)]
+    start = time.perf_counter()
+    for batch in batches:
+        loss, _ = policy.forward(pre(batch))
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+    return steps * batch_size / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--dataset", type=Path, default=Path("datasets/chime"))
+    parser.add_argument("--calls", type=int, default=60)
+    parser.add_argument("--train-steps", type=int, default=5)
+    args = parser.parse_args()
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    meta = LeRobotDatasetMetadata("copolicy/chime", root=args.dataset)
+    rows = []
+    for name in POLICIES:
+        policy, pre, post, config = build_policy(TrainConfig(policy=name), meta)
+        samples = SegmentSamples(args.dataset, "val", config.horizon, "keyframe")
+        torch.set_num_threads(2)
+        rate = train_rate(policy, pre, samples, args.train_steps)
+        torch.set_num_threads(1)
+        med, p90 = latency(policy, pre, post, samples, args.calls)
+        params = sum(p.numel() for p in policy.parameters())
+        rows.append((name, med, p90, params, rate))
+        print(f"{name:18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  {params:>10,} params  train {rate:6.1f} samples/s")
+    gmp = next(r for r in rows if r[0] == "gmp")
+    print(f"({args.calls} calls, batch 1, warm, 1 thread, one H x 12 segment per call; train at 2 threads, batch 16; GMP Freq {1 / gmp[1]:.1f} Hz)")
+
+
+if __name__ == "__main__":
+    main()
