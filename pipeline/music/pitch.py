@@ -31,10 +31,3 @@ def midi_to_hz(midi: float) -> float:
 
 def note_to_hz(name: str) -> float:
     return midi_to_hz(note_to_midi(name))
-
-
-def cents_between(f_hz: float, ref_hz: float) -> float:
-    """Signed interval from ref to f in cents."""
-    import math
-
-    return 1200.0 * math.log2(f_hz / ref_hz)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -39,9 +38,6 @@ class StructuredPlan:
         data["human_seed"] = list(self.human_seed)
         data["available_notes"] = list(self.available_notes)
         return data
-
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict(), sort_keys=True)
 
 
 def _check(condition: bool, field: str, expected: str, value: Any) -> None:

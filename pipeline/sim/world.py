@@ -87,10 +87,6 @@ class ChimeWorld:
         self.data.qvel[dadr : dadr + 3] = theta_dot * axis
 
     # ----------------------------------------------------------------- stepping
-    @property
-    def time_s(self) -> float:
-        return float(self.data.time)
-
     def step(self, q_target: np.ndarray) -> None:
         """Advance one control tick towards joint targets `q_target` (12,) rad."""
         q_target = np.clip(np.asarray(q_target, dtype=np.float64), self.joint_limits[:, 0], self.joint_limits[:, 1])
@@ -132,9 +128,6 @@ class ChimeWorld:
     def rack_rotation(self) -> np.ndarray:
         """Rack frame rotation (3, 3): column 0 points from the robot side through the rack (x)."""
         return self.data.xmat[self.model.body("rack").id].reshape(3, 3).copy()
-
-    def site_position(self, name: str) -> np.ndarray:
-        return self.data.site(name).xpos.copy()
 
     # ----------------------------------------------------------------- rendering
     def render(self, camera: str = "ego") -> np.ndarray:
