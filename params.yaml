@@ -76,5 +76,5 @@ train:
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
 train_matrix:               # DVC stage train@<policy>-<seed>
-  policies: [gmp, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse]
+  policies: [gmp, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, bc_resnet, bc_tokens]
   seeds: [0, 1, 2]

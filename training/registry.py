@@ -23,6 +23,12 @@ def _gmp():
     return GMPConfig, GMPPolicy, make_gmp_pre_post_processors
 
 
+def _bc():
+    from training.policies.bc import BCConfig, BCPolicy, make_bc_pre_post_processors
+
+    return BCConfig, BCPolicy, make_bc_pre_post_processors
+
+
 POLICIES: dict[str, PolicySpec] = {
     s.name: s
     for s in (
@@ -31,6 +37,8 @@ POLICIES: dict[str, PolicySpec] = {
         PolicySpec("gmp_no_densenet", _gmp, {"use_densenet": False}, "ablation: no DenseNet (local) stream; keys/values from Swin"),
         PolicySpec("gmp_no_gsa", _gmp, {"use_gsa": False}, "ablation: plain fusion of the pooled streams instead of guided attention"),
         PolicySpec("gmp_mse", _gmp, {"head": "mse"}, "ablation: MSE regression head instead of the mixture"),
+        PolicySpec("bc_resnet", _bc, {"encoder": "resnet"}, "RH20T-style BC: ResNet-18 encoder + MSE"),
+        PolicySpec("bc_tokens", _bc, {"encoder": "tokens"}, "DROID-adapted BC: patch tokens + transformer encoder + MSE"),
     )
 }
 

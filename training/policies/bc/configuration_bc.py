@@ -1,0 +1,74 @@
+"""BC baseline configuration (LeRobot `PreTrainedConfig` subclass registered as "bc")."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.configs.policies import PreTrainedConfig
+from lerobot.configs.types import NormalizationMode
+from lerobot.optim.optimizers import AdamWConfig
+from lerobot.optim.schedulers import CosineDecayWithWarmupSchedulerConfig
+
+ENCODERS = ("resnet", "tokens")
+
+
+@PreTrainedConfig.register_subclass("bc")
+@dataclass
+class BCConfig(PreTrainedConfig):
+    """Frame + env state + state -> segment (horizon, action_dim) by MSE regression."""
+
+    n_obs_steps: int = 1
+    horizon: int = 32
+    n_action_steps: int = 32
+    mode: str = "keyframe"
+    normalization_mapping: dict[str, NormalizationMode] = field(
+        default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MEAN_STD, "ENV": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD}
+    )
+    encoder: str = "resnet"
+    image_size: int = 128
+    # tokens encoder
+    patch_size: int = 16
+    token_dim: int = 128
+    token_layers: int = 4
+    token_heads: int = 4
+    cond_dim: int = 128
+    fusion_dim: int = 256
+    optimizer_lr: float = 3e-4
+    optimizer_weight_decay: float = 1e-4
+    warmup_steps: int = 100
+    decay_steps: int = 5000
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.encoder not in ENCODERS:
+            raise ValueError(f"bc.encoder: expected one of {ENCODERS}, got {self.encoder!r}")
+        if self.mode not in ("keyframe", "chunk"):
+            raise ValueError(f"bc.mode: expected 'keyframe' or 'chunk', got {self.mode!r}")
+        if self.image_size % self.patch_size:
+            raise ValueError(f"bc.image_size ({self.image_size}) must be a multiple of patch_size ({self.patch_size})")
+        if not 1 <= self.n_action_steps <= self.horizon:
+            raise ValueError(f"bc.n_action_steps must be in [1, horizon={self.horizon}], got {self.n_action_steps}")
+
+    @property
+    def observation_delta_indices(self) -> None:
+        return None
+
+    @property
+    def action_delta_indices(self) -> list[int]:
+        return list(range(self.horizon))
+
+    @property
+    def reward_delta_indices(self) -> None:
+        return None
+
+    def get_optimizer_preset(self) -> AdamWConfig:
+        return AdamWConfig(lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay)
+
+    def get_scheduler_preset(self) -> CosineDecayWithWarmupSchedulerConfig:
+        return CosineDecayWithWarmupSchedulerConfig(num_warmup_steps=self.warmup_steps, num_decay_steps=self.decay_steps, peak_lr=self.optimizer_lr, decay_lr=self.optimizer_lr * 0.05)
+
+    def validate_features(self) -> None:
+        if len(self.image_features) != 1:
+            raise ValueError(f"bc needs exactly one image input, got {list(self.image_features)}")
+        if self.env_state_feature is None or self.action_feature is None:
+            raise ValueError("bc needs observation.environment_state and action")
