@@ -6,15 +6,15 @@ from dataclasses import dataclass, field
 
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
-from lerobot.optim.optimizers import AdamWConfig
-from lerobot.optim.schedulers import CosineDecayWithWarmupSchedulerConfig
+
+from training.policies.segment_config import SegmentConfigMixin
 
 ENCODERS = ("resnet", "tokens")
 
 
 @PreTrainedConfig.register_subclass("bc")
 @dataclass
-class BCConfig(PreTrainedConfig):
+class BCConfig(SegmentConfigMixin, PreTrainedConfig):
     """Frame + env state + state -> segment (horizon, action_dim) by MSE regression."""
 
     n_obs_steps: int = 1
@@ -48,24 +48,6 @@ class BCConfig(PreTrainedConfig):
             raise ValueError(f"bc.image_size ({self.image_size}) must be a multiple of patch_size ({self.patch_size})")
         if not 1 <= self.n_action_steps <= self.horizon:
             raise ValueError(f"bc.n_action_steps must be in [1, horizon={self.horizon}], got {self.n_action_steps}")
-
-    @property
-    def observation_delta_indices(self) -> None:
-        return None
-
-    @property
-    def action_delta_indices(self) -> list[int]:
-        return list(range(self.horizon))
-
-    @property
-    def reward_delta_indices(self) -> None:
-        return None
-
-    def get_optimizer_preset(self) -> AdamWConfig:
-        return AdamWConfig(lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay)
-
-    def get_scheduler_preset(self) -> CosineDecayWithWarmupSchedulerConfig:
-        return CosineDecayWithWarmupSchedulerConfig(num_warmup_steps=self.warmup_steps, num_decay_steps=self.decay_steps, peak_lr=self.optimizer_lr, decay_lr=self.optimizer_lr * 0.05)
 
     def validate_features(self) -> None:
         if len(self.image_features) != 1:

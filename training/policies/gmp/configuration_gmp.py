@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
-from lerobot.optim.optimizers import AdamWConfig
-from lerobot.optim.schedulers import CosineDecayWithWarmupSchedulerConfig
+
+from training.policies.segment_config import SegmentConfigMixin
 
 from training.policies.gsa import GSAConfig
 
@@ -18,7 +18,7 @@ INFERENCE = ("mode", "mean")
 
 @PreTrainedConfig.register_subclass("gmp")
 @dataclass
-class GMPConfig(PreTrainedConfig):
+class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     """Inputs: one egocentric frame, `observation.environment_state` (note plan + constraints) and
     `observation.state`; output: the action segment tau (horizon, action_dim) in one call.
 
@@ -79,24 +79,6 @@ class GMPConfig(PreTrainedConfig):
     def gsa_config(self) -> GSAConfig:
         return GSAConfig(image_size=self.image_size, swin_dim=self.swin_dim, dense_growth=self.dense_growth, model_dim=self.model_dim,
                          heads=self.attention_heads, use_swin=self.use_swin, use_densenet=self.use_densenet, use_gsa=self.use_gsa)
-
-    @property
-    def observation_delta_indices(self) -> None:
-        return None
-
-    @property
-    def action_delta_indices(self) -> list[int]:
-        return list(range(self.horizon))
-
-    @property
-    def reward_delta_indices(self) -> None:
-        return None
-
-    def get_optimizer_preset(self) -> AdamWConfig:
-        return AdamWConfig(lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay)
-
-    def get_scheduler_preset(self) -> CosineDecayWithWarmupSchedulerConfig:
-        return CosineDecayWithWarmupSchedulerConfig(num_warmup_steps=self.warmup_steps, num_decay_steps=self.decay_steps, peak_lr=self.optimizer_lr, decay_lr=self.optimizer_lr * 0.05)
 
     def validate_features(self) -> None:
         if len(self.image_features) != 1:
