@@ -3,7 +3,7 @@
 Latency = preprocess (normalise) + one `predict_action_chunk` call (the whole segment) +
 unnormalise, batch 1, warm, in one process, 1 torch thread; median and p90 over --calls calls
 on real dataset frames. Freq = 1 / median. Training samples/s: --train-steps optimiser steps at
-batch 16 (2 threads, as the trainer runs).
+batch 16 (2 threads, as the trainer runs). Diffusion rows sample with 100 DDPM / 10 DDIM steps.
 Run: `.venv/bin/python benchmarks/latency.py [--dataset datasets/chime] [--calls 60]`.
 """
 
@@ -62,7 +62,7 @@ def main() -> None:
     rows = []
     for name in POLICIES:
         policy, pre, post, config = build_policy(TrainConfig(policy=name), meta)
-        samples = SegmentSamples(args.dataset, "val", config.horizon, "keyframe")
+        samples = SegmentSamples(args.dataset, "val", config.horizon, "keyframe", config.observation_delta_indices)
         torch.set_num_threads(2)
         rate = train_rate(policy, pre, samples, args.train_steps)
         torch.set_num_threads(1)
@@ -70,8 +70,10 @@ def main() -> None:
         params = sum(p.numel() for p in policy.parameters())
         rows.append((name, med, p90, params, rate))
         print(f"{name:18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  {params:>10,} params  train {rate:6.1f} samples/s")
-    gmp = next(r for r in rows if r[0] == "gmp")
-    print(f"({args.calls} calls, batch 1, warm, 1 thread, one H x 12 segment per call; train at 2 threads, batch 16; GMP Freq {1 / gmp[1]:.1f} Hz)")
+    median = {r[0]: r[1] for r in rows}
+    print(f"({args.calls} calls, batch 1, warm, 1 thread, one H x 12 segment per call; train at 2 threads, batch 16; "
+          f"GMP Freq {1 / median['gmp']:.1f} Hz = {median['diffusion'] / median['gmp']:.1f}x Diffusion Policy (DDPM-100), "
+          f"{median['diffusion_ddim10'] / median['gmp']:.1f}x DDIM-10)")
 
 
 if __name__ == "__main__":

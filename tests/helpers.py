@@ -20,3 +20,18 @@ def run_commands(world: ChimeWorld, commands: np.ndarray) -> list:
     for q in commands:
         world.step(q)
     return world.events()
+
+
+def fit(policy, batch: dict, steps: int, lr: float = 1e-3) -> list[float]:
+    """Adam on one fixed (normalised) batch; the loss after every step."""
+    import torch
+
+    optimizer = torch.optim.Adam(policy.parameters(), lr=lr)
+    losses = []
+    for _ in range(steps):
+        loss, _ = policy.forward(batch)
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        losses.append(loss.item())
+    return losses

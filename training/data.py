@@ -17,9 +17,11 @@ class SegmentSamples:
 
     keyframe: one sample per episode, its pre-action frame 0 with the whole segment;
     chunk: every frame with the next H actions. Decoded samples are cached (images as uint8).
+    `observation_indices` (a policy config's `observation_delta_indices`, e.g. [0] or [-1, 0])
+    gives observations a time axis (B, T, ...); None keeps them (B, ...).
     """
 
-    def __init__(self, root: Path | str, split: str, horizon: int, mode: str, video_backend: str = "pyav"):
+    def __init__(self, root: Path | str, split: str, horizon: int, mode: str, observation_indices: list[int] | None = None, video_backend: str = "pyav"):
         from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
 
         root = Path(root)
@@ -34,7 +36,10 @@ class SegmentSamples:
             raise EmptySplitError(f"{root}: split {split!r} is empty")
         self.meta = LeRobotDatasetMetadata("copolicy/chime", root=root)
         fps = self.meta.fps
-        self.dataset = LeRobotDataset("copolicy/chime", root=root, video_backend=video_backend, delta_timestamps={"action": [k / fps for k in range(horizon)]})
+        deltas = {"action": [k / fps for k in range(horizon)]}
+        if observation_indices is not None:
+            deltas.update({key: [k / fps for k in observation_indices] for key in self.meta.features if key.startswith("observation")})
+        self.dataset = LeRobotDataset("copolicy/chime", root=root, video_backend=video_backend, delta_timestamps=deltas)
         meta_eps = self.meta.episodes
         starts = {int(e): int(s) for e, s in zip(meta_eps["episode_index"], meta_eps["dataset_from_index"])}
         ends = {int(e): int(s) for e, s in zip(meta_eps["episode_index"], meta_eps["dataset_to_index"])}

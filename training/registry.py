@@ -8,13 +8,25 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from lerobot.configs.types import NormalizationMode
+
 
 @dataclass(frozen=True)
 class PolicySpec:
+    """`overrides` are config fields fixed when the policy is built for training.
+    `checkpoint_of` names another entry whose trained weights this variant loads, with
+    `inference_overrides` applied to the saved config (e.g. DDIM-10 sampling of a DDPM-trained model)."""
+
     name: str
     make: Callable[[], tuple[type, type, Callable]]  # -> (config class, policy class, processor factory)
     overrides: dict[str, Any] = field(default_factory=dict)
     description: str = ""
+    checkpoint_of: str | None = None
+    inference_overrides: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def trained_as(self) -> str:
+        return self.checkpoint_of or self.name
 
 
 def _gmp():
@@ -29,6 +41,33 @@ def _bc():
     return BCConfig, BCPolicy, make_bc_pre_post_processors
 
 
+def _diffusion():
+    from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
+    from lerobot.policies.diffusion.processor_diffusion import make_diffusion_pre_post_processors
+
+    from training.policies.diffusion import SegmentDiffusionPolicy
+
+    return DiffusionConfig, SegmentDiffusionPolicy, make_diffusion_pre_post_processors
+
+
+def _gp2e():
+    from training.policies.gp2e import GP2EConfig, GP2EPolicy, make_gp2e_pre_post_processors
+
+    return GP2EConfig, GP2EPolicy, make_gp2e_pre_post_processors
+
+
+# Diffusion Policy at CPU size: one observation step, the same H=32 segment as every policy, a
+# (64, 128, 256) U-Net, ResNet-18 (random init, GroupNorm) image encoder, DDPM with 100 steps for
+# training and sampling; env state (note plan + constraints) min-max normalised like the state.
+DIFFUSION_CPU = {
+    "n_obs_steps": 1, "horizon": 32, "n_action_steps": 32, "drop_n_last_frames": 0,
+    "down_dims": (64, 128, 256), "diffusion_step_embed_dim": 64, "crop_shape": None,
+    "pretrained_backbone_weights": None, "use_group_norm": True,
+    "noise_scheduler_type": "DDPM", "num_train_timesteps": 100, "num_inference_steps": 100,
+    "optimizer_lr": 3e-4, "optimizer_weight_decay": 1e-4,
+    "normalization_mapping": {"VISUAL": NormalizationMode.MEAN_STD, "STATE": NormalizationMode.MIN_MAX, "ENV": NormalizationMode.MIN_MAX, "ACTION": NormalizationMode.MIN_MAX},
+}
+
 POLICIES: dict[str, PolicySpec] = {
     s.name: s
     for s in (
@@ -39,6 +78,10 @@ POLICIES: dict[str, PolicySpec] = {
         PolicySpec("gmp_mse", _gmp, {"head": "mse"}, "ablation: MSE regression head instead of the mixture"),
         PolicySpec("bc_resnet", _bc, {"encoder": "resnet"}, "RH20T-style BC: ResNet-18 encoder + MSE"),
         PolicySpec("bc_tokens", _bc, {"encoder": "tokens"}, "DROID-adapted BC: patch tokens + transformer encoder + MSE"),
+        PolicySpec("diffusion", _diffusion, DIFFUSION_CPU, "LeRobot Diffusion Policy: CNN U-Net, DDPM, 100 sampling steps"),
+        PolicySpec("diffusion_ddim10", _diffusion, DIFFUSION_CPU, "the diffusion checkpoint sampled with DDIM in 10 steps",
+                   checkpoint_of="diffusion", inference_overrides={"noise_scheduler_type": "DDIM", "num_inference_steps": 10}),
+        PolicySpec("gp2e", _gp2e, {}, "ManiSkill2-1st (GP2E recipe): joint self-attention BC, chunk pre-training then keyframe fine-tuning"),
     )
 }
 

@@ -17,7 +17,7 @@ import math
 import shutil
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,10 +26,13 @@ from tqdm import tqdm
 
 from pipeline.atomic import atomic_open, atomic_write_json
 from training.data import EmptySplitError, SegmentSamples
+from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
 
 CHECKPOINTS = "checkpoints"
 LAST = "last.json"
+RUN_INFO = "copolicy_policy.json"  # beside the LeRobot config in every saved model: registry name, mode, stages
+MODES = ("keyframe", "chunk")
 
 
 @dataclass(frozen=True)
@@ -55,17 +58,22 @@ class TrainConfig:
             raise ValueError(f"train.ema_decay must be in [0, 1), got {self.ema_decay}")
 
 
-def _lr_lambda(warmup: int, total: int):
+def _lr_lambda(warmup: int, total: int, stages: tuple[TrainingStage, ...]):
+    """Linear warm-up, cosine decay to 5 % of the peak, times the current stage's lr_scale."""
     def f(step: int) -> float:
+        scale = stage_at(stages, step).lr_scale
         if step < warmup:
-            return (step + 1) / warmup
+            return scale * (step + 1) / warmup
         progress = (step - warmup) / max(1, total - warmup)
-        return 0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(1.0, progress)))
+        return scale * (0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(1.0, progress))))
     return f
 
 
 def build_policy(config: TrainConfig, meta):
-    """(policy, preprocessor, postprocessor, policy config) for the dataset's features and stats."""
+    """(policy, preprocessor, postprocessor, policy config) for the dataset's features and stats.
+
+    `overrides["mode"]` sets the training mode; for a config without a `mode` field (LeRobot's
+    DiffusionConfig) the mode is kept by the trainer (`training_mode`) instead of the config."""
     from lerobot.datasets.utils import dataset_to_policy_features
 
     spec = policy_spec(config.policy)
@@ -73,14 +81,39 @@ def build_policy(config: TrainConfig, meta):
     features = dataset_to_policy_features(meta.features)
     inputs = {k: v for k, v in features.items() if k.startswith("observation")}
     outputs = {k: v for k, v in features.items() if k == "action"}
-    unknown = set(config.overrides) - set(config_cls.__dataclass_fields__)
+    fields = set(config_cls.__dataclass_fields__)
+    unknown = set(config.overrides) - fields - {"mode"}
     if unknown:
         raise ValueError(f"--set: unknown {config.policy} config field(s) {sorted(unknown)}")
-    policy_config = config_cls(device=config.device, push_to_hub=False, input_features=inputs, output_features=outputs, **{**spec.overrides, **config.overrides})
+    if config.overrides.get("mode", "keyframe") not in MODES:
+        raise ValueError(f"--set mode: expected one of {MODES}, got {config.overrides['mode']!r}")
+    values = {k: v for k, v in {**spec.overrides, **spec.inference_overrides, **config.overrides}.items() if k in fields}
+    policy_config = config_cls(device=config.device, push_to_hub=False, input_features=inputs, output_features=outputs, **values)
     torch.manual_seed(config.seed)
     policy = policy_cls(policy_config).to(config.device)
     pre, post = make_processors(policy_config, dataset_stats=meta.stats)
     return policy, pre, post, policy_config
+
+
+def training_mode(policy_config, config: TrainConfig) -> str:
+    """The policy's training/execution mode: its config's `mode`, else `overrides["mode"]` (default keyframe)."""
+    return getattr(policy_config, "mode", None) or config.overrides.get("mode", "keyframe")
+
+
+def training_stages(policy_config, config: TrainConfig) -> tuple[TrainingStage, ...]:
+    """The policy's stage schedule (one stage for policies without a recipe)."""
+    if hasattr(policy_config, "training_stages"):
+        return policy_config.training_stages(config.steps)
+    return (TrainingStage("train", 0, training_mode(policy_config, config)),)
+
+
+def stage_at(stages: tuple[TrainingStage, ...], step: int) -> TrainingStage:
+    return [s for s in stages if s.start_step <= step][-1]
+
+
+def _apply_freezing(policy, stage: TrainingStage) -> None:
+    for name, parameter in policy.named_parameters():
+        parameter.requires_grad_(not any(name.startswith(prefix) for prefix in stage.frozen))
 
 
 def _batch_positions(n: int, batch: int, seed: int, step: int) -> list[int]:
@@ -146,21 +179,29 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
     policy, pre, post, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=Path(dataset)))
-    train_samples = SegmentSamples(dataset, "train", policy_config.horizon, policy_config.mode)
+    mode, stages = training_mode(policy_config, config), training_stages(policy_config, config)
+    obs_indices = policy_config.observation_delta_indices
+    train_samples = {m: SegmentSamples(dataset, "train", policy_config.horizon, m, obs_indices) for m in dict.fromkeys(s.mode for s in stages)}
     try:
-        val_samples = SegmentSamples(dataset, "val", policy_config.horizon, policy_config.mode)
+        val_samples = SegmentSamples(dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices)
     except EmptySplitError as exc:  # tiny datasets (e.g. the smoke profile) may have no val scene
         print(f"train: {exc}; training without validation loss", file=sys.stderr)
         val_samples = None
     optimizer = torch.optim.AdamW(policy.parameters(), lr=policy_config.optimizer_lr, weight_decay=policy_config.optimizer_weight_decay)
-    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps))
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps, stages))
     ema = [p.detach().clone() for p in policy.parameters()] if config.ema_decay > 0 else None
     step, curve = _resume(out, policy, optimizer, scheduler, ema)
     start, samples_seen = time.perf_counter(), 0
     bar = tqdm(total=config.steps, initial=step, desc=f"train {config.policy} seed {config.seed}", unit="step", disable=not progress)
     policy.train()
+    stage = None
     while step < config.steps:
-        batch = pre(train_samples.batch(_batch_positions(len(train_samples), config.batch_size, config.seed, step)))
+        if stage != stage_at(stages, step):
+            stage = stage_at(stages, step)
+            _apply_freezing(policy, stage)
+            bar.set_description(f"train {config.policy} seed {config.seed} [{stage.name}: {stage.mode}]")
+        samples = train_samples[stage.mode]
+        batch = pre(samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step)))
         loss, info = policy.forward(batch)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -192,12 +233,13 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     policy.save_pretrained(model_dir)
     pre.save_pretrained(model_dir)
     post.save_pretrained(model_dir)
+    atomic_write_json(model_dir / RUN_INFO, {"policy": config.policy, "mode": mode, "seed": config.seed, "steps": config.steps, "overrides": dict(config.overrides), "stages": [asdict(s) for s in stages]})
     vals = [r["val_loss"] for r in curve if "val_loss" in r]
     metrics = {
-        "policy": config.policy, "seed": config.seed, "steps": config.steps, "batch_size": config.batch_size, "mode": policy_config.mode,
+        "policy": config.policy, "seed": config.seed, "steps": config.steps, "batch_size": config.batch_size, "mode": mode, "stages": [s.name for s in stages],
         "final_train_loss": curve[-1]["train_loss"], "final_val_loss": vals[-1] if vals else None, "best_val_loss": min(vals) if vals else None,
-        "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": len(train_samples), "val_samples": len(val_samples) if val_samples is not None else 0,
-        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "threads": config.threads, "device": config.device,
+        "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": {m: len(v) for m, v in train_samples.items()}, "val_samples": len(val_samples) if val_samples is not None else 0,
+        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device,
     }
     atomic_write_json(out / "metrics.json", metrics)
     buffer = io.StringIO()

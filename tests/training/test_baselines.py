@@ -1,6 +1,8 @@
 import pytest
 import torch
 
+from tests.helpers import fit
+
 from training.policies.bc import BCConfig, BCPolicy
 from training.trainer import TrainConfig, build_policy
 
@@ -28,14 +30,7 @@ def test_bc_baselines_fit_a_batch(chunk_batch, name):
     meta, batch = chunk_batch
     policy, pre, _, _ = build_policy(TrainConfig(policy=name, overrides={"horizon": 16, "n_action_steps": 8, "image_size": 64}), meta)
     normalised = pre(dict(batch))
-    optimizer = torch.optim.Adam(policy.parameters(), lr=1e-3)
-    losses = []
-    for _ in range(120):
-        loss, _ = policy.forward(normalised)
-        optimizer.zero_grad()
-        loss.backward()
-        optimizer.step()
-        losses.append(loss.item())
+    losses = fit(policy, normalised, 120)
     assert losses[-1] < 0.2 * losses[0], (losses[0], losses[-1])  # overfits four real samples
 
 

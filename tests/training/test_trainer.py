@@ -42,7 +42,7 @@ def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, 
     rows = list(csv.DictReader(open(tmp_path / "c" / "curve.csv")))
     assert [int(r["step"]) for r in rows] == list(range(1, 7)) and rows[2]["val_loss"] != ""
     metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
-    assert metrics["train_samples"] == len(json.loads((root / "meta" / "splits.json").read_text())["episodes"]["train"])
+    assert metrics["train_samples"] == {"keyframe": len(json.loads((root / "meta" / "splits.json").read_text())["episodes"]["train"])}
     assert (tmp_path / "a" / "checkpoints" / "step_0000006" / "training_state" / "optimizer_state.safetensors").exists()
 
 

@@ -3,7 +3,8 @@
 `SegmentPolicyMixin` (used beside LeRobot's `PreTrainedPolicy`) conditions on
 `observation.environment_state` (note plan + constraints) and `observation.state`, fuses them
 with a visual feature h, and serves `select_action` from a queue of `n_action_steps` actions of
-the predicted segment. Subclasses provide `self.encoder` (image -> h) and `self.head`.
+the predicted segment. Subclasses provide `self.head` and either `self.encoder` (image -> h, the
+shared conditioning and fusion from `_init_segment`) or their own `_latent`.
 """
 
 from __future__ import annotations
@@ -16,15 +17,18 @@ from torch import Tensor, nn
 
 
 class SegmentPolicyMixin:
-    def _init_segment(self, config, encoder_dim: int) -> None:
-        config.validate_features()
+    def _init_io(self, config) -> None:
         self.image_key = next(iter(config.image_features))
         self.action_dim = config.action_feature.shape[0]
+        self._queue: deque = deque(maxlen=config.n_action_steps)
+
+    def _init_segment(self, config, encoder_dim: int) -> None:
+        config.validate_features()
+        self._init_io(config)
         state_dim = config.robot_state_feature.shape[0] if config.robot_state_feature is not None else 0
         cond_in = config.env_state_feature.shape[0] + state_dim
         self.cond = nn.Sequential(nn.Linear(cond_in, config.cond_dim), nn.GELU(), nn.Linear(config.cond_dim, config.cond_dim))
         self.fuse = nn.Sequential(nn.Linear(encoder_dim + config.cond_dim, config.fusion_dim), nn.GELU(), nn.Linear(config.fusion_dim, config.fusion_dim), nn.GELU())
-        self._queue: deque = deque(maxlen=config.n_action_steps)
 
     def get_optim_params(self) -> dict:
         return self.parameters()
@@ -32,15 +36,22 @@ class SegmentPolicyMixin:
     def reset(self) -> None:
         self._queue.clear()
 
-    def _latent(self, batch: dict[str, Tensor]) -> Tensor:
+    @staticmethod
+    def _last(x: Tensor) -> Tensor:
+        """(B, D) from (B, D) or the last step of (B, T, D)."""
+        return x[:, -1] if x.ndim == 3 else x
+
+    def _frame(self, batch: dict[str, Tensor]) -> Tensor:
+        """The image (B, C, H, W) in [0, 1], from (B, C, H, W) or (B, T, C, H, W)."""
         image = batch[self.image_key]
-        if image.ndim == 5:  # (B, T=1, C, H, W)
-            image = image[:, -1]
+        return image[:, -1] if image.ndim == 5 else image
+
+    def _latent(self, batch: dict[str, Tensor]) -> Tensor:
         parts = [batch[OBS_ENV_STATE]]
         if self.config.robot_state_feature is not None:
             parts.append(batch[OBS_STATE])
-        cond = torch.cat([p[:, -1] if p.ndim == 3 else p for p in parts], -1)
-        return self.fuse(torch.cat([self.encoder(image), self.cond(cond)], -1))
+        cond = torch.cat([self._last(p) for p in parts], -1)
+        return self.fuse(torch.cat([self.encoder(self._frame(batch)), self.cond(cond)], -1))
 
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
         """Loss on a normalised batch; `action` (B, H, A)."""
