@@ -35,6 +35,8 @@ class TranscriberConfig:
     # a tube that only keeps ringing measures 1.4-2.0 under noise, a fresh strike tens to hundreds,
     # a re-strike of a still-ringing tube about 2-4 depending on phase
     merge_s: float = 0.15  # detections of the same note closer than this are one strike (highest gain wins)
+    min_snr: float = 3.0  # known instrument: the note's partial amplitude after the onset over the clip's quietest
+    # window (the room's noise and hum); rejects onsets that noise and servo hum alone produce
 
 
 @dataclass(frozen=True)
@@ -87,10 +89,19 @@ def detect_onsets(y: np.ndarray, sr: int, config: TranscriberConfig) -> np.ndarr
     return librosa.frames_to_time(frames, sr=sr, hop_length=HOP)
 
 
-def match_template(y: np.ndarray, sr: int, onset_s: float, instrument: Instrument) -> tuple[int, float, float]:
-    """(note index, confidence, gain) of the strike at `onset_s`. Confidence is the margin of the
-    best note's template score over the runner-up's; gain is the best note's partial energy after
-    the onset over before it (about 1 for a tube that only keeps ringing)."""
+def quietest_spectrum(y: np.ndarray, sr: int) -> np.ndarray:
+    """Magnitude spectrum of the clip's lowest-RMS window of the template length: the noise floor."""
+    n, hop = int((POST_S - 0.01) * sr), int(0.05 * sr)
+    starts = range(0, max(1, len(y) - n + 1), hop)
+    start = min(starts, key=lambda k: float(np.mean(y[k : k + n] ** 2)))
+    return _spectrum(y, start, start + n, 1 << 13)
+
+
+def match_template(y: np.ndarray, sr: int, onset_s: float, instrument: Instrument, floor: np.ndarray | None = None) -> tuple[int, float, float, float]:
+    """(note index, confidence, gain, snr) of the strike at `onset_s`. Confidence is the margin of
+    the best note's template score over the runner-up's; gain is the best note's partial energy
+    after the onset over before it (about 1 for a tube that only keeps ringing); snr is its partial
+    amplitude after the onset over the `floor` spectrum's (inf without a floor)."""
     n_fft = 1 << 13
     t = int(onset_s * sr)
     post = _spectrum(y, t + int(0.01 * sr), t + int(POST_S * sr), n_fft)
@@ -108,7 +119,8 @@ def match_template(y: np.ndarray, sr: int, onset_s: float, instrument: Instrumen
     best, second = scores[order[0]], scores[order[1]]
     f_best = instrument.fundamentals_hz[order[0]]
     gain = (template(post, f_best) / (template(pre, f_best) + 1e-12)) ** 2
-    return int(order[0]), float((best - second) / best) if best > 0 else 0.0, float(gain)
+    snr = template(post, f_best) / (template(floor, f_best) + 1e-12) if floor is not None else float("inf")
+    return int(order[0]), float((best - second) / best) if best > 0 else 0.0, float(gain), float(snr)
 
 
 def yin_pitch(y: np.ndarray, sr: int, onset_s: float) -> tuple[float, float]:
@@ -143,10 +155,11 @@ def transcribe(y: np.ndarray, sr: int, tempo_bpm: float, instrument: Instrument 
     onsets = [float(t) for t in detect_onsets(y, sr, config)]
     found = []
     candidates = []
+    floor = quietest_spectrum(y, sr) if instrument is not None and onsets else None
     for t in onsets:
         if instrument is not None:
-            index, confidence, gain = match_template(y, sr, t, instrument)
-            if confidence >= config.min_confidence and gain >= config.min_gain:
+            index, confidence, gain, snr = match_template(y, sr, t, instrument, floor)
+            if confidence >= config.min_confidence and gain >= config.min_gain and snr >= config.min_snr:
                 candidates.append((t, index, confidence, gain))
         else:
             f_s, voiced = yin_pitch(y, sr, t)

@@ -119,3 +119,13 @@ def test_instrument_file_errors(tmp_path):
         Instrument.from_json(bad)
     with pytest.raises(ValueError, match="strictly ascending"):
         Instrument(("C4", "D4"), (300.0, 200.0))
+
+
+def test_the_simulators_room_noise_and_servo_hum_alone_give_no_notes():
+    from pipeline.sim.audio import synthesize
+    from pipeline.sim.config import SoundConfig
+
+    freqs = np.array(Instrument.nominal(DIATONIC7).fundamentals_hz)
+    for seed in range(6):
+        background = synthesize([], freqs, (), 2.0, SoundConfig(), 22050, np.random.default_rng(seed))
+        assert transcribe(background, 22050, 120.0, Instrument.nominal(DIATONIC7)) == [], seed
