@@ -67,3 +67,22 @@ def chunk_batch(built_dataset):
     samples = [ds[i] for i in (0, 5, 32, 40)]
     batch = {k: torch.stack([s[k] for s in samples]) for k in samples[0] if isinstance(samples[0][k], torch.Tensor)}
     return meta, batch
+
+
+@pytest.fixture(scope="session")
+def tiny_checkpoint(built_dataset, tmp_path_factory):
+    """A real (barely trained) small GMP checkpoint from `copolicy train`'s code path."""
+    from training.trainer import TrainConfig, train
+
+    out = tmp_path_factory.mktemp("ckpt") / "gmp"
+    small = {"image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64}
+    train(built_dataset[0], out, TrainConfig(steps=2, batch_size=2, val_every=2, checkpoint_every=2, threads=1, overrides=small), progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
+def ablation_scenarios(world_config, teleop_config):
+    """The first three trials of the built-in ablation suite."""
+    from evaluation.scenarios import expand, load_suite
+
+    return expand(load_suite("ablation"), world_config, teleop_config, max_trials=3)

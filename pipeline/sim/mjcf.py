@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from pipeline.sim.config import WorldConfig
+from pipeline.sim.distractors import Distractor
 from pipeline.sim.scene import Scene, tube_lengths_m
 
 ARMS = ("left", "right")
@@ -85,8 +86,8 @@ def _arm_xml(config: WorldConfig, arm: str) -> str:
     return "".join(xml)
 
 
-def build_mjcf(config: WorldConfig, scene: Scene) -> str:
-    """Return the MJCF XML string of the world for `scene`."""
+def build_mjcf(config: WorldConfig, scene: Scene, distractors: tuple[Distractor, ...] = ()) -> str:
+    """Return the MJCF XML string of the world for `scene` (plus visual-only `distractors`)."""
     rack, cam, mat = config.rack, config.camera, config.rack.material
     lengths = tube_lengths_m(rack, scene)
     ys = tube_y_positions(config)
@@ -156,7 +157,7 @@ def build_mjcf(config: WorldConfig, scene: Scene) -> str:
       {''.join(occluders)}
     </body>
     {_arm_xml(config, 'left')}
-    {_arm_xml(config, 'right')}
+    {_arm_xml(config, 'right')}{''.join(d.mjcf(i) for i, d in enumerate(distractors))}
   </worldbody>
   <actuator>{actuators}</actuator>
 </mujoco>

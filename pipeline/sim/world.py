@@ -14,6 +14,7 @@ import numpy as np
 
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.contacts import ContactEvent, ContactMonitor
+from pipeline.sim.distractors import Distractor
 from pipeline.sim.mjcf import ARMS, JOINTS_PER_ARM, build_mjcf
 from pipeline.sim.scene import Scene, tube_frequencies_hz, tube_lengths_m
 
@@ -31,10 +32,11 @@ def arm_slice(arm: str) -> slice:
 class ChimeWorld:
     """Simulator for one scene. Use as a context manager so the renderer is released."""
 
-    def __init__(self, config: WorldConfig, scene: Scene):
+    def __init__(self, config: WorldConfig, scene: Scene, distractors: tuple[Distractor, ...] = ()):
         self.config = config
         self.scene = scene
-        self.model = mujoco.MjModel.from_xml_string(build_mjcf(config, scene))
+        self.distractors = distractors
+        self.model = mujoco.MjModel.from_xml_string(build_mjcf(config, scene, distractors))
         self.data = mujoco.MjData(self.model)
         self.tube_lengths_m = tube_lengths_m(config.rack, scene)
         self.tube_frequencies_hz = tube_frequencies_hz(config.rack, scene)

@@ -1,0 +1,58 @@
+"""Typed configs of the striking evaluation (params.yaml `evaluate`); imports nothing heavy."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class RolloutConfig:
+    tail_ticks: int = 8  # ticks after the segment holding its last command (late contacts, ring-out)
+    approach_m: float = 0.06  # E_vis vs E_sem threshold of the closest approach to the rack
+    listen_after_s: float = 0.1  # F_s is the first note heard after this (earlier onsets are residual ringing)
+
+    def __post_init__(self) -> None:
+        if self.tail_ticks < 0:
+            raise ValueError(f"evaluate.tail_ticks must be >= 0, got {self.tail_ticks}")
+
+
+@dataclass(frozen=True)
+class EvaluateConfig:
+    workers: int = 2
+    threads: int = 1  # torch threads per worker and for the latency pass
+    latency_calls: int = 50
+    latency_warmup: int = 5
+    max_trials_per_group: int | None = None  # smoke runs
+    bootstrap: int = 2000
+    save_audio: bool = True
+    rollout: RolloutConfig = field(default_factory=RolloutConfig)
+
+    def __post_init__(self) -> None:
+        for name in ("workers", "threads", "latency_calls"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"evaluate.{name} must be >= 1, got {getattr(self, name)}")
+
+
+
+@dataclass(frozen=True)
+class CocreateConfig:
+    """params.yaml `cocreate`: the planner x policy grid, the checkpoints and the rating panel."""
+
+    sessions: str = "default"  # built-in name (evaluation/sessions/<name>.yaml) or a file
+    policies: tuple[str, ...] = ("gmp", "diffusion", "bc_resnet", "bc_tokens", "gp2e", "expert")
+    planners: tuple[str, ...] = ("anchored", "unanchored")
+    checkpoints_dir: str = "runs/train"  # <dir>/<trained policy>/<checkpoint_seed>
+    checkpoint_seed: int = 0
+    raters: int = 10
+    human_raters: tuple[str, ...] = ()  # rater ids given blinded assignments for `copolicy ratings import`
+    panel_seed: int = 0
+    workers: int = 2
+    max_sessions_per_kind: int | None = None  # smoke runs
+    bootstrap: int = 2000
+
+    def __post_init__(self) -> None:
+        if self.raters < 1 or self.workers < 1:
+            raise ValueError(f"cocreate.raters and cocreate.workers must be >= 1, got {self.raters}, {self.workers}")
+        unknown = set(self.planners) - {"anchored", "unanchored"}
+        if unknown:
+            raise ValueError(f"cocreate.planners: unknown {sorted(unknown)}; expected anchored, unanchored")

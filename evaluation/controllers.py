@@ -1,0 +1,125 @@
+"""What acts in a trial: a trained policy checkpoint or the scripted expert, behind one interface.
+
+`Controller.act(observation)` returns joint targets (T, 12) rad: the whole segment (T = H) for
+`mode == "keyframe"` (executed open loop), or the next `n_action_steps` for `mode == "chunk"`
+(executed receding-horizon: the rollout calls again after them). To evaluate your own policy,
+implement `begin` and `act` and pass the object to `evaluation.rollout.run_trial`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+from pipeline.music.plan import Note, NotePlan
+from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, TeleopConfig
+from training.registry import policy_spec
+from training.trainer import RUN_INFO
+
+
+@dataclass(frozen=True)
+class Observation:
+    frame: np.ndarray  # (H, W, 3) uint8 egocentric RGB
+    state: np.ndarray  # (12,) rad measured joint positions
+    env_state: np.ndarray  # (53,) note plan + constraints, layout in pipeline.dataset.layout
+
+
+class Controller(Protocol):
+    name: str
+    mode: str  # "keyframe" | "chunk"
+    n_action_steps: int
+
+    def begin(self, world: ChimeWorld, scenario) -> None: ...
+
+    def act(self, observation: Observation) -> np.ndarray: ...
+
+
+class CheckpointError(ValueError):
+    """A checkpoint directory is missing a file or does not match the requested policy."""
+
+
+def model_dir_of(checkpoint: Path | str) -> Path:
+    """`<run>/model` for a training run directory, or the directory itself if it holds a model."""
+    checkpoint = Path(checkpoint)
+    model_dir = checkpoint / "model" if (checkpoint / "model").is_dir() else checkpoint
+    for name in ("config.json", "model.safetensors", RUN_INFO):
+        if not (model_dir / name).is_file():
+            raise CheckpointError(f"{model_dir}: no {name}; expected a `copolicy train` output (its model/ folder)")
+    return model_dir
+
+
+class PolicyController:
+    """A trained checkpoint: LeRobot config + safetensors weights + the saved processors.
+    `policy` may name a registry variant of the trained policy (e.g. diffusion_ddim10)."""
+
+    def __init__(self, checkpoint: Path | str, policy: str | None = None, device: str = "cpu"):
+        from lerobot.configs.policies import PreTrainedConfig
+        from lerobot.processor import PolicyProcessorPipeline
+        from lerobot.processor.converters import policy_action_to_transition, transition_to_policy_action
+
+        model_dir = model_dir_of(checkpoint)
+        info = json.loads((model_dir / RUN_INFO).read_text())
+        spec = policy_spec(policy or info["policy"])
+        if spec.trained_as != info["policy"]:
+            raise CheckpointError(f"{model_dir}: trained as {info['policy']!r}; policy {spec.name!r} needs a {spec.trained_as!r} checkpoint")
+        _, policy_cls, _ = spec.make()  # imports (and so registers) the config class
+        config = PreTrainedConfig.from_pretrained(model_dir)
+        for key, value in spec.inference_overrides.items():
+            setattr(config, key, value)
+        config.device = device
+        self.policy = policy_cls.from_pretrained(model_dir, config=config)
+        self.policy.eval()
+        overrides = {"device_processor": {"device": device}}
+        self.pre = PolicyProcessorPipeline.from_pretrained(model_dir, config_filename="policy_preprocessor.json", overrides=overrides)
+        self.post = PolicyProcessorPipeline.from_pretrained(model_dir, config_filename="policy_postprocessor.json",
+                                                            to_transition=policy_action_to_transition, to_output=transition_to_policy_action)
+        self.name, self.mode, self.seed = spec.name, info["mode"], info["seed"]
+        self.n_action_steps = int(config.n_action_steps)
+        self.horizon = int(config.horizon)
+        self.parameters = sum(p.numel() for p in self.policy.parameters())
+
+    def begin(self, world: ChimeWorld, scenario) -> None:
+        self.policy.reset()
+
+    @torch.no_grad()
+    def act(self, observation: Observation) -> np.ndarray:
+        batch = {
+            IMAGE_KEY: torch.from_numpy(np.ascontiguousarray(observation.frame)).permute(2, 0, 1).float() / 255.0,
+            STATE_KEY: torch.as_tensor(observation.state, dtype=torch.float32),
+            ENV_KEY: torch.as_tensor(observation.env_state, dtype=torch.float32),
+        }
+        segment = self.post(self.policy.predict_action_chunk(self.pre(batch)))
+        return segment[0].cpu().numpy().astype(np.float64)
+
+
+class ExpertController:
+    """The scripted teleoperator with ground-truth scene access (the upper reference row): it
+    plans the scenario's note with the scenario's hand, as in the demonstrations."""
+
+    name, mode = "expert", "keyframe"
+
+    def __init__(self, teleop: TeleopConfig):
+        self.teleop = teleop
+        self.n_action_steps = teleop.horizon_steps
+        self.parameters = 0
+        self._operator: ScriptedOperator | None = None
+        self._plan: NotePlan | None = None
+
+    def begin(self, world: ChimeWorld, scenario) -> None:
+        self._operator = ScriptedOperator(world, self.teleop, np.random.default_rng([scenario.seed, 11]))
+        self._plan = NotePlan((Note(scenario.target_note, 0.0, 1.0, scenario.velocity, scenario.hand),), scenario.tempo_bpm, "4/4", scenario.onset_s)
+
+    def act(self, observation: Observation) -> np.ndarray:
+        """The planned segment; if no clean strike exists (possible for co-creation notes whose
+        tube the assigned hand cannot reach), the arms hold the home pose (a counted miss)."""
+        try:
+            return self._operator.perform(self._plan, n_steps=self.teleop.horizon_steps).commands
+        except InfeasibleStrike:
+            return np.tile(observation.state, (self.teleop.horizon_steps, 1))

@@ -1,0 +1,177 @@
+"""`copolicy evaluate` core: every trial of a scenario list for one controller, then Freq.
+
+Output (`out/`): `trials.parquet` (one row per trial: the full scenario, outcome, Acc_a, Acc_t,
+label, realised mode, call latencies), `audio/<trial>.flac` (what was heard), `metrics.json`
+(`evaluation.metrics.striking_metrics` + latency). Finished trials are kept in
+`out/trials/<trial>.json` as they complete, so an interrupted run resumes where it stopped; a
+trial file that cannot be read is reported, never skipped. Trials run in `workers` processes
+with `threads` torch threads each; Freq is measured afterwards in this process alone
+(batch 1, warm, `threads` threads) over `latency_calls` calls on the suite's first frames.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partials
+from pipeline.sim.config import WorldConfig
+from pipeline.teleop.operator import TeleopConfig
+from evaluation.metrics import latency_summary, striking_metrics
+from evaluation.config import EvaluateConfig, RolloutConfig
+from evaluation.rollout import run_trial
+from evaluation.scenarios import Scenario
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Picklable recipe for a controller: the scripted expert or a checkpoint (+ registry variant)."""
+
+    kind: str  # "expert" | "policy"
+    checkpoint: str | None = None
+    policy: str | None = None
+
+    def build(self, teleop: TeleopConfig):
+        from evaluation.controllers import ExpertController, PolicyController
+
+        if self.kind == "expert":
+            return ExpertController(teleop)
+        if self.kind == "policy" and self.checkpoint:
+            return PolicyController(self.checkpoint, self.policy)
+        raise ValueError(f"controller spec: kind must be 'expert' or 'policy' with a checkpoint, got {self}")
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(spec: ControllerSpec, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, threads: int) -> None:
+    import torch
+
+    torch.set_num_threads(threads)
+    _WORKER.update(controller=spec.build(teleop), world=world, teleop=teleop, rollout=rollout)
+
+
+def _run_one(scenario: Scenario) -> tuple[dict, np.ndarray]:
+    import torch
+
+    torch.manual_seed(scenario.seed % 2**31)  # stochastic samplers (diffusion) are seeded per trial
+    row, audio, _ = run_trial(_WORKER["world"], _WORKER["teleop"], scenario, _WORKER["controller"], _WORKER["rollout"])
+    return row, audio
+
+
+def _trial_path(out: Path, index: int) -> Path:
+    return out / "trials" / f"{index:05d}.json"
+
+
+def _load_done(out: Path, scenarios: list[Scenario]) -> dict[int, dict]:
+    done = {}
+    for s in scenarios:
+        path = _trial_path(out, s.index)
+        if not path.exists():
+            continue
+        try:
+            row = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path}: unreadable finished-trial file ({exc}); delete it to re-run trial {s.index}") from None
+        if row.get("trial") != s.index or row.get("seed") != s.seed:
+            raise ValueError(f"{path}: belongs to another scenario list (trial {row.get('trial')}, seed {row.get('seed')}); use a fresh --out")
+        done[s.index] = row
+    return done
+
+
+def _save_trial(out: Path, row: dict, audio: np.ndarray, sample_rate: int, save_audio: bool) -> None:
+    if save_audio:
+        import soundfile as sf
+
+        with atomic_open(out / "audio" / f"{row['trial']:05d}.flac", "wb") as handle:
+            sf.write(handle, audio, sample_rate, format="FLAC", subtype="PCM_16")
+    atomic_write_json(_trial_path(out, row["trial"]), row)
+
+
+def measure_latency(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig, teleop: TeleopConfig, config: EvaluateConfig) -> dict:
+    """Post-command latency of `act` (batch 1, warm, `config.threads` threads, this process only)."""
+    import torch
+
+    from evaluation.controllers import Observation
+    from evaluation.rollout import scenario_world
+    from pipeline.dataset.layout import environment_state
+    from pipeline.sim.world import ChimeWorld
+    from pipeline.teleop.operator import home_pose
+
+    torch.set_num_threads(config.threads)
+    controller = spec.build(teleop)
+    times = []
+    worlds, observations = [], []
+    try:
+        for s in scenarios[: min(10, len(scenarios))]:  # the frames of the first trials; worlds stay open for the expert's planner
+            w = ChimeWorld(scenario_world(world, s), s.scene, s.distractors)
+            worlds.append((w, s))
+            w.reset(home_pose(teleop))
+            observations.append(Observation(w.render(), w.joint_positions(), environment_state(s.target_tube, s.velocity, s.onset_s, s.constraints, np.array([0.0]))[0]))
+        for k in range(config.latency_calls + config.latency_warmup):
+            w, s = worlds[k % len(worlds)]
+            controller.begin(w, s)
+            torch.manual_seed(k)
+            start = time.perf_counter()
+            controller.act(observations[k % len(worlds)])
+            if k >= config.latency_warmup:
+                times.append(time.perf_counter() - start)
+    finally:
+        for w, _ in worlds:
+            w.close()
+    return {**latency_summary(times, config.threads), "parameters": controller.parameters}
+
+
+def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig, teleop: TeleopConfig, out: Path | str,
+             config: EvaluateConfig = EvaluateConfig(), progress: bool = True, extra: dict | None = None) -> dict:
+    """Run (or resume) every trial, write trials.parquet / metrics.json under `out`; returns the metrics."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+    from tqdm import tqdm
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for folder in (out, out / "trials", out / "audio"):
+        if folder.exists():
+            remove_stale_partials(folder)
+    if not scenarios:
+        raise ValueError("no scenarios to evaluate")
+    done = _load_done(out, scenarios)
+    todo = [s for s in scenarios if s.index not in done]
+    name = spec.policy or spec.kind
+    bar = tqdm(total=len(scenarios), initial=len(done), desc=f"evaluate {name}", unit="trial", disable=not progress)
+    sample_rate = world.physics.audio_rate_hz
+    if todo:
+        if config.workers == 1:
+            _init_worker(spec, world, teleop, config.rollout, config.threads)
+            results = map(_run_one, todo)
+            pool = None
+        else:
+            pool = multiprocessing.get_context("spawn").Pool(min(config.workers, len(todo)), _init_worker, (spec, world, teleop, config.rollout, config.threads))
+            results = pool.imap(_run_one, todo)
+        try:
+            for row, audio in results:
+                _save_trial(out, row, audio, sample_rate, config.save_audio)
+                done[row["trial"]] = row
+                bar.update()
+        finally:
+            if pool is not None:
+                pool.close()
+                pool.join()
+    bar.close()
+    rows = [done[s.index] for s in scenarios]
+    with atomic_open(out / "trials.parquet", "wb") as handle:
+        pq.write_table(pa.Table.from_pylist(rows), handle)
+    metrics = {
+        "controller": rows[0]["controller"], "suite": scenarios[0].suite, **(extra or {}),
+        **striking_metrics(rows, config.bootstrap),
+        "by_group": {g: striking_metrics([r for r in rows if r["group"] == g], config.bootstrap) for g in dict.fromkeys(r["group"] for r in rows)},
+        "latency": measure_latency(spec, scenarios, world, teleop, config),
+    }
+    atomic_write_json(out / "metrics.json", metrics)
+    return metrics

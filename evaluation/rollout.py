@@ -1,0 +1,118 @@
+"""One closed-loop trial: pre-action frame -> controller call(s) (timed) -> execution with the
+demonstrations' controller (20 Hz first-order hold) -> contacts -> audio -> transcription ->
+Acc_a, Acc_t, error label, realised strike mode."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from pipeline.dataset.layout import environment_state
+from pipeline.music.instrument import Instrument
+from pipeline.music.transcribe import transcribe
+from pipeline.music.tuning import tuning_accuracy
+from pipeline.sim.audio import synthesize
+from pipeline.sim.config import WorldConfig
+from pipeline.sim.mjcf import ARMS
+from pipeline.sim.outcome import assess_strike
+from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.operator import TeleopConfig, home_pose
+from evaluation.config import RolloutConfig
+from evaluation.controllers import Controller, Observation
+from evaluation.errors import error_label
+from evaluation.scenarios import Scenario
+from evaluation.strike_mode import classify_mode, travel_yaw_deg
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = float(np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+class _Tracker:
+    """Mallet positions per tick and the planned arm's closest approach to any tube surface."""
+
+    def __init__(self, world: ChimeWorld, arm: str):
+        self.world, self.arm = world, arm
+        self.geoms = {a: world.model.geom(f"{a}_mallet").id for a in ARMS}
+        self.clearance = world.config.rack.material.outer_radius_m + world.config.arms.tip_radius_m
+        self.positions: list[dict[str, np.ndarray]] = []
+        self.min_rack_distance_m = float("inf")
+
+    def record(self) -> None:
+        pos = {a: self.world.data.geom_xpos[g].copy() for a, g in self.geoms.items()}
+        self.positions.append(pos)
+        for tube in range(self.world.n_tubes):
+            d = _segment_distance(pos[self.arm], self.world.tube_axis_point(tube, 0.0), self.world.tube_axis_point(tube, 1.0)) - self.clearance
+            self.min_rack_distance_m = min(self.min_rack_distance_m, d)
+
+    def travel(self, arm: str, t_s: float, dt: float) -> np.ndarray:
+        k = int(np.clip(round(t_s / dt), 1, len(self.positions) - 1))
+        return self.positions[k][arm] - self.positions[k - 1][arm]
+
+
+def scenario_world(world: WorldConfig, scenario: Scenario) -> WorldConfig:
+    return dataclasses.replace(world, rack=dataclasses.replace(world.rack, notes=scenario.notes))
+
+
+def run_trial(world_config: WorldConfig, teleop: TeleopConfig, scenario: Scenario, controller: Controller,
+              config: RolloutConfig = RolloutConfig()) -> tuple[dict, np.ndarray, list]:
+    """(per-trial row, audio (n,) float32 at the configured rate, contact events). Latencies in seconds."""
+    wc = scenario_world(world_config, scenario)
+    H, dt = teleop.horizon_steps, 1.0 / wc.physics.control_hz
+    latencies: list[float] = []
+    with ChimeWorld(wc, scenario.scene, scenario.distractors) as world:
+        world.reset(home_pose(teleop))
+        controller.begin(world, scenario)
+        tracker = _Tracker(world, scenario.hand)
+        tracker.record()
+        queue: list[np.ndarray] = []
+        last = home_pose(teleop)
+        for tick in range(H + config.tail_ticks):
+            if tick < H and not queue:
+                env = environment_state(scenario.target_tube, scenario.velocity, scenario.onset_s, scenario.constraints, np.array([tick * dt]))[0]
+                observation = Observation(world.render(), world.joint_positions(), env)
+                start = time.perf_counter()
+                segment = np.asarray(controller.act(observation), dtype=np.float64)
+                latencies.append(time.perf_counter() - start)
+                if segment.ndim != 2 or segment.shape[1] != 12 or len(segment) == 0:
+                    raise ValueError(f"{controller.name}: act() must return (T, 12) joint targets, got shape {segment.shape}")
+                steps = H - tick if controller.mode == "keyframe" else min(controller.n_action_steps, H - tick)
+                queue = [segment[min(k, len(segment) - 1)] for k in range(steps)]
+            if tick < H:
+                last = queue.pop(0)
+            world.step(last)
+            tracker.record()
+        events = world.events()
+        freqs = world.tube_frequencies_hz.copy()
+        rack_rotation = world.rack_rotation()
+    outcome = assess_strike(events, scenario.target_tube, wc.contacts)
+    duration = (H + config.tail_ticks) * dt
+    audio = synthesize(events, freqs, scenario.scene.vibrating, duration, wc.sound, wc.physics.audio_rate_hz, np.random.default_rng([scenario.seed, 5]))
+    heard = transcribe(audio, wc.physics.audio_rate_hz, scenario.tempo_bpm, Instrument(scenario.notes, tuple(float(f) for f in freqs)))
+    played = [n for n in heard if n.onset_s >= config.listen_after_s]
+    detected = played[0].frequency_hz if played else None
+    acc_t = tuning_accuracy(detected, float(freqs[scenario.target_tube]), tuple(float(f) for f in freqs))
+    first = min((e for e in events if e.kind == "strike"), key=lambda e: e.t_start_s, default=None)
+    mode = "no_contact"
+    if first is not None:
+        yaw = travel_yaw_deg(tracker.travel(first.arm, first.t_start_s, dt), rack_rotation)
+        mode = classify_mode(yaw, first.contact_fraction, first.approach_speed_mps)
+    row = {
+        **scenario.to_row(),
+        "controller": controller.name, "mode": controller.mode,
+        "success": outcome.success, "reason": outcome.reason, "first_tube": outcome.first_tube, "arm_used": outcome.arm,
+        "impulse_ns": outcome.impulse_ns, "strike_time_s": outcome.strike_time_s,
+        "timing_error_s": outcome.strike_time_s - scenario.onset_s if outcome.strike_time_s >= 0 else float("nan"),
+        "heard_notes": [n.note for n in heard], "detected_hz": float("nan") if detected is None else float(detected),
+        "target_hz": float(freqs[scenario.target_tube]),
+        "acc_a": float(outcome.success), "acc_t": float(acc_t), "acc_product": float(outcome.success) * float(acc_t),
+        "label": error_label(outcome, scenario.target_tube, scenario.hand, tracker.min_rack_distance_m, config.approach_m),
+        "min_rack_distance_m": tracker.min_rack_distance_m, "realised_mode": mode,
+        "calls": len(latencies), "first_call_latency_s": latencies[0], "total_call_latency_s": float(sum(latencies)),
+        "n_events": len(events),
+    }
+    return row, audio, events

@@ -1,0 +1,54 @@
+import json
+
+import pyarrow.parquet as pq
+import pytest
+
+from evaluation.config import EvaluateConfig
+from evaluation.evaluate import ControllerSpec, evaluate
+
+FAST = EvaluateConfig(workers=1, latency_calls=3, latency_warmup=1, bootstrap=100)
+
+
+def test_expert_evaluation_writes_trials_audio_and_metrics_and_resumes(world_config, teleop_config, ablation_scenarios, tmp_path, monkeypatch):
+    out = tmp_path / "expert"
+    m = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, out, FAST, progress=False)
+    assert m["n"] == 3 and m["acc_a"]["mean"] == 1.0 and m["acc_t"]["mean"] > 0.95 and m["latency"]["calls"] == 3
+    assert set(m["by_group"]) == {"random-position"} and json.loads((out / "metrics.json").read_text())["n"] == 3
+    table = pq.read_table(out / "trials.parquet")
+    assert table.num_rows == 3 and {"scene_json", "acc_a", "acc_t", "label", "realised_mode", "first_call_latency_s"} <= set(table.column_names)
+    assert len(list((out / "audio").glob("*.flac"))) == 3
+    # resume: only the missing trial is run again
+    (out / "trials" / "00001.json").unlink()
+    import evaluation.evaluate as ev
+
+    ran = []
+    original = ev._run_one
+    monkeypatch.setattr(ev, "_run_one", lambda s: ran.append(s.index) or original(s))
+    evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, out, FAST, progress=False)
+    assert ran == [1]
+
+
+def test_a_corrupt_finished_trial_is_reported_not_skipped(world_config, teleop_config, ablation_scenarios, tmp_path):
+    out = tmp_path / "e"
+    (out / "trials").mkdir(parents=True)
+    (out / "trials" / "00000.json").write_text("{not json")
+    with pytest.raises(ValueError, match="00000.json: unreadable finished-trial file"):
+        evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, out, FAST, progress=False)
+
+
+def test_a_checkpoint_evaluates_through_the_cli_with_worker_processes(tiny_checkpoint, tmp_path, capsys):
+    from pipeline.cli import main
+
+    code = main(["evaluate", "--checkpoint", str(tiny_checkpoint), "--suite", "ablation", "--trials", "2", "--workers", "2", "--out", str(tmp_path / "g"), "--no-progress"])
+    assert code == 0 and "evaluate: gmp on ablation (n=2)" in capsys.readouterr().out
+    rows = pq.read_table(tmp_path / "g" / "trials.parquet").to_pylist()
+    assert [r["trial"] for r in rows] == [0, 1] and all(r["controller"] == "gmp" for r in rows)
+
+
+def test_cli_errors_name_the_problem(tmp_path, capsys):
+    from pipeline.cli import main
+
+    assert main(["evaluate", "--checkpoint", str(tmp_path), "--suite", "ablation", "--trials", "1", "--out", str(tmp_path / "o")]) == 2
+    assert "no config.json" in capsys.readouterr().err
+    assert main(["evaluate", "--row", "nope", "--out", str(tmp_path / "o")]) == 2
+    assert "not in evaluation_rows" in capsys.readouterr().err
