@@ -12,6 +12,7 @@ CLIPS = pa.schema([
     pa.field("clip_id", pa.string(), nullable=False),  # anonymised, random; reveals nothing about the condition
     pa.field("audio_path", pa.string(), nullable=False),  # audio/<clip_id>.<ext>, relative to the study root
     pa.field("duration_s", pa.float64(), nullable=False),
+    pa.field("brief", pa.string(), nullable=False),  # what raters are told about the clip (JSON or text); never the condition
 ])
 
 ASSIGNMENTS = pa.schema([

@@ -36,6 +36,7 @@ class ClipSpec:
     source_path: str  # audio file to present; copied into the study under the anonymous id
     duration_s: float
     condition: str
+    brief: str = ""  # shown to raters with the clip (e.g. the session's instruction and seed)
 
 
 def _write(table: pa.Table, path: Path) -> None:
@@ -65,7 +66,7 @@ def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], see
         with atomic_open(root / rel, "wb") as handle:
             handle.write(Path(c.source_path).read_bytes())
     shuffled = rng.permutation(len(clips))  # the clip table's row order carries no condition either
-    _write(pa.Table.from_pylist([{"clip_id": ids[i], "audio_path": audio[i], "duration_s": float(clips[i].duration_s)} for i in shuffled], schema=CLIPS), root / CLIPS_FILE)
+    _write(pa.Table.from_pylist([{"clip_id": ids[i], "audio_path": audio[i], "duration_s": float(clips[i].duration_s), "brief": clips[i].brief} for i in shuffled], schema=CLIPS), root / CLIPS_FILE)
     _write(pa.Table.from_pylist([{"clip_id": ids[i], "condition": clips[i].condition} for i in range(len(clips))], schema=KEY), root / KEY_FILE)
     rows = []
     for rater in raters:

@@ -1,0 +1,81 @@
+"""A planned response performed note by note by a controller, and what a listener hears.
+
+Each response note is one closed-loop trial (`evaluation.rollout.run_trial`) in the session's
+scene: from the home pose, target = the note's tube, hand = the plan's hand, dynamic = the
+note's velocity, planned contact `NOTE_LEAD_S` after the trial's pre-action frame. The trial's
+contact events are shifted so that the planned contact lands on the note's time in the
+performance; a late, missing, wrong or muted strike therefore stays late, missing, wrong or
+muted in the heard audio. The human part (the seed; in concerto sessions the seed repeated under
+the response) is played as clean strikes. One synthesis of all events gives the clip.
+Simplification: every note starts from the home pose in the session's initial scene (tubes
+set swinging by earlier notes are not carried over).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.music.plan import NotePlan
+from pipeline.sim.audio import synthesize
+from pipeline.sim.config import WorldConfig
+from pipeline.sim.constraints import estimate_constraints
+from pipeline.sim.contacts import ContactEvent
+from pipeline.sim.mjcf import ARMS
+from pipeline.sim.scene import Scene
+from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.demo import tempo_limit_bpm
+from pipeline.teleop.operator import ScriptedOperator, TeleopConfig, home_pose
+from evaluation.config import RolloutConfig
+from evaluation.rollout import run_trial
+from evaluation.scenarios import Scenario
+
+NOTE_LEAD_S = 0.75  # planned contact time within each note's trial (inside the demonstrations' 0.65-0.9 s)
+HUMAN_IMPULSE_NS = 0.015
+
+
+def reachability(world_config: WorldConfig, scene: Scene, teleop: TeleopConfig) -> dict[str, list[bool]]:
+    with ChimeWorld(world_config, scene) as world:
+        world.reset(home_pose(teleop))
+        operator = ScriptedOperator(world, teleop, np.random.default_rng(0))
+        return {arm: [operator.reachable(i, arm) for i in range(world.n_tubes)] for arm in ARMS}
+
+
+def human_events(notes: tuple[str, ...], onsets_s: list[float], rack_notes: tuple[str, ...]) -> list[ContactEvent]:
+    """Clean strikes of the human's part (mid-height, mezzo)."""
+    return [ContactEvent("strike", "", rack_notes.index(n), -1, t, t + 0.004, HUMAN_IMPULSE_NS, (0.0, 0.0, 0.0), 0.5, 0.6, False)
+            for n, t in zip(notes, onsets_s) if n in rack_notes]
+
+
+def _shift(event: ContactEvent, dt: float) -> ContactEvent:
+    return ContactEvent(event.kind, event.arm, event.tube, event.other, event.t_start_s + dt, event.t_end_s + dt, event.impulse_ns,
+                        event.point_m, event.contact_fraction, event.approach_speed_mps, event.muted)
+
+
+def perform(controller, world_config: WorldConfig, teleop: TeleopConfig, scene: Scene, response: NotePlan, human: list[ContactEvent],
+            reachable: dict[str, list[bool]], seed: int, rollout: RolloutConfig = RolloutConfig()) -> tuple[np.ndarray, list[dict]]:
+    """(clip audio (n,) float32, one row per response note). `response.lead_in_s` places beat 0."""
+    rack = world_config.rack.notes
+    beat_s = 60.0 / response.tempo_bpm
+    events = list(human)
+    rows = []
+    for k, note in enumerate(response.notes):
+        target = rack.index(note.pitch)
+        hand = note.hand or ("left" if target >= len(rack) / 2 else "right")
+        constraints = estimate_constraints(len(rack), reachable, scene.occluded, scene.vibrating_tubes, hand, tempo_limit_bpm(teleop, world_config.physics.control_hz))
+        scenario = Scenario("cocreate", "note", k, int(np.random.SeedSequence([seed, k]).generate_state(1)[0]), rack, scene, (), target, hand,
+                            note.velocity, NOTE_LEAD_S, response.tempo_bpm, constraints, "")
+        row, _, note_events = run_trial(world_config, teleop, scenario, controller, rollout)
+        planned_s = response.onset_s(note)
+        events += [_shift(e, planned_s - NOTE_LEAD_S) for e in note_events]
+        rows.append({"note": k, "pitch": note.pitch, "hand": hand, "planned_s": planned_s, "success": row["success"], "reason": row["reason"],
+                     "timing_error_s": row["timing_error_s"], "label": row["label"], "first_call_latency_s": row["first_call_latency_s"]})
+    end = max([e.t_end_s for e in events] + [response.lead_in_s]) + 0.5
+    audio = synthesize(events, _frequencies(world_config, scene), scene.vibrating, end, world_config.sound, world_config.physics.audio_rate_hz,
+                       np.random.default_rng([seed, 99]))
+    return audio, rows
+
+
+def _frequencies(world_config: WorldConfig, scene: Scene) -> np.ndarray:
+    from pipeline.sim.scene import tube_frequencies_hz
+
+    return tube_frequencies_hz(world_config.rack, scene)

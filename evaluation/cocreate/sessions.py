@@ -1,0 +1,77 @@
+"""Session files (YAML/JSON): semantic (intent + seed motif) and concerto (a line to accompany)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from pipeline.anchors.styles import STYLES
+from pipeline.config_loading import ConfigError, build_config
+from pipeline.music.pitch import note_to_midi
+
+SESSIONS_DIR = Path(__file__).parent.parent / "sessions"
+KINDS = ("semantic", "concerto")
+
+
+@dataclass(frozen=True)
+class Session:
+    id: str
+    kind: str  # semantic | concerto
+    instruction: str  # what the human says (the planners' input)
+    intended_style: str  # what the human meant (the listeners' brief; never shown to planners)
+    seed_notes: tuple[str, ...]
+    seed_beats: tuple[float, ...]  # durations, beats
+    tempo_bpm: float | None = None  # None: the planner chooses
+    occluded: tuple[str, ...] = ()
+    vibrating: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ConfigError(f"session {self.id!r}: kind must be one of {KINDS}, got {self.kind!r}")
+        if self.intended_style not in STYLES:
+            raise ConfigError(f"session {self.id!r}: intended_style must be one of {sorted(STYLES)}, got {self.intended_style!r}")
+        if not self.seed_notes or len(self.seed_notes) != len(self.seed_beats):
+            raise ConfigError(f"session {self.id!r}: seed_notes and seed_beats must be non-empty and of equal length")
+        for n in (*self.seed_notes, *self.occluded, *self.vibrating):
+            try:
+                note_to_midi(n)
+            except ValueError as exc:
+                raise ConfigError(f"session {self.id!r}: {exc}") from None
+
+
+@dataclass(frozen=True)
+class SessionSet:
+    name: str
+    seed: int  # scene of session i: SeedSequence([seed, i])
+    sessions: tuple[Session, ...]
+    lead_in_s: float = 0.5  # silence before the human's first note
+
+    def __post_init__(self) -> None:
+        ids = [s.id for s in self.sessions]
+        if not ids or len(set(ids)) != len(ids):
+            raise ConfigError(f"session set {self.name!r}: sessions must be non-empty with unique ids, got {ids}")
+
+    def limited(self, per_kind: int | None) -> "SessionSet":
+        """At most `per_kind` sessions of each kind (smoke runs), file order kept."""
+        if per_kind is None:
+            return self
+        kept = [s for s in self.sessions if [t.kind for t in self.sessions[: self.sessions.index(s) + 1]].count(s.kind) <= per_kind]
+        return SessionSet(self.name, self.seed, tuple(kept), self.lead_in_s)
+
+
+def load_sessions(name_or_path: str | Path) -> SessionSet:
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = SESSIONS_DIR / f"{name_or_path}.yaml"
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: session file not found (built-in: {sorted(p.stem for p in SESSIONS_DIR.glob('*.yaml'))})")
+    try:
+        data = json.loads(path.read_text()) if path.suffix == ".json" else yaml.safe_load(path.read_text())
+        return build_config(SessionSet, data)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        raise ConfigError(f"{path}: not valid {path.suffix[1:].upper()} ({exc})") from None
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None

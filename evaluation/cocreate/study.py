@@ -1,0 +1,284 @@
+"""`copolicy cocreate`: every planner x policy performs every session; a blinded panel rates it.
+
+Output (`out/`): `plans.json` (each planner's structured plan and response per session),
+`clips/<policy>/<planner>/<session>.flac` + `.json` (the heard clip and its per-note execution
+rows; finished clips are kept, so a run resumes), `study/` (the rating study of
+`pipeline.ratings`: anonymised audio, blind clip and assignment tables, the key, ratings),
+`panel.json` (each computational listener's weights, bias and noise), `summary.json` (condition
+x axis mean, bootstrap 95% CI, n). Conditions are "<policy>|<planner>|<kind>"; every condition
+has the same clips (one per session of its kind). Human ratings imported into `study/` with
+`copolicy ratings import` enter the same summary (source "human").
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import multiprocessing
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.atomic import atomic_open, atomic_write_json
+from pipeline.sim.config import WorldConfig
+from pipeline.sim.scene import Scene, Vibration, sample_scene, tube_frequencies_hz
+from pipeline.teleop.operator import TeleopConfig
+from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, features, make_panel, robot_part
+from evaluation.cocreate.perform import human_events, perform, reachability
+from evaluation.cocreate.sessions import Session, SessionSet, load_sessions
+from evaluation.config import CocreateConfig, RolloutConfig
+
+PROXY_SOURCE = "proxy:computational-listeners-v1"
+POLICY_LABELS = {"gmp": "GMP (ours)", "diffusion": "Diffusion Policy", "bc_resnet": "BC (RH20T-style)", "bc_tokens": "DROID-adapted BC",
+                 "gp2e": "ManiSkill2-1st (GP2E)", "expert": "scripted expert (reference)"}
+
+
+@dataclass(frozen=True)
+class PlannedSession:
+    session: Session
+    index: int
+    scene: Scene
+    planner: str
+    response: dict  # NotePlan.to_dict()
+    human_notes: tuple[str, ...]
+    human_onsets_s: tuple[float, ...]
+    response_start_s: float
+    meter_beats: float
+    plan: dict
+
+
+def session_scene(world: WorldConfig, sessions: SessionSet, i: int, session: Session) -> Scene:
+    """Session i's scene: rack pose, lighting, camera jitter and detuning drawn from
+    SeedSequence([seed, i]); occluded / vibrating tubes as the session file says."""
+    rng = np.random.default_rng(np.random.SeedSequence([sessions.seed, i]))
+    scene = sample_scene(world.rack, world.randomization, world.sound.detune_cents_max, rng)
+    notes = world.rack.notes
+    for name in (*session.occluded, *session.vibrating):
+        if name not in notes:
+            raise ValueError(f"session {session.id!r}: {name} is not a tube of the rack {list(notes)}")
+    vib = tuple(Vibration(notes.index(n), float(rng.uniform(*world.randomization.vibration_deg)), float(rng.uniform(0, 180)), float(rng.uniform(0, 2 * np.pi)))
+                for n in session.vibrating)
+    return Scene(scene.rack_offset_m, scene.rack_yaw_deg, scene.light_intensity, scene.light_offset_m, scene.camera_offset_m,
+                 scene.camera_lookat_offset_m, tuple(sorted(notes.index(n) for n in session.occluded)), vib, scene.detune_cents)
+
+
+def _parser(name: str, bank_dir: Path, anchors_config):
+    from pipeline.anchors.bank import AnchorBank
+    from pipeline.planner.parsers import AnchoredParser, UnanchoredParser
+
+    return AnchoredParser(AnchorBank.load(bank_dir, anchors_config)) if name == "anchored" else UnanchoredParser()
+
+
+def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig, planners: tuple[str, ...], bank_dir: Path, anchors_config) -> list[PlannedSession]:
+    from pipeline.music.plan import NotePlan
+    from pipeline.planner.request import PlanRequest
+    from pipeline.planner.variation import _beats_per_bar, respond
+
+    notes = world.rack.notes
+    out = []
+    parsers = {p: _parser(p, bank_dir, anchors_config) for p in planners}
+    for i, session in enumerate(sessions.sessions):
+        scene = session_scene(world, sessions, i, session)
+        reach = reachability(world, scene, teleop)
+        unreachable = tuple(n for k, n in enumerate(notes) if not (reach["left"][k] or reach["right"][k]))
+        request = PlanRequest(session.instruction, session.seed_notes, session.seed_beats, notes, session.occluded, session.vibrating, unreachable, session.tempo_bpm)
+        for name, parser in parsers.items():
+            parsed = parser.parse(request)
+            response = respond(parsed.plan, session.seed_notes, session.seed_beats).plan
+            response = NotePlan(response.notes, response.tempo_bpm, response.meter, sessions.lead_in_s)
+            beat_s = 60.0 / response.tempo_bpm
+            onsets = list(np.concatenate([[0.0], np.cumsum(session.seed_beats)[:-1]]))
+            human = [(n, b) for n, b in zip(session.seed_notes, onsets)]
+            bar = _beats_per_bar(response.meter)
+            start_beats = min(n.onset_beats for n in response.notes)
+            if session.kind == "concerto":  # the human keeps playing the line under the response
+                span = float(np.ceil(sum(session.seed_beats) / bar) * bar)
+                end_beats = max(n.onset_beats + n.duration_beats for n in response.notes)
+                k = 1
+                while start_beats + (k - 1) * span < end_beats - 1e-9:
+                    human += [(n, start_beats + (k - 1) * span + b) for n, b in zip(session.seed_notes, onsets) if start_beats + (k - 1) * span + b < end_beats - 1e-9]
+                    k += 1
+            out.append(PlannedSession(session, i, scene, name, response.to_dict(), tuple(n for n, _ in human),
+                                      tuple(sessions.lead_in_s + b * beat_s for _, b in human), sessions.lead_in_s + start_beats * beat_s, bar, parsed.plan.to_dict()))
+    return out
+
+
+def _clip_stem(out: Path, policy: str, planned: PlannedSession) -> Path:
+    return out / "clips" / policy / planned.planner / planned.session.id
+
+
+@dataclass(frozen=True)
+class _Job:
+    policy: str
+    checkpoint: str | None
+    planned: tuple[PlannedSession, ...]
+    out: str
+    world: WorldConfig
+    teleop: TeleopConfig
+    rollout: RolloutConfig
+
+
+def _perform_policy(job: _Job) -> int:
+    """Perform every planned session with one policy (in a worker process); returns clips written."""
+    import soundfile as sf
+    import torch
+
+    from evaluation.evaluate import ControllerSpec
+    from pipeline.music.plan import NotePlan
+
+    torch.set_num_threads(1)
+    spec = ControllerSpec("expert") if job.policy == "expert" else ControllerSpec("policy", job.checkpoint, job.policy)
+    controller = spec.build(job.teleop)
+    written = 0
+    for planned in job.planned:
+        stem = _clip_stem(Path(job.out), job.policy, planned)
+        if stem.with_suffix(".json").exists():
+            continue
+        response = NotePlan.from_dict(planned.response)
+        human = human_events(planned.human_notes, list(planned.human_onsets_s), job.world.rack.notes)
+        seed = int(np.random.SeedSequence([planned.index, len(planned.planner)]).generate_state(1)[0])
+        torch.manual_seed(seed % 2**31)
+        audio, rows = perform(controller, job.world, job.teleop, planned.scene, response, human, reachability(job.world, planned.scene, job.teleop), seed, job.rollout)
+        with atomic_open(stem.with_suffix(".flac"), "wb") as handle:
+            sf.write(handle, audio, job.world.physics.audio_rate_hz, format="FLAC", subtype="PCM_16")
+        atomic_write_json(stem.with_suffix(".json"), {"policy": job.policy, "planner": planned.planner, "session": planned.session.id,
+                                                       "duration_s": len(audio) / job.world.physics.audio_rate_hz, "notes": rows})
+        written += 1
+    return written
+
+
+def brief_of(planned: PlannedSession, world: WorldConfig) -> Brief:
+    return Brief(planned.session.kind, planned.session.intended_style, planned.session.seed_notes, planned.response["tempo_bpm"], planned.meter_beats,
+                 planned.response_start_s, planned.human_notes, planned.human_onsets_s, world.rack.notes,
+                 tuple(float(f) for f in tube_frequencies_hz(world.rack, planned.scene)))
+
+
+def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
+    """Every computational listener rates its assigned clips in its presentation order."""
+    import pyarrow.parquet as pq
+
+    from pipeline.music.transcribe import load_audio
+    from pipeline.ratings.study import ASSIGNMENTS_FILE, CLIPS_FILE, append_ratings
+
+    panel = make_panel(raters, panel_seed)
+    clips = {r["clip_id"]: r for r in pq.read_table(study / CLIPS_FILE).to_pylist()}
+    cache: dict[str, dict] = {}
+    assignments = sorted(pq.read_table(study / ASSIGNMENTS_FILE).to_pylist(), key=lambda a: (a["rater_id"], a["position"]))
+    rows = []
+    t0 = dt.datetime(2026, 1, 1, tzinfo=dt.timezone.utc)
+    for listener in panel:
+        rng = np.random.default_rng([panel_seed, int(listener.rater_id.split("-")[1])])
+        for a in (x for x in assignments if x["rater_id"] == listener.rater_id):
+            clip = clips[a["clip_id"]]
+            brief = Brief(**{k: tuple(v) if isinstance(v, list) else v for k, v in json.loads(clip["brief"]).items() if k != "session"})
+            if a["clip_id"] not in cache:
+                audio, sr = load_audio(study / clip["audio_path"])
+                cache[a["clip_id"]] = features(robot_part(audio, sr, brief), brief)
+            for axis, score in listener.rate(cache[a["clip_id"]], brief.kind, rng).items():
+                rows.append({"rater_id": listener.rater_id, "clip_id": a["clip_id"], "axis": axis, "score": round(score, 2),
+                             "time": t0 + dt.timedelta(seconds=a["position"]), "source": PROXY_SOURCE})
+    append_ratings(study, rows, where="computational panel")
+    return [l.to_dict() for l in panel]
+
+
+def summarize_study(study: Path, n_boot: int, seed: int) -> dict:
+    """Condition x axis cells and, per (policy, planner, kind), AVG over all its ratings."""
+    import pyarrow.parquet as pq
+
+    from pipeline.ratings.aggregate import agreement_per_axis, bootstrap_mean_ci, summarize
+    from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
+
+    cells = [asdict(c) for c in summarize(study, n_boot, seed)]
+    condition_of = {r["clip_id"]: r["condition"] for r in pq.read_table(study / KEY_FILE).to_pylist()}
+    ratings = pq.read_table(study / RATINGS_FILE).to_pylist()
+    averages = []
+    for condition in sorted(set(condition_of.values())):
+        scores = np.array([r["score"] for r in ratings if condition_of[r["clip_id"]] == condition])
+        if len(scores):
+            mean, low, high = bootstrap_mean_ci(scores, n_boot, seed)
+            policy, planner, kind = condition.split("|")
+            averages.append({"condition": condition, "policy": policy, "planner": planner, "kind": kind, "axis": "AVG", "mean": mean, "ci_low": low, "ci_high": high,
+                             "n_ratings": len(scores), "n_clips": sum(1 for c in condition_of.values() if c == condition),
+                             "n_raters": len({r["rater_id"] for r in ratings if condition_of[r["clip_id"]] == condition})})
+    for c in cells:
+        c["policy"], c["planner"], c["kind"] = c["condition"].split("|")
+    sources = sorted({r["source"] for r in ratings})
+    return {"cells": cells, "averages": averages, "sources": sources, "agreement_alpha": agreement_per_axis(study)}
+
+
+def _human_ratings(study: Path) -> list[dict]:
+    """Non-proxy ratings of an existing study (same clip ids when re-run with the same seed and clips)."""
+    import pyarrow.parquet as pq
+
+    from pipeline.ratings.study import RATINGS_FILE
+
+    if not (study / RATINGS_FILE).exists():
+        return []
+    return [r for r in pq.read_table(study / RATINGS_FILE).to_pylist() if r["source"] != PROXY_SOURCE]
+
+
+def resummarize(out: Path, bootstrap: int, panel_seed: int) -> dict:
+    """Recompute summary.json after `copolicy ratings import` added human ratings to out/study."""
+    summary = json.loads((Path(out) / "summary.json").read_text())
+    summary.update(summarize_study(Path(out) / "study", bootstrap, panel_seed))
+    atomic_write_json(Path(out) / "summary.json", summary)
+    return summary
+
+
+def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, bank_dir: Path, anchors_config,
+                 out: Path, progress: bool = True) -> dict:
+    from tqdm import tqdm
+
+    from pipeline.ratings.study import ClipSpec, append_ratings, create_study
+    from training.registry import policy_spec
+
+    out = Path(out)
+    sessions = load_sessions(config.sessions).limited(config.max_sessions_per_kind)
+    planned = plan_sessions(sessions, world, teleop, config.planners, bank_dir, anchors_config)
+    atomic_write_json(out / "plans.json", [{"session": p.session.id, "planner": p.planner, "plan": p.plan, "response": p.response} for p in planned])
+    jobs = []
+    for policy in config.policies:
+        checkpoint = None
+        if policy != "expert":
+            checkpoint = str(Path(config.checkpoints_dir) / policy_spec(policy).trained_as / str(config.checkpoint_seed))
+        jobs.append(_Job(policy, checkpoint, tuple(planned), str(out), world, teleop, rollout))
+    bar = tqdm(total=len(jobs), desc="cocreate policies", unit="policy", disable=not progress)
+    if config.workers == 1:
+        for job in jobs:
+            _perform_policy(job)
+            bar.update()
+    else:
+        with multiprocessing.get_context("spawn").Pool(min(config.workers, len(jobs))) as pool:
+            for _ in pool.imap_unordered(_perform_policy, jobs):
+                bar.update()
+    bar.close()
+    study = out / "study"
+    kept = _human_ratings(study)
+    if study.exists():  # the study is rebuilt from the clips; proxy ratings are regenerated, human ratings kept
+        import shutil
+
+        shutil.rmtree(study)
+    clips = []
+    for job in jobs:
+        for p in planned:
+            stem = _clip_stem(out, job.policy, p)
+            info = json.loads(stem.with_suffix(".json").read_text())
+            brief = {**asdict(brief_of(p, world)), "session": p.session.id}
+            clips.append(ClipSpec(str(stem.with_suffix(".flac")), info["duration_s"], f"{job.policy}|{p.planner}|{p.session.kind}", json.dumps(brief)))
+    create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)] + list(config.human_raters), config.panel_seed)
+    atomic_write_json(out / "panel.json", {"source": PROXY_SOURCE, "listeners": rate_study(study, config.raters, config.panel_seed)})
+    if kept:
+        append_ratings(study, kept, where="human ratings kept from the previous study")
+    summary = summarize_study(study, config.bootstrap, config.panel_seed)
+    executions = []
+    for job in jobs:
+        for p in planned:
+            info = json.loads(_clip_stem(out, job.policy, p).with_suffix(".json").read_text())
+            executions.append({"policy": job.policy, "planner": p.planner, "kind": p.session.kind, "session": p.session.id,
+                               "notes": len(info["notes"]), "struck_ok": sum(n["success"] for n in info["notes"])})
+    summary.update({"proxy": True, "raters": config.raters, "panel_seed": config.panel_seed, "checkpoint_seed": config.checkpoint_seed,
+                    "sessions": [s.id for s in sessions.sessions], "axes_by_kind": AXES_BY_KIND, "executions": executions,
+                    "policy_labels": POLICY_LABELS})
+    atomic_write_json(out / "summary.json", summary)
+    return summary
