@@ -1,0 +1,89 @@
+"""`copolicy report`: report.md, self-contained report.html and figures/ from the pipeline's runs,
+plus DVC metrics (headline numbers) and plot tables."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import shutil
+from pathlib import Path
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("report", help="write the paper's tables and figures from this pipeline's runs",
+                       description="Reads runs/eval, runs/cocreate and runs/train; writes <out>/report.md, <out>/report.html (images embedded) "
+                       "and <out>/figures/*.png, and the DVC metrics/plots files.")
+    p.add_argument("--eval", type=Path, default=Path("runs/eval"))
+    p.add_argument("--cocreate", type=Path, default=Path("runs/cocreate"))
+    p.add_argument("--train", type=Path, default=Path("runs/train"))
+    p.add_argument("--out", type=Path, default=Path("evaluation/reports"))
+    p.add_argument("--metrics", type=Path, default=Path("evaluation/report_metrics.json"))
+    p.add_argument("--plots", type=Path, default=Path("evaluation/report_plots"))
+    p.add_argument("--bootstrap", type=int, help="bootstrap resamples for the CIs (default: params evaluate.bootstrap)")
+    p.add_argument("--params", type=Path)
+    p.add_argument("--profile")
+    p.set_defaults(handler=run)
+
+
+def _csv(path: Path, rows: list[dict]) -> None:
+    from pipeline.atomic import atomic_open
+
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    with atomic_open(path, "w") as handle:
+        handle.write(buffer.getvalue())
+
+
+def headline_metrics(data, n_boot: int) -> dict:
+    from evaluation.reporting.tables import ablation_table, striking_table
+
+    out = {"striking": {}, "ablation": {}, "cocreate": {}}
+    for r in striking_table(data, "default", n_boot):
+        if r.metrics is not None:
+            out["striking"][r.row] = {"acc_a": round(r.metrics["acc_a"]["mean"], 4), "acc_t": round(r.metrics["acc_t"]["mean"], 4),
+                                      "acc": round(r.metrics["acc"]["mean"], 4), "freq_hz": round(r.freq_hz, 2), "n": r.metrics["n"]}
+    for flags, r, delta in ablation_table(data, n_boot):
+        if r is not None:
+            out["ablation"][r.row] = {"acc": round(r.metrics["acc"]["mean"], 4), "delta_acc": round(delta, 4) if delta is not None else None}
+    for a in (data.cocreate or {}).get("averages", []):
+        out["cocreate"][f"{a['policy']}.{a['planner']}.{a['kind']}_avg_proxy"] = round(a["mean"], 2)
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from pipeline.atomic import atomic_open, atomic_write_json
+    from pipeline.params import params_from_args
+    from evaluation.reporting.collect import read_all
+    from evaluation.reporting.render import build, to_html, to_markdown
+
+    params = params_from_args(args)
+    n_boot = args.bootstrap or params.evaluate.bootstrap
+    data = read_all(args.eval, args.cocreate, args.train)
+    if not data.evals:
+        raise FileNotFoundError(f"{args.eval}: no evaluation runs found; run `dvc repro evaluate` (or `copolicy evaluate`) first")
+    staging = args.out.parent / f".{args.out.name}.partial"
+    shutil.rmtree(staging, ignore_errors=True)
+    sections = build(data, staging / "figures", n_boot)
+    title = "Co-policy: reproduced tables and figures"
+    preamble = [f"Profile `{params.profile}`. Every number below comes from this pipeline's runs (`dvc repro`); nothing is copied from the paper. "
+                "π0.5 and GR00T are listed as not run: their pretrained weights cannot be obtained offline."]
+    with atomic_open(staging / "report.md", "w") as handle:
+        handle.write(to_markdown(sections, title, preamble))
+    with atomic_open(staging / "report.html", "w") as handle:
+        handle.write(to_html(sections, title, preamble))
+    shutil.rmtree(args.out, ignore_errors=True)
+    staging.rename(args.out)
+    metrics = headline_metrics(data, n_boot)
+    atomic_write_json(args.metrics, metrics)
+    args.plots.mkdir(parents=True, exist_ok=True)
+    if metrics["striking"]:
+        _csv(args.plots / "striking.csv", [{"policy": k, **v} for k, v in metrics["striking"].items()])
+    if data.curves:
+        _csv(args.plots / "val_loss.csv", [{"policy": p, "seed": s, "step": int(r["step"]), "val_loss": float(r["val_loss"])}
+                                           for p, by_seed in data.curves.items() for s, rows in by_seed.items() for r in rows if r.get("val_loss")])
+    figures = sorted(p.name for p in (args.out / "figures").glob("*.png"))
+    print(f"report: {len(sections)} sections, {len(figures)} figures -> {args.out}/report.md, {args.out}/report.html")
+    return 0

@@ -1,0 +1,126 @@
+"""Table rows (plain data) for the report; every cell carries its n, seed set and 95% CI."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from evaluation.errors import LABELS
+from evaluation.metrics import striking_metrics
+from evaluation.reporting.collect import RunData
+
+NOT_RUN = {
+    "pi0.5": "π0.5: not run — needs pretrained VLA weights (openpi), unreachable offline; no substitute is reported",
+    "gr00t": "GR00T: not run — needs pretrained GR00T N1 weights, unreachable offline; no substitute is reported",
+}
+MAIN_ROWS = (("gp2e", "ManiSkill2-1st (GP2E recipe)"), ("bc_resnet", "BC (RH20T-style)"), ("diffusion", "Diffusion Policy (DDPM-100)"),
+             ("diffusion_ddim10", "Diffusion Policy (DDIM-10)"), ("bc_tokens", "DROID-adapted BC"), ("gmp", "Co-policy GMP (ours)"))
+ABLATION_ROWS = (("gmp_no_swin", (False, True, True, True)), ("gmp_no_densenet", (True, False, True, True)), ("gmp_no_gsa", (True, True, False, True)),
+                 ("gmp_mse", (True, True, True, False)), ("gmp", (True, True, True, True)))
+PLANNER_LABELS = {"unanchored": "unanchored (Qwen-vl role)", "anchored": "anchored (F-Qwen role)"}
+LABEL_OF = dict(MAIN_ROWS) | {"expert": "scripted expert (ground truth, reference)"}
+
+
+@dataclass(frozen=True)
+class StrikeRow:
+    row: str
+    label: str
+    metrics: dict | None  # pooled striking_metrics, None = not run
+    seeds: tuple[int, ...]
+    freq_hz: float | None
+    latency_ms: float | None
+    note: str = ""
+
+
+def pooled(data: RunData, row: str, suite: str, n_boot: int) -> StrikeRow | None:
+    runs = data.runs(row, suite)
+    if not runs:
+        return None
+    trials = [t for r in runs for t in r.trials]
+    samples = [v for r in runs for v in r.metrics["latency"]["samples_ms"]]
+    median = float(np.median(samples))
+    seeds = tuple(sorted(r.seed for r in runs if r.seed is not None))
+    return StrikeRow(row, LABEL_OF.get(row, row), striking_metrics(trials, n_boot), seeds, 1000.0 / median, median)
+
+
+def striking_table(data: RunData, suite: str, n_boot: int) -> list[StrikeRow]:
+    rows = []
+    for key, label in MAIN_ROWS:
+        r = pooled(data, key, suite, n_boot)
+        rows.append(r if r is not None else StrikeRow(key, label, None, (), None, None, "not evaluated in this run"))
+        if key == "bc_tokens":
+            rows += [StrikeRow("pi0.5", "π0.5", None, (), None, None, NOT_RUN["pi0.5"]), StrikeRow("gr00t", "GR00T", None, (), None, None, NOT_RUN["gr00t"])]
+    expert = pooled(data, "expert", suite, n_boot)
+    if expert is not None:
+        rows.append(expert)
+    return rows
+
+
+def ablation_table(data: RunData, n_boot: int) -> list[tuple[tuple[bool, ...], StrikeRow | None, float | None]]:
+    full = pooled(data, "gmp", "ablation", n_boot)
+    out = []
+    for key, flags in ABLATION_ROWS:
+        r = pooled(data, key, "ablation", n_boot)
+        delta = full.metrics["acc"]["mean"] - r.metrics["acc"]["mean"] if r is not None and full is not None else None
+        out.append((flags, r, delta))
+    return out
+
+
+def generalisation_table(data: RunData, n_boot: int) -> tuple[list[str], list[tuple[str, dict[str, dict], tuple[int, ...]]]]:
+    """(group names, [(row label, group -> metrics, seeds)])."""
+    groups: list[str] = []
+    rows = []
+    for key in [k for k, _ in MAIN_ROWS] + ["expert"]:
+        runs = data.runs(key, "generalisation")
+        if not runs:
+            continue
+        trials = [t for r in runs for t in r.trials]
+        names = list(dict.fromkeys(t["group"] for t in trials))
+        groups = groups or names
+        rows.append((LABEL_OF.get(key, key), {g: striking_metrics([t for t in trials if t["group"] == g], n_boot) for g in names},
+                     tuple(sorted(r.seed for r in runs if r.seed is not None))))
+    return groups, rows
+
+
+def error_table(data: RunData, suite: str, n_boot: int) -> list[tuple[str, dict[str, int], int]]:
+    out = []
+    for r in striking_table(data, suite, n_boot):
+        if r.metrics is not None:
+            out.append((r.label, r.metrics["labels"], r.metrics["n"]))
+    return out
+
+
+def cocreation_table(data: RunData) -> list[dict]:
+    """Rows policy x planner with semantic (intent, novelty, coherence, AVG) and concerto
+    (complementarity, novelty, coherence, AVG) cells: mean, CI, n ratings."""
+    if data.cocreate is None:
+        return []
+    cells = {(c["policy"], c["planner"], c["kind"], c["axis"]): c for c in data.cocreate["cells"]}
+    cells.update({(a["policy"], a["planner"], a["kind"], "AVG"): a for a in data.cocreate["averages"]})
+    policies = list(dict.fromkeys(a["policy"] for a in data.cocreate["averages"]))
+    planners = [p for p in ("unanchored", "anchored") if any(a["planner"] == p for a in data.cocreate["averages"])]
+    rows = []
+    for policy in policies:
+        for planner in planners:
+            rows.append({"policy": policy, "planner": planner,
+                         "semantic": [cells.get((policy, planner, "semantic", axis)) for axis in ("intent", "novelty", "coherence", "AVG")],
+                         "concerto": [cells.get((policy, planner, "concerto", axis)) for axis in ("complementarity", "novelty", "coherence", "AVG")]})
+    return rows
+
+
+def training_table(data: RunData) -> list[dict]:
+    out = []
+    for policy, runs in data.training.items():
+        vals = [r["final_val_loss"] for r in runs if r.get("final_val_loss") is not None]
+        out.append({"policy": policy, "seeds": sorted(r["seed"] for r in runs), "steps": runs[0]["steps"], "batch_size": runs[0]["batch_size"],
+                    "parameters": runs[0]["parameters"], "wall_s": float(np.mean([r.get("wall_s") or 0.0 for r in runs])),
+                    "samples_per_s": float(np.mean([r["samples_per_s"] or 0.0 for r in runs])),
+                    "val_loss_mean": float(np.mean(vals)) if vals else None, "val_loss_sd": float(np.std(vals)) if vals else None,
+                    "stages": runs[0].get("stages", ["train"])})
+    return out
+
+
+def label_counts(metrics: dict) -> str:
+    n = metrics["n"]
+    return ", ".join(f"{k} {metrics['labels'][k]} ({100 * metrics['labels'][k] / n:.0f}%)" for k in LABELS)

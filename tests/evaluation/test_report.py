@@ -1,0 +1,37 @@
+import json
+
+from evaluation.config import EvaluateConfig
+from evaluation.evaluate import ControllerSpec, evaluate
+
+
+def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, built_dataset, tmp_path, capsys):
+    from pipeline.cli import main
+
+    fast = EvaluateConfig(workers=1, latency_calls=3, latency_warmup=1, bootstrap=100)
+    runs = tmp_path / "eval"
+    evaluate(ControllerSpec("expert"), ablation_scenarios[:2], world_config, teleop_config, runs / "expert" / "default", fast, progress=False)
+    for suite in ("default", "ablation"):
+        evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "gmp" / suite / "seed-0", fast, progress=False)
+    train = tmp_path / "train" / "gmp"
+    train.mkdir(parents=True)
+    (train / "0").symlink_to(tiny_checkpoint)
+    out = tmp_path / "reports"
+    code = main(["report", "--eval", str(runs), "--cocreate", str(tmp_path / "none"), "--train", str(tmp_path / "train"), "--out", str(out),
+                 "--metrics", str(tmp_path / "m.json"), "--plots", str(tmp_path / "plots"), "--bootstrap", "100"])
+    assert code == 0 and "report:" in capsys.readouterr().out
+    md = (out / "report.md").read_text()
+    for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 | {0} |", "Training (default profile)"):
+        assert text in md, text
+    html = (out / "report.html").read_text()
+    assert "data:image/png;base64," in html and 'src="figures/' not in html  # self-contained
+    assert {p.name for p in (out / "figures").glob("*.png")} >= {"latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png"}
+    metrics = json.loads((tmp_path / "m.json").read_text())
+    assert metrics["striking"]["expert"]["acc_a"] == 1.0 and metrics["striking"]["gmp"]["n"] == 2
+    assert (tmp_path / "plots" / "striking.csv").read_text().startswith("policy,")
+
+
+def test_report_without_evaluations_is_an_error(tmp_path, capsys):
+    from pipeline.cli import main
+
+    assert main(["report", "--eval", str(tmp_path), "--out", str(tmp_path / "r")]) == 2
+    assert "no evaluation runs found" in capsys.readouterr().err
