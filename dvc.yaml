@@ -56,3 +56,114 @@ stages:
       - train
     outs:
       - runs/train/${item.policy}/${item.seed}
+
+  scenarios:
+    foreach: ${scenario_suites}
+    do:
+      cmd: copolicy scenarios --params params.yaml --suite ${item} --out runs/scenarios/${item}.json
+      deps:
+        - evaluation/scenarios.py
+        - evaluation/suites
+        - pipeline/sim
+        - pipeline/teleop
+      params:
+        - profile
+        - profiles
+        - world
+        - teleop
+        - evaluate.max_trials_per_group
+      outs:
+        - runs/scenarios/${item}.json
+
+  evaluate:
+    foreach: ${evaluation_rows}
+    do:
+      cmd: copolicy evaluate --params params.yaml --row ${key} --out runs/eval/${key} --no-progress
+      deps:
+        - ${item.checkpoints}
+        - runs/scenarios
+        - evaluation
+        - pipeline/sim
+        - pipeline/music
+        - training
+      params:
+        - profile
+        - profiles
+        - evaluate
+        - world
+        - teleop
+        - train_matrix.seeds
+      outs:
+        - runs/eval/${key}
+
+  evaluate_expert:
+    cmd: copolicy evaluate --params params.yaml --row expert --out runs/eval/expert --no-progress
+    deps:
+      - runs/scenarios
+      - evaluation
+      - pipeline/sim
+      - pipeline/teleop
+      - pipeline/music
+    params:
+      - profile
+      - profiles
+      - evaluate
+      - world
+      - teleop
+    outs:
+      - runs/eval/expert
+
+  cocreate:
+    cmd: copolicy cocreate --params params.yaml --bank datasets/anchors --out runs/cocreate --no-progress
+    deps:
+      - datasets/anchors
+      - runs/train/gmp/0
+      - runs/train/diffusion/0
+      - runs/train/bc_resnet/0
+      - runs/train/bc_tokens/0
+      - runs/train/gp2e/0
+      - evaluation/cocreate
+      - evaluation/sessions
+      - evaluation/rollout.py
+      - evaluation/controllers.py
+      - pipeline/planner
+      - pipeline/ratings
+      - pipeline/sim
+      - pipeline/music
+    params:
+      - profile
+      - profiles
+      - cocreate
+      - evaluate.rollout
+      - world
+      - teleop
+      - anchors
+    outs:
+      - runs/cocreate
+
+  report:
+    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
+    deps:
+      - runs/eval
+      - runs/cocreate
+      - runs/train
+      - evaluation/reporting
+      - evaluation/metrics.py
+    params:
+      - profile
+      - evaluate.bootstrap
+    outs:
+      - evaluation/reports
+    metrics:
+      - evaluation/report_metrics.json:
+          cache: false
+    plots:
+      - evaluation/report_plots/striking.csv:
+          cache: false
+          x: policy
+          y: acc
+          template: bar_horizontal
+      - evaluation/report_plots/val_loss.csv:
+          cache: false
+          x: step
+          y: val_loss

@@ -9,6 +9,8 @@ profiles:
     collect: {episodes: 8}
     anchors: {count: 160}
     train: {steps: 2, batch_size: 4, val_every: 2, checkpoint_every: 2, val_batches: 1}
+    evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
+    cocreate: {max_sessions_per_kind: 1, bootstrap: 200}
   default:          # a 2-core laptop
     collect: {episodes: 240}
     anchors: {count: 240}
@@ -76,5 +78,44 @@ train:
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
 train_matrix:               # DVC stage train@<policy>-<seed>
-  policies: [gmp, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, bc_resnet, bc_tokens]
+  policies: [gmp, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, bc_resnet, bc_tokens, diffusion, gp2e]
   seeds: [0, 1, 2]
+
+evaluate:                   # closed-loop striking evaluation (copolicy evaluate)
+  workers: 2                # trial processes
+  threads: 1                # torch threads per process, and for the Freq (latency) pass
+  latency_calls: 50         # timed policy calls (after 5 warm-up calls) for Freq
+  max_trials_per_group: null
+  bootstrap: 2000           # resamples for the 95% CIs
+  save_audio: true
+  rollout:
+    tail_ticks: 8           # ticks after the segment, holding its last command
+    approach_m: 0.06        # E_vis / E_sem threshold (closest approach of the planned mallet to the rack)
+    listen_after_s: 0.1     # F_s = first note heard after this
+
+scenario_suites: [default, ablation, generalisation]   # DVC stage scenarios@<suite> (evaluation/suites/<suite>.yaml)
+
+evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, every seed of train_matrix.seeds
+  gmp:              {policy: gmp, checkpoints: runs/train/gmp, suites: [default, ablation, generalisation]}
+  diffusion:        {policy: diffusion, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
+  diffusion_ddim10: {policy: diffusion_ddim10, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
+  bc_resnet:        {policy: bc_resnet, checkpoints: runs/train/bc_resnet, suites: [default, generalisation]}
+  bc_tokens:        {policy: bc_tokens, checkpoints: runs/train/bc_tokens, suites: [default, generalisation]}
+  gp2e:             {policy: gp2e, checkpoints: runs/train/gp2e, suites: [default, generalisation]}
+  gmp_no_swin:      {policy: gmp_no_swin, checkpoints: runs/train/gmp_no_swin, suites: [ablation]}
+  gmp_no_densenet:  {policy: gmp_no_densenet, checkpoints: runs/train/gmp_no_densenet, suites: [ablation]}
+  gmp_no_gsa:       {policy: gmp_no_gsa, checkpoints: runs/train/gmp_no_gsa, suites: [ablation]}
+  gmp_mse:          {policy: gmp_mse, checkpoints: runs/train/gmp_mse, suites: [ablation]}
+
+cocreate:                   # co-creation study (copolicy cocreate); DVC stage cocreate
+  sessions: default         # evaluation/sessions/default.yaml
+  policies: [gmp, diffusion, bc_resnet, bc_tokens, gp2e, expert]   # dvc.yaml lists their checkpoints as deps
+  planners: [anchored, unanchored]
+  checkpoints_dir: runs/train
+  checkpoint_seed: 0        # the policy checkpoints performing (runs/train/<policy>/<seed>)
+  raters: 10                # computational listeners (a proxy for the paper's 10 expert players)
+  human_raters: []          # ids that get blinded assignments for `copolicy ratings import`
+  panel_seed: 0
+  workers: 2
+  max_sessions_per_kind: null
+  bootstrap: 2000

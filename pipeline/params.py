@@ -1,7 +1,8 @@
 """`params.yaml`: one file, profiles that select sizes only.
 
 Top-level keys: `profile` (the active one), `profiles` (name -> overrides, deep-merged over the
-base sections), and the base sections `world`, `teleop`, `collect`, `build`, `anchors`, `train`. Pick a profile by editing
+base sections), and the base sections `world`, `teleop`, `collect`, `build`, `anchors`, `train`,
+`train_matrix`, `evaluate`, `scenario_suites`, `evaluation_rows`, `cocreate`. Pick a profile by editing
 `profile:`, with `dvc exp run -S profile=smoke`, or per command with `--profile`.
 """
 
@@ -16,6 +17,7 @@ from pipeline.config_loading import ConfigError, build_config, read_yaml
 from pipeline.anchors.bank import AnchorConfig
 from pipeline.dataset.build import BuildConfig
 from training.trainer import TrainConfig
+from evaluation.config import CocreateConfig, EvaluateConfig
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.operator import TeleopConfig
 
@@ -47,6 +49,16 @@ class TrainMatrix:
 
 
 @dataclass(frozen=True)
+class EvaluationRow:
+    """One row of the striking tables (DVC stage evaluate@<row>): a registry policy evaluated on
+    `suites` for every seed of `train_matrix.seeds`, from `<checkpoints>/<seed>`."""
+
+    policy: str
+    checkpoints: str  # e.g. runs/train/gmp
+    suites: tuple[str, ...] = ("default",)
+
+
+@dataclass(frozen=True)
 class ProjectParams:
     profile: str = "default"
     world: WorldConfig = field(default_factory=WorldConfig)
@@ -56,6 +68,10 @@ class ProjectParams:
     anchors: AnchorConfig = field(default_factory=AnchorConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     train_matrix: TrainMatrix = field(default_factory=TrainMatrix)
+    evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
+    scenario_suites: tuple[str, ...] = ("default", "ablation", "generalisation")
+    evaluation_rows: dict[str, EvaluationRow] = field(default_factory=dict)
+    cocreate: CocreateConfig = field(default_factory=CocreateConfig)
 
 
 def _deep_merge(base: dict, override: dict) -> dict:
