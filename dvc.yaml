@@ -81,8 +81,17 @@ stages:
       cmd: copolicy evaluate --params params.yaml --row ${key} --out runs/eval/${key} --no-progress
       deps:
         - ${item.checkpoints}
-        - runs/scenarios
-        - evaluation
+        - runs/scenarios/default.json
+        - runs/scenarios/ablation.json
+        - runs/scenarios/generalisation.json
+        - evaluation/config.py
+        - evaluation/controllers.py
+        - evaluation/rollout.py
+        - evaluation/errors.py
+        - evaluation/strike_mode.py
+        - evaluation/metrics.py
+        - evaluation/evaluate.py
+        - evaluation/commands.py
         - pipeline/sim
         - pipeline/music
         - training
@@ -99,8 +108,17 @@ stages:
   evaluate_expert:
     cmd: copolicy evaluate --params params.yaml --row expert --out runs/eval/expert --no-progress
     deps:
-      - runs/scenarios
-      - evaluation
+      - runs/scenarios/default.json
+      - runs/scenarios/ablation.json
+      - runs/scenarios/generalisation.json
+      - evaluation/config.py
+      - evaluation/controllers.py
+      - evaluation/rollout.py
+      - evaluation/errors.py
+      - evaluation/strike_mode.py
+      - evaluation/metrics.py
+      - evaluation/evaluate.py
+      - evaluation/commands.py
       - pipeline/sim
       - pipeline/teleop
       - pipeline/music
@@ -163,7 +181,7 @@ stages:
           x: policy
           y: acc
           template: bar_horizontal
-      - evaluation/report_plots/val_loss.csv:
+      - evaluation/report_plots/training_curves.csv:
           cache: false
           x: step
-          y: val_loss
+          y: train_loss

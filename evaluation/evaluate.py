@@ -45,20 +45,39 @@ class ControllerSpec:
             return PolicyController(self.checkpoint, self.policy)
         raise ValueError(f"controller spec: kind must be 'expert' or 'policy' with a checkpoint, got {self}")
 
+    def validate(self) -> None:
+        """Check the checkpoint files and the variant without loading weights (before any worker starts)."""
+        if self.kind == "expert":
+            return
+        from evaluation.controllers import CheckpointError, model_dir_of
+        from training.registry import policy_spec
+        from training.trainer import RUN_INFO
+
+        if not self.checkpoint:
+            raise ValueError(f"controller spec: a policy needs a checkpoint, got {self}")
+        info = json.loads((model_dir_of(self.checkpoint) / RUN_INFO).read_text())
+        spec = policy_spec(self.policy or info["policy"])
+        if spec.trained_as != info["policy"]:
+            raise CheckpointError(f"{self.checkpoint}: trained as {info['policy']!r}; policy {spec.name!r} needs a {spec.trained_as!r} checkpoint")
+
 
 _WORKER: dict = {}
 
 
 def _init_worker(spec: ControllerSpec, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, threads: int) -> None:
+    """Per-process state; the controller is built on the first trial, so a failure there reaches
+    the parent through the result instead of making the pool respawn workers forever."""
     import torch
 
     torch.set_num_threads(threads)
-    _WORKER.update(controller=spec.build(teleop), world=world, teleop=teleop, rollout=rollout)
+    _WORKER.update(spec=spec, controller=None, world=world, teleop=teleop, rollout=rollout)
 
 
 def _run_one(scenario: Scenario) -> tuple[dict, np.ndarray]:
     import torch
 
+    if _WORKER["controller"] is None:
+        _WORKER["controller"] = _WORKER["spec"].build(_WORKER["teleop"])
     torch.manual_seed(scenario.seed % 2**31)  # stochastic samplers (diffusion) are seeded per trial
     row, audio, _ = run_trial(_WORKER["world"], _WORKER["teleop"], scenario, _WORKER["controller"], _WORKER["rollout"])
     return row, audio
@@ -141,6 +160,7 @@ def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig
             remove_stale_partials(folder)
     if not scenarios:
         raise ValueError("no scenarios to evaluate")
+    spec.validate()
     done = _load_done(out, scenarios)
     todo = [s for s in scenarios if s.index not in done]
     name = spec.policy or spec.kind

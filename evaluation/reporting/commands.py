@@ -26,11 +26,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def _csv(path: Path, rows: list[dict]) -> None:
+def _csv(path: Path, fieldnames: list[str], rows: list[dict]) -> None:
     from pipeline.atomic import atomic_open
 
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
+    writer = csv.DictWriter(buffer, fieldnames=fieldnames)
     writer.writeheader()
     writer.writerows(rows)
     with atomic_open(path, "w") as handle:
@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"{args.eval}: no evaluation runs found; run `dvc repro evaluate` (or `copolicy evaluate`) first")
     staging = args.out.parent / f".{args.out.name}.partial"
     shutil.rmtree(staging, ignore_errors=True)
-    sections = build(data, staging / "figures", n_boot)
+    sections = build(data, staging / "figures", n_boot, params.profile)
     title = "Co-policy: reproduced tables and figures"
     preamble = [f"Profile `{params.profile}`. Every number below comes from this pipeline's runs (`dvc repro`); nothing is copied from the paper. "
                 "π0.5 and GR00T are listed as not run: their pretrained weights cannot be obtained offline."]
@@ -79,11 +79,10 @@ def run(args: argparse.Namespace) -> int:
     metrics = headline_metrics(data, n_boot)
     atomic_write_json(args.metrics, metrics)
     args.plots.mkdir(parents=True, exist_ok=True)
-    if metrics["striking"]:
-        _csv(args.plots / "striking.csv", [{"policy": k, **v} for k, v in metrics["striking"].items()])
-    if data.curves:
-        _csv(args.plots / "val_loss.csv", [{"policy": p, "seed": s, "step": int(r["step"]), "val_loss": float(r["val_loss"])}
-                                           for p, by_seed in data.curves.items() for s, rows in by_seed.items() for r in rows if r.get("val_loss")])
+    _csv(args.plots / "striking.csv", ["policy", "acc_a", "acc_t", "acc", "freq_hz", "n"], [{"policy": k, **v} for k, v in metrics["striking"].items()])
+    _csv(args.plots / "training_curves.csv", ["policy", "seed", "step", "train_loss", "val_loss"],
+         [{"policy": p, "seed": s, "step": int(r["step"]), "train_loss": float(r["train_loss"]), "val_loss": r.get("val_loss") or ""}
+          for p, by_seed in data.curves.items() for s, rows in by_seed.items() for r in rows])
     figures = sorted(p.name for p in (args.out / "figures").glob("*.png"))
     print(f"report: {len(sections)} sections, {len(figures)} figures -> {args.out}/report.md, {args.out}/report.html")
     return 0

@@ -135,16 +135,15 @@ def error_breakdown(table: list[tuple[str, dict[str, int], int]], path: Path) ->
 
 
 def training_curves(curves: dict[str, dict[int, list[dict]]], path: Path) -> Path:
+    """Validation loss per policy (mean over seeds); the training loss where no val split exists."""
     fig, ax = plt.subplots(figsize=(8, 3.5))
+    key = "val_loss" if any(r.get("val_loss") for by_seed in curves.values() for rows in by_seed.values() for r in rows) else "train_loss"
     for policy, by_seed in curves.items():
-        xs, ys = [], []
-        for rows in by_seed.values():
-            pts = [(int(r["step"]), float(r["val_loss"])) for r in rows if r.get("val_loss")]
-            xs.append([p[0] for p in pts])
-            ys.append([p[1] for p in pts])
-        if xs and all(xs) and all(len(x) == len(xs[0]) for x in xs):
-            ax.plot(xs[0], np.mean(ys, axis=0), marker="o", ms=3, label=policy)
+        series = [[(int(r["step"]), float(r[key])) for r in rows if r.get(key)] for rows in by_seed.values()]
+        if series and all(series) and all(len(s) == len(series[0]) for s in series):
+            ax.plot([p[0] for p in series[0]], np.mean([[p[1] for p in s] for s in series], axis=0), marker="o", ms=3, label=policy)
     ax.set_xlabel("step")
-    ax.set_ylabel("validation loss (mean over seeds; each policy's own loss)")
-    ax.legend(fontsize=7, ncol=3)
+    ax.set_ylabel(f"{key.replace('_', ' ')} (mean over seeds; each policy's own loss)")
+    if ax.lines:
+        ax.legend(fontsize=7, ncol=3)
     return _save(fig, path)

@@ -49,7 +49,7 @@ def _seeds(seeds: tuple[int, ...]) -> str:
     return "{" + ", ".join(str(s) for s in seeds) + "}" if seeds else "– (deterministic)"
 
 
-def build(data: RunData, figure_dir: Path, n_boot: int) -> list[Section]:
+def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default") -> list[Section]:
     sections = []
     labels = (data.cocreate or {}).get("policy_labels", {})
     # --- co-creation
@@ -139,13 +139,13 @@ def build(data: RunData, figure_dir: Path, n_boot: int) -> list[Section]:
     train = training_table(data)
     if train:
         sections.append(Section(
-            "Training (default profile)",
+            f"Training ({profile} profile)",
             ["Same demonstrations, horizon H = 32, conditioning and budget for every policy; wall time per run on this machine (2 CPU threads). "
              "Validation losses are each policy's own objective and are not comparable across policy families."],
             Table(["Policy", "stages", "parameters", "steps × batch", "wall s / run", "samples/s", "final val loss (mean ± sd)", "seeds"],
                   [[t["policy"], "+".join(t["stages"]), f"{t['parameters']:,}", f"{t['steps']} × {t['batch_size']}", f"{t['wall_s']:.0f}", f"{t['samples_per_s']:.1f}",
                     f"{t['val_loss_mean']:.3f} ± {t['val_loss_sd']:.3f}" if t["val_loss_mean"] is not None else "n/a (no val split)", _seeds(tuple(t["seeds"]))] for t in train]),
-            [("Validation loss curves (mean over seeds)", figures.training_curves(data.curves, figure_dir / "training_curves.png"))],
+            [("Loss curves (validation; training loss where there is no val split), mean over seeds", figures.training_curves(data.curves, figure_dir / "training_curves.png"))],
         ))
     return sections
 

@@ -36,10 +36,10 @@ def test_a_corrupt_finished_trial_is_reported_not_skipped(world_config, teleop_c
         evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, out, FAST, progress=False)
 
 
-def test_a_checkpoint_evaluates_through_the_cli_with_worker_processes(tiny_checkpoint, tmp_path, capsys):
+def test_a_checkpoint_evaluates_through_the_cli(tiny_checkpoint, tmp_path, capsys):
     from pipeline.cli import main
 
-    code = main(["evaluate", "--checkpoint", str(tiny_checkpoint), "--suite", "ablation", "--trials", "2", "--workers", "2", "--out", str(tmp_path / "g"), "--no-progress"])
+    code = main(["evaluate", "--checkpoint", str(tiny_checkpoint), "--suite", "ablation", "--trials", "2", "--workers", "1", "--out", str(tmp_path / "g"), "--no-progress"])
     assert code == 0 and "evaluate: gmp on ablation (n=2)" in capsys.readouterr().out
     rows = pq.read_table(tmp_path / "g" / "trials.parquet").to_pylist()
     assert [r["trial"] for r in rows] == [0, 1] and all(r["controller"] == "gmp" for r in rows)

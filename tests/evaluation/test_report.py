@@ -28,6 +28,7 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert metrics["striking"]["expert"]["acc_a"] == 1.0 and metrics["striking"]["gmp"]["n"] == 2
     assert (tmp_path / "plots" / "striking.csv").read_text().startswith("policy,")
+    assert (tmp_path / "plots" / "training_curves.csv").read_text().startswith("policy,seed,step,train_loss,val_loss")
 
 
 def test_report_without_evaluations_is_an_error(tmp_path, capsys):

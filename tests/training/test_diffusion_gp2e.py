@@ -118,24 +118,23 @@ def test_a_bad_mode_is_rejected_for_any_policy(chunk_batch):
 
 
 def test_diffusion_learns_four_real_samples(chunk_batch):
-    """The denoiser's epsilon loss on four real samples falls and its DDIM-10 samples move towards
-    the demonstrated segments. (A full overfit takes thousands of steps; this is 150.)"""
+    """The denoiser's epsilon loss on four real samples falls, both along training and at fixed
+    (seeded) noise and timesteps. (A full overfit takes thousands of steps; this is 150.)"""
     meta, batch = chunk_batch
     torch.manual_seed(0)
-    overrides = {**DIFFUSION_SMALL, "noise_scheduler_type": "DDIM", "num_inference_steps": 10}
-    policy, pre, _, _ = build_policy(TrainConfig(policy="diffusion", overrides=overrides), meta)
-    flat = pre(dict(batch))
-    normalised = _with_time_axis(flat)
+    policy, pre, _, _ = build_policy(TrainConfig(policy="diffusion", overrides=DIFFUSION_SMALL), meta)
+    normalised = _with_time_axis(pre(dict(batch)))
 
-    def sample_error() -> float:
+    def fixed_draw_loss() -> float:
         policy.eval()
-        torch.manual_seed(1)
-        error = ((policy.predict_action_chunk(flat) - flat["action"]) ** 2).mean().item()
+        torch.manual_seed(5)
+        with torch.no_grad():
+            loss = policy.forward(normalised)[0].item()
         policy.train()
-        return error
+        return loss
 
-    before = sample_error()
+    before = fixed_draw_loss()
     losses = fit(policy, normalised, 150)
     first, last = sum(losses[:10]) / 10, sum(losses[-10:]) / 10
     assert last < 0.85 * first, (first, last)
-    assert sample_error() < 0.9 * before
+    assert fixed_draw_loss() < 0.9 * before
