@@ -144,6 +144,8 @@ stages:
       - evaluation/sessions
       - evaluation/rollout.py
       - evaluation/controllers.py
+      - evaluation/evaluate.py
+      - evaluation/config.py
       - pipeline/planner
       - pipeline/ratings
       - pipeline/sim
