@@ -55,6 +55,17 @@ def model_dir_of(checkpoint: Path | str) -> Path:
     return model_dir
 
 
+def checked_checkpoint(checkpoint: Path | str, policy: str | None = None):
+    """(model dir, copolicy_policy.json contents, registry spec) after checking the files and that
+    `policy` (default: the trained one) is a variant of the trained policy. Loads no weights."""
+    model_dir = model_dir_of(checkpoint)
+    info = json.loads((model_dir / RUN_INFO).read_text())
+    spec = policy_spec(policy or info["policy"])
+    if spec.trained_as != info["policy"]:
+        raise CheckpointError(f"{model_dir}: trained as {info['policy']!r}; policy {spec.name!r} needs a {spec.trained_as!r} checkpoint")
+    return model_dir, info, spec
+
+
 class PolicyController:
     """A trained checkpoint: LeRobot config + safetensors weights + the saved processors.
     `policy` may name a registry variant of the trained policy (e.g. diffusion_ddim10)."""
@@ -64,11 +75,7 @@ class PolicyController:
         from lerobot.processor import PolicyProcessorPipeline
         from lerobot.processor.converters import policy_action_to_transition, transition_to_policy_action
 
-        model_dir = model_dir_of(checkpoint)
-        info = json.loads((model_dir / RUN_INFO).read_text())
-        spec = policy_spec(policy or info["policy"])
-        if spec.trained_as != info["policy"]:
-            raise CheckpointError(f"{model_dir}: trained as {info['policy']!r}; policy {spec.name!r} needs a {spec.trained_as!r} checkpoint")
+        model_dir, info, spec = checked_checkpoint(checkpoint, policy)
         _, policy_cls, _ = spec.make()  # imports (and so registers) the config class
         config = PreTrainedConfig.from_pretrained(model_dir)
         for key, value in spec.inference_overrides.items():

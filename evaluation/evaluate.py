@@ -49,16 +49,11 @@ class ControllerSpec:
         """Check the checkpoint files and the variant without loading weights (before any worker starts)."""
         if self.kind == "expert":
             return
-        from evaluation.controllers import CheckpointError, model_dir_of
-        from training.registry import policy_spec
-        from training.trainer import RUN_INFO
+        from evaluation.controllers import checked_checkpoint
 
         if not self.checkpoint:
             raise ValueError(f"controller spec: a policy needs a checkpoint, got {self}")
-        info = json.loads((model_dir_of(self.checkpoint) / RUN_INFO).read_text())
-        spec = policy_spec(self.policy or info["policy"])
-        if spec.trained_as != info["policy"]:
-            raise CheckpointError(f"{self.checkpoint}: trained as {info['policy']!r}; policy {spec.name!r} needs a {spec.trained_as!r} checkpoint")
+        checked_checkpoint(self.checkpoint, self.policy)
 
 
 _WORKER: dict = {}

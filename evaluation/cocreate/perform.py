@@ -21,7 +21,7 @@ from pipeline.sim.config import WorldConfig
 from pipeline.sim.constraints import estimate_constraints
 from pipeline.sim.contacts import ContactEvent
 from pipeline.sim.mjcf import ARMS
-from pipeline.sim.scene import Scene
+from pipeline.sim.scene import Scene, tube_frequencies_hz
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.demo import tempo_limit_bpm
 from pipeline.teleop.operator import ScriptedOperator, TeleopConfig, home_pose
@@ -70,12 +70,7 @@ def perform(controller, world_config: WorldConfig, teleop: TeleopConfig, scene: 
         rows.append({"note": k, "pitch": note.pitch, "hand": hand, "planned_s": planned_s, "success": row["success"], "reason": row["reason"],
                      "timing_error_s": row["timing_error_s"], "label": row["label"], "first_call_latency_s": row["first_call_latency_s"]})
     end = max([e.t_end_s for e in events] + [response.lead_in_s]) + 0.5
-    audio = synthesize(events, _frequencies(world_config, scene), scene.vibrating, end, world_config.sound, world_config.physics.audio_rate_hz,
+    audio = synthesize(events, tube_frequencies_hz(world_config.rack, scene), scene.vibrating, end, world_config.sound, world_config.physics.audio_rate_hz,
                        np.random.default_rng([seed, 99]))
     return audio, rows
 
-
-def _frequencies(world_config: WorldConfig, scene: Scene) -> np.ndarray:
-    from pipeline.sim.scene import tube_frequencies_hz
-
-    return tube_frequencies_hz(world_config.rack, scene)
