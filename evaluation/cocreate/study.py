@@ -39,6 +39,7 @@ class PlannedSession:
     session: Session
     index: int
     scene: Scene
+    reachable: dict[str, list[bool]]  # arm -> per tube, IK-reachable in this scene (computed once per session)
     planner: str
     response: dict  # NotePlan.to_dict()
     human_notes: tuple[str, ...]
@@ -99,7 +100,7 @@ def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig
                 while start_beats + (k - 1) * span < end_beats - 1e-9:
                     human += [(n, start_beats + (k - 1) * span + b) for n, b in zip(session.seed_notes, onsets) if start_beats + (k - 1) * span + b < end_beats - 1e-9]
                     k += 1
-            out.append(PlannedSession(session, i, scene, name, response.to_dict(), tuple(n for n, _ in human),
+            out.append(PlannedSession(session, i, scene, reach, name, response.to_dict(), tuple(n for n, _ in human),
                                       tuple(sessions.lead_in_s + b * beat_s for _, b in human), sessions.lead_in_s + start_beats * beat_s, bar, parsed.plan.to_dict()))
     return out
 
@@ -139,7 +140,7 @@ def _perform_policy(job: _Job) -> int:
         human = human_events(planned.human_notes, list(planned.human_onsets_s), job.world.rack.notes)
         seed = int(np.random.SeedSequence([planned.index, len(planned.planner)]).generate_state(1)[0])
         torch.manual_seed(seed % 2**31)
-        audio, rows = perform(controller, job.world, job.teleop, planned.scene, response, human, reachability(job.world, planned.scene, job.teleop), seed, job.rollout)
+        audio, rows = perform(controller, job.world, job.teleop, planned.scene, response, human, planned.reachable, seed, job.rollout)
         with atomic_open(stem.with_suffix(".flac"), "wb") as handle:
             sf.write(handle, audio, job.world.physics.audio_rate_hz, format="FLAC", subtype="PCM_16")
         atomic_write_json(stem.with_suffix(".json"), {"policy": job.policy, "planner": planned.planner, "session": planned.session.id,

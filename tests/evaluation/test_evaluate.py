@@ -52,3 +52,32 @@ def test_cli_errors_name_the_problem(tmp_path, capsys):
     assert "no config.json" in capsys.readouterr().err
     assert main(["evaluate", "--row", "nope", "--out", str(tmp_path / "o")]) == 2
     assert "not in evaluation_rows" in capsys.readouterr().err
+
+
+def _timing_free(row: dict) -> dict:
+    return {k: v for k, v in row.items() if "latency" not in k}
+
+
+def test_two_worker_processes_give_the_same_trials_as_one(world_config, teleop_config, ablation_scenarios, tmp_path):
+    from dataclasses import replace
+
+    serial = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "one", FAST, progress=False)
+    pooled = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "two", replace(FAST, workers=2), progress=False)
+    rows = [pq.read_table(tmp_path / d / "trials.parquet").to_pylist() for d in ("one", "two")]
+    assert [_timing_free(r) for r in rows[0]] == [_timing_free(r) for r in rows[1]]
+    assert pooled["acc_a"] == serial["acc_a"] and pooled["acc_t"] == serial["acc_t"]
+
+
+def test_a_checkpoint_that_fails_to_load_in_a_worker_stops_the_run(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path):
+    import shutil
+    from dataclasses import replace
+
+    from evaluation.controllers import model_dir_of
+
+    broken = tmp_path / "broken"
+    shutil.copytree(tiny_checkpoint, broken)
+    (model_dir_of(broken) / "model.safetensors").write_bytes(b"not a safetensors file")
+    # the worker's load error is re-raised in the parent (the pool is not respawned forever)
+    with pytest.raises(Exception, match="deserializing header"):
+        evaluate(ControllerSpec("policy", str(broken), "gmp"), ablation_scenarios, world_config, teleop_config, tmp_path / "out", replace(FAST, workers=2), progress=False)
+    assert not list((tmp_path / "out" / "trials").glob("*.json"))
