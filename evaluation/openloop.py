@@ -1,0 +1,95 @@
+"""`copolicy openloop`: does a checkpoint reproduce the demonstrations' segments, and does it
+listen to its conditioning? (A diagnostic beside the closed-loop `evaluate`.)
+
+For every keyframe sample of a dataset split (the pre-action frame, state and note plan of one
+demonstration) the checkpoint predicts its segment through the same `PolicyController.act`
+path as a closed-loop trial, and is compared with the demonstrated segment tau: (H, 12) rad:
+
+  rmse_rad           per-sample root-mean-square joint error over the compared steps
+  input_sensitivity  sqrt(total variance of the predictions across samples) / sqrt(total
+                     variance of the demonstrations), summed over (step, joint): ~1 = the
+                     prediction varies across samples as much as the data; ~0 = the same
+                     segment whatever the input
+  arm_agreement      share of samples whose predicted striking arm (the arm with the larger
+                     joint excursion from the segment's first step) is the demonstrated one
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+ARM_JOINTS = {"left": slice(0, 6), "right": slice(6, 12)}
+
+
+def striking_arm(segment: np.ndarray) -> str:
+    """The arm whose joints move most from the first step; segment (T, 12) rad."""
+    excursion = np.abs(segment - segment[0]).max(0)
+    return max(ARM_JOINTS, key=lambda arm: float(excursion[ARM_JOINTS[arm]].max()))
+
+
+def compare_segments(predicted: list[np.ndarray], demonstrated: list[np.ndarray]) -> dict:
+    """Open-loop metrics from paired segments (T_i, 12) rad; steps beyond the shorter one are dropped."""
+    if not predicted or len(predicted) != len(demonstrated):
+        raise ValueError(f"need equally many (>= 1) predicted and demonstrated segments, got {len(predicted)} and {len(demonstrated)}")
+    steps = min(min(len(p), len(d)) for p, d in zip(predicted, demonstrated))
+    pred = np.stack([p[:steps] for p in predicted])
+    demo = np.stack([d[:steps] for d in demonstrated])
+    rmse = np.sqrt(((pred - demo) ** 2).mean((1, 2)))
+    demo_variance = float(demo.var(0).sum())
+    sensitivity = float(np.sqrt(pred.var(0).sum() / demo_variance)) if demo_variance > 0 else float("nan")
+    agree = [striking_arm(p) == striking_arm(d) for p, d in zip(pred, demo)]
+    return {"n": len(pred), "steps": steps, "rmse_rad": {"median": float(np.median(rmse)), "mean": float(rmse.mean()), "per_sample": rmse.round(5).tolist()},
+            "input_sensitivity": sensitivity, "arm_agreement": float(np.mean(agree))}
+
+
+def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", max_samples: int | None = None, policy: str | None = None) -> dict:
+    """Predict every keyframe sample of `split` with the checkpoint; returns `compare_segments` + provenance."""
+    import torch
+    from tqdm import tqdm
+
+    from evaluation.controllers import Observation, PolicyController
+    from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+    from training.data import SegmentSamples
+
+    controller = PolicyController(checkpoint, policy)
+    samples = SegmentSamples(dataset, split, controller.horizon, "keyframe")
+    count = len(samples) if max_samples is None else min(max_samples, len(samples))
+    predicted, demonstrated = [], []
+    for i in tqdm(range(count), desc=f"openloop {controller.name}", unit="sample", leave=False):
+        sample = samples.batch([i])
+        frame = (sample[IMAGE_KEY][0].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
+        torch.manual_seed(i)  # stochastic samplers (diffusion) are seeded per sample
+        predicted.append(controller.act(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy())))
+        demonstrated.append(sample["action"][0].numpy().astype(np.float64))
+    return {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    o = sub.add_parser("openloop", help="open-loop check of a checkpoint against the demonstrations of a split",
+                       description="Predict each keyframe sample's segment and report joint RMSE (rad), input sensitivity and "
+                       "striking-arm agreement against the demonstration (evaluation/openloop.py).")
+    o.add_argument("--checkpoint", type=Path, required=True)
+    o.add_argument("--policy", help="registry variant of the checkpoint's policy, e.g. diffusion_ddim10")
+    o.add_argument("--dataset", type=Path, default=Path("datasets/chime"))
+    o.add_argument("--split", default="val")
+    o.add_argument("--samples", type=int, help="only the first N samples of the split")
+    o.add_argument("--threads", type=int, default=1, help="torch threads")
+    o.add_argument("--out", type=Path, help="write the metrics JSON here")
+    o.set_defaults(handler=run_openloop)
+
+
+def run_openloop(args: argparse.Namespace) -> int:
+    import torch
+
+    from pipeline.atomic import atomic_write_json
+
+    torch.set_num_threads(args.threads)
+    result = openloop(args.checkpoint, args.dataset, args.split, args.samples, args.policy)
+    if args.out:
+        atomic_write_json(args.out, result)
+    print(f"openloop: {result['policy']} on {args.split} (n={result['n']}): joint RMSE median {result['rmse_rad']['median']:.3f} rad, "
+          f"input sensitivity {result['input_sensitivity']:.2f}, striking arm agrees {result['arm_agreement']:.0%}" + (f" -> {args.out}" if args.out else ""))
+    return 0

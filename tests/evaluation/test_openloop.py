@@ -1,0 +1,43 @@
+import json
+
+import numpy as np
+import pytest
+
+from evaluation.openloop import compare_segments, striking_arm
+
+
+def _segment(arm: str, amplitude: float, steps: int = 8) -> np.ndarray:
+    seg = np.zeros((steps, 12))
+    joints = slice(0, 6) if arm == "left" else slice(6, 12)
+    seg[:, joints] = np.linspace(0.0, amplitude, steps)[:, None]
+    return seg
+
+
+def test_the_striking_arm_is_the_one_that_moves():
+    assert striking_arm(_segment("left", 0.8)) == "left" and striking_arm(_segment("right", 0.3)) == "right"
+
+
+def test_a_perfect_copy_and_an_input_blind_prediction_are_told_apart():
+    demos = [_segment("left", 0.5), _segment("right", 0.9), _segment("left", 1.2), _segment("right", 0.4)]
+    perfect = compare_segments(demos, demos)
+    assert perfect["rmse_rad"]["median"] == 0.0 and perfect["input_sensitivity"] == pytest.approx(1.0) and perfect["arm_agreement"] == 1.0
+    blind = compare_segments([_segment("left", 0.6)] * 4, demos)  # the same segment whatever the input
+    assert blind["input_sensitivity"] == 0.0 and compare_segments([d * 0.5 for d in demos], demos)["input_sensitivity"] == pytest.approx(0.5) and blind["arm_agreement"] == 0.5 and blind["rmse_rad"]["median"] > 0.1
+
+
+def test_segments_of_different_lengths_are_compared_on_the_common_steps_and_bad_pairs_rejected():
+    out = compare_segments([_segment("left", 1.0, 4)], [_segment("left", 1.0, 8)])
+    assert out["steps"] == 4 and out["n"] == 1
+    with pytest.raises(ValueError, match="equally many"):
+        compare_segments([_segment("left", 1.0)], [])
+
+
+def test_openloop_cli_checks_a_real_checkpoint_on_its_dataset(tiny_checkpoint, built_dataset, tmp_path, capsys):
+    from pipeline.cli import main
+
+    out = tmp_path / "openloop.json"
+    assert main(["openloop", "--checkpoint", str(tiny_checkpoint), "--dataset", str(built_dataset[0]), "--split", "train", "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["policy"] == "gmp" and result["n"] >= 1 and result["steps"] == 32
+    assert np.isfinite(result["rmse_rad"]["median"]) and 0.0 <= result["arm_agreement"] <= 1.0
+    assert "openloop: gmp on train" in capsys.readouterr().out
