@@ -92,7 +92,7 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
             rows.append([r.label, "–", "–", "–", "–", "–", "–", "–", r.note])
         else:
             m = r.metrics
-            rows.append([r.label, _ci(m["acc_a"]), _ci(m["acc_t"]), _ci(m["acc"]), _ci(m["acc_trial_mean"]), f"{r.freq_hz:.1f}", str(m["n"]), _seeds(r.seeds), ""])
+            rows.append([r.label, _ci(m["acc_a"]), _ci(m["acc_t"]), _ci(m["acc"], 3), _ci(m["acc_trial_mean"], 3), f"{r.freq_hz:.1f}", str(m["n"]), _seeds(r.seeds), ""])
     sections.append(Section(
         "Evaluation of chime striking (suite `default`)",
         ["Closed loop in simulation on held-out scenes (suite seed 1001; training scenes use collect seed 0; the default profile runs 100 per seed). Acc_a: target struck first, "
@@ -122,7 +122,7 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
             "Ablation study of GMP modules (suite `ablation`)",
             ["Randomly positioned racks (suite seed 2002; 30 per seed in the default profile, as in the paper's protocol), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant)."],
             Table(["ST", "DN", "GSA", "GMP head", "Acc_a", "Acc_t", "Acc", "ΔAcc", "n", "seeds"],
-                  [[*(mark[f] for f in flags), *((_ci(r.metrics["acc_a"]), _ci(r.metrics["acc_t"]), _ci(r.metrics["acc"]), f"{delta:+.2f}" if delta is not None else "–", str(r.metrics["n"]), _seeds(r.seeds))
+                  [[*(mark[f] for f in flags), *((_ci(r.metrics["acc_a"]), _ci(r.metrics["acc_t"]), _ci(r.metrics["acc"], 3), f"{delta:+.3f}" if delta is not None else "–", str(r.metrics["n"]), _seeds(r.seeds))
                                                if r is not None else ("not run",) * 6)] for flags, r, delta in abl]),
         ))
     # --- generalisation
@@ -132,7 +132,7 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
             "Generalisation (suite `generalisation`; substitute for the paper's ManiSkill2 check)",
             ["Shifts never seen in training: the 5-tube pentatonic rack, light ×0.45, a 3 cm camera shift with a re-aim, and 4 visual-only distractor objects. "
              "Cells: Acc [95% CI] (Acc_a); n trials per cell = groups' trials × seeds."],
-            Table(["Method", *groups, "seeds"], [[label, *(f"{_ci(m[g]['acc'])} ({m[g]['acc_a']['mean']:.2f}; n={m[g]['n']})" if g in m else "–" for g in groups), _seeds(seeds)]
+            Table(["Method", *groups, "seeds"], [[label, *(f"{_ci(m[g]['acc'], 3)} ({m[g]['acc_a']['mean']:.2f}; n={m[g]['n']})" if g in m else "–" for g in groups), _seeds(seeds)]
                                                  for label, m, seeds in gen]),
         ))
     # --- training
