@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-ARM_JOINTS = {"left": slice(0, 6), "right": slice(6, 12)}
-
 
 def striking_arm(segment: np.ndarray) -> str:
     """The arm whose joints move most from the first step; segment (T, 12) rad."""
+    from pipeline.sim.world import ARMS, arm_slice  # imports mujoco; kept out of CLI start-up
+
     excursion = np.abs(segment - segment[0]).max(0)
-    return max(ARM_JOINTS, key=lambda arm: float(excursion[ARM_JOINTS[arm]].max()))
+    return max(ARMS, key=lambda arm: float(excursion[arm_slice(arm)].max()))
 
 
 def compare_segments(predicted: list[np.ndarray], demonstrated: list[np.ndarray]) -> dict:

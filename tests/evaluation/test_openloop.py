@@ -22,7 +22,9 @@ def test_a_perfect_copy_and_an_input_blind_prediction_are_told_apart():
     perfect = compare_segments(demos, demos)
     assert perfect["rmse_rad"]["median"] == 0.0 and perfect["input_sensitivity"] == pytest.approx(1.0) and perfect["arm_agreement"] == 1.0
     blind = compare_segments([_segment("left", 0.6)] * 4, demos)  # the same segment whatever the input
-    assert blind["input_sensitivity"] == 0.0 and compare_segments([d * 0.5 for d in demos], demos)["input_sensitivity"] == pytest.approx(0.5) and blind["arm_agreement"] == 0.5 and blind["rmse_rad"]["median"] > 0.1
+    assert blind["input_sensitivity"] == 0.0 and blind["arm_agreement"] == 0.5 and blind["rmse_rad"]["median"] > 0.1
+    halved = compare_segments([d * 0.5 for d in demos], demos)  # half the demonstrations' spread
+    assert halved["input_sensitivity"] == pytest.approx(0.5)
 
 
 def test_segments_of_different_lengths_are_compared_on_the_common_steps_and_bad_pairs_rejected():
