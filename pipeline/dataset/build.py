@@ -22,10 +22,11 @@ from tqdm import tqdm
 
 from pipeline.atomic import atomic_write_json
 from pipeline.dataset.card import dataset_card
-from pipeline.dataset.layout import ACTION_KEY, ENV_KEY, IMAGE_KEY, STATE_KEY, environment_state, features, task_string
+from pipeline.dataset.layout import ACTION_KEY, ENV_KEY, IMAGE_KEY, STATE_KEY, STRIKE_KEY, environment_state, features, task_string
 from pipeline.dataset.splits import SPLITS, assign_split
 from pipeline.record.mcap_io import EpisodeRecord, read_episode
 from pipeline.sim.mjcf import JOINT_RANGES_DEG
+from pipeline.teleop.strike import STRIKE_DIM
 
 SIDE_TABLE = "meta/copolicy_episodes.parquet"
 SPLITS_FILE = "meta/splits.json"
@@ -110,6 +111,9 @@ def validate_session(record: EpisodeRecord, limits: np.ndarray) -> None:
     c = np.asarray(meta["constraints"], dtype=np.float64)
     if not np.isfinite(c).all():
         raise DatasetBuildError(f"{path}: /episode/meta.constraints contains NaN or inf")
+    strike = np.asarray(meta["strike"].get("vector", []), dtype=np.float64)
+    if strike.shape != (STRIKE_DIM,) or not np.isfinite(strike).all():
+        raise DatasetBuildError(f"{path}: /episode/meta.strike.vector must hold {STRIKE_DIM} finite numbers, got {meta['strike'].get('vector')!r}")
     if not 0 <= meta["target_tube"] < len(meta["notes"]):
         raise DatasetBuildError(f"{path}: /episode/meta.target_tube={meta['target_tube']} is not a tube of {meta['notes']}")
 
@@ -179,12 +183,14 @@ def build_dataset(raw: Path | str, out: Path | str, config: BuildConfig = BuildC
         note = meta["plan"]["notes"][0]
         env = environment_state(meta["target_tube"], note["velocity"], meta["plan"]["lead_in_s"], np.asarray(meta["constraints"]), record.times_s)
         task = task_string(meta["target_note"], meta["strike"]["arm"])
+        strike = np.asarray(meta["strike"]["vector"], dtype=np.float32)
         for k in range(len(record.jpeg_frames)):
             dataset.add_frame({
                 IMAGE_KEY: record.frame(k),
                 STATE_KEY: record.joint_positions[k].astype(np.float32),
                 ACTION_KEY: record.commands[k].astype(np.float32),
                 ENV_KEY: env[k],
+                STRIKE_KEY: strike,
                 "task": task,
             })
         dataset.save_episode()

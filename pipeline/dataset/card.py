@@ -15,6 +15,7 @@ FEATURE_ROWS = (
     ("observation.state", "float32", "12", "measured joint positions, rad (left j1–j6, right j1–j6)"),
     ("action", "float32", "12", "commanded joint-position targets, rad; an episode's actions are the segment τ (H×12)"),
     ("observation.environment_state", "float32", str(ENV_STATE_DIM), "note plan N^r (target one-hot ×8, velocity, onset_in_s) + constraints c (43), layout below"),
+    ("action.strike", "float32", "8", "the episode's strike in task space, the same on every frame: arm (+1 left, −1 right), tip touch point x, y, z (m), travel direction x, y, handle pitch, speed (m/s)"),
     ("task", "string", "", "e.g. 'strike E4 with the right arm'"),
 )
 
@@ -78,7 +79,16 @@ By scene (collection seed, episode index), fractions {config.split_fractions}, s
   joints, two position-controlled arms with sprung felt mallet heads, per-episode randomisation
   of rack pose, lighting, camera, occluders, residual vibration and detuning.
 - Operator: damped-least-squares IK, strike modes drawn at random among the feasible ones
-  ({hist(modes)}); arms {hist(arms)}.
+  ({hist(modes)}); arms {hist(arms)}. Per-strike jitter scale `strike_jitter` =
+  {meta["teleop_config"].get("strike_jitter", 1.0)}, approach time {meta["teleop_config"].get("approach_s")} s, overshoot
+  {meta["teleop_config"].get("overshoot_m")} m.
+- Why the demonstrations are consistent (format 2): with the earlier jitter (yaw ±5°, height
+  ±4 %, aim ±3 mm, speed ±15 %, timing ±15 ms, approach 0.35–0.55 s) one tube, arm and mode's
+  joint waypoints spread by ~0.2 rad in scenes a policy cannot tell apart, against a joint
+  tolerance of ~0.01 rad; a regression averaged incompatible strikes. The discrete strategies
+  (arm, strike mode) stay random; within one of them the strike is a smooth function of the
+  scene. `action.strike` records each demonstration's strike in task space (arm, tip touch point,
+  travel direction, handle pitch, speed), which the operator's own IK renders into `action`.
 - Expert outcome (target struck first, audible impulse, nothing else touched, no muting):
   {success}/{len(side_rows)} clean.
 - Raw sessions (camera JPEG, joint states/commands, contact events with impulses, 22.05 kHz

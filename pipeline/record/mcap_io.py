@@ -26,7 +26,7 @@ from pipeline.sim.contacts import ContactEvent
 from pipeline.sim.world import JOINT_NAMES
 from pipeline.teleop.demo import Demonstration
 
-FORMAT_VERSION = "copolicy-episode/1"
+FORMAT_VERSION = "copolicy-episode/2"  # 2: strike.tip_touch_m, handle_pitch, vector
 AUDIO_CHUNK_S = 0.1
 JPEG_QUALITY = 92
 
@@ -80,12 +80,16 @@ def episode_meta(demo: Demonstration, world_config: Any, teleop_config: Any, hor
             "mode": s.mode,
             "arm": s.arm,
             "height_fraction": s.height_fraction,
-            "speed_mps": s.speed_mps,
-            "strike_ticks": s.strike_ticks,
-            "standoff_m": s.standoff_m,
-            "travel_dir": [float(v) for v in s.travel_dir],
+            "speed_mps": s.target.speed_mps,
+            "strike_ticks": s.solved.strike_ticks,
+            "standoff_m": s.solved.standoff_m,
+            "travel_dir": [float(v) for v in s.target.travel_dir],
+            "tip_touch_m": [float(v) for v in s.target.tip_touch_m],
+            "handle_pitch": float(s.target.handle_pitch),
+            "vector": [float(v) for v in s.target.to_vector()],  # the task-space strike, STRIKE_VECTOR_NAMES
         },
         "reachable": demo.reachable,
+        "scene_draws": demo.scene_draws,
         "tube_frequencies_hz": [float(v) for v in demo.tube_frequencies_hz],
         "tube_lengths_m": [float(v) for v in demo.tube_lengths_m],
         "notes": list(world_config.rack.notes),

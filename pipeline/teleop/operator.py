@@ -1,8 +1,10 @@
 """Scripted operator: plays a note plan through the end-effector interface (IK) on both arms.
 
 A strike is pre-strike pose -> constant-speed drive through the contact point -> retreat,
-in one of several strike modes with human-like jitter in aim, speed and timing. The idle arm
-holds its home pose.
+in one of several strike modes, optionally with human-like jitter in aim, speed and timing
+(`strike_jitter` scales it; 0 = consistent demonstrations: one strike per scene, tube, arm and
+mode). The strike is planned in task space from the scene (`StrikeTarget`) and rendered to joints
+by `StrikeRenderer` with the robot's own kinematics. The idle arm holds its home pose.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pipeline.sim.world import ChimeWorld, N_JOINTS, arm_slice
 from pipeline.teleop.clearance import Obstacles
 from pipeline.teleop.ik import ArmIK, IKConfig
 from pipeline.teleop.modes import STRIKE_MODES, StrikeMode
+from pipeline.teleop.strike import SolvedStrike, StrikeRenderer, StrikeTarget, StrikeTiming, travel_direction
 from pipeline.teleop.trajectory import Keyframe, sample
 
 
@@ -28,12 +31,13 @@ class TeleopConfig:
     horizon_steps: int = 32  # H: control ticks in one demonstration segment
     home_deg: tuple[float, float, float, float, float, float] = (0.0, -20.0, 115.0, 0.0, 50.0, 0.0)
     modes: tuple[str, ...] = tuple(STRIKE_MODES)
-    approach_s: tuple[float, float] = (0.35, 0.55)
+    approach_s: tuple[float, float] = (0.45, 0.45)  # approach duration drawn uniformly in this range
     min_approach_s: float = 0.2
     standoff_m: float = 0.07  # pre-strike distance of the tip from the contact point
-    overshoot_m: float = 0.004  # commanded drive past the contact point
+    overshoot_m: float = 0.004  # commanded drive past the contact point (more turns the strike into a push: README)
     retreat_s: float = 0.15
     return_s: float = 0.45
+    strike_jitter: float = 0.0  # scale of the per-strike jitter below and of each mode's yaw/height/speed jitter
     timing_jitter_s: float = 0.015
     aim_jitter_m: float = 0.003
     clearance_m: float = 0.006  # required gap of the tip path from anything but the target
@@ -45,6 +49,10 @@ class TeleopConfig:
         unknown = [m for m in self.modes if m not in STRIKE_MODES]
         if unknown:
             raise ValueError(f"modes: unknown strike mode(s) {unknown}; expected some of {sorted(STRIKE_MODES)}")
+        if self.strike_jitter < 0:
+            raise ValueError(f"strike_jitter must be >= 0, got {self.strike_jitter}")
+        if not 0 < self.approach_s[0] <= self.approach_s[1]:
+            raise ValueError(f"approach_s must be (low, high) with 0 < low <= high, got {self.approach_s}")
 
 
 def home_pose(config: TeleopConfig) -> np.ndarray:
@@ -56,19 +64,21 @@ class InfeasibleStrike(RuntimeError):
     """No strike mode and arm can reach the note cleanly at the requested time."""
 
 
+def strike_timing(config: TeleopConfig, control_hz: float) -> StrikeTiming:
+    return StrikeTiming(1.0 / control_hz, config.standoff_m, config.overshoot_m, config.retreat_s, config.return_s)
+
+
 @dataclass(frozen=True)
 class StrikePlan:
     tube: int
-    arm: str
     mode: str
     height_fraction: float
-    travel_dir: np.ndarray  # (3,) world unit vector of the tip through the contact
-    speed_mps: float
-    strike_ticks: int
-    standoff_m: float
-    q_pre: np.ndarray  # (6,) rad
-    q_through: np.ndarray
-    q_retreat: np.ndarray
+    target: StrikeTarget  # the strike in task space (arm, touch point, travel, handle pitch, speed)
+    solved: SolvedStrike  # its joint waypoints and drive timing
+
+    @property
+    def arm(self) -> str:
+        return self.target.arm
 
 
 @dataclass
@@ -99,48 +109,36 @@ class ScriptedOperator:
         self.tip_radius = world.config.arms.tip_radius_m
         self.home = home_pose(config)
         self.home_arm = {arm: self.home[arm_slice(arm)] for arm in ARMS}
+        self.renderer = StrikeRenderer(self.iks, self.home, strike_timing(config, world.config.physics.control_hz))
         self._reach_cache: dict[tuple[int, str], bool] = {}
 
     # ------------------------------------------------------------ geometry
-    def _contact_frame(self, tube: int, mode: StrikeMode, height: float, yaw_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Tube-axis aim point, horizontal travel direction and handle axis in world coordinates."""
-        rot = self.world.rack_rotation()
-        yaw = math.radians(yaw_deg)
-        travel = rot @ np.array([math.cos(yaw), -math.sin(yaw), 0.0])
-        travel[2] = 0.0
-        travel /= np.linalg.norm(travel)
-        handle = travel + np.array([0.0, 0.0, mode.handle_pitch])
-        return self.world.tube_axis_point(tube, height), travel, handle / np.linalg.norm(handle)
+    def strike_target(self, tube: int, arm: str, mode: StrikeMode, velocity: float, noise) -> tuple[StrikeTarget, float]:
+        """(task-space strike of `tube` from the scene's ground truth, contact height fraction);
+        `noise(scale)` draws one jitter value."""
+        cfg = self.config
+        height = float(np.clip(mode.height_fraction + noise(mode.height_jitter), 0.15, 0.85))
+        travel = travel_direction(self.world.rack_rotation(), mode.travel_yaw_deg + noise(mode.yaw_jitter_deg))
+        aim = self.world.tube_axis_point(tube, height) + np.array([0.0, noise(cfg.aim_jitter_m), noise(cfg.aim_jitter_m)])
+        speed = mode.speed_mps * (0.6 + 0.8 * velocity) * (1.0 + noise(mode.speed_jitter))
+        reach = self.world.config.rack.material.outer_radius_m + self.tip_radius
+        return StrikeTarget(arm, aim - reach * travel, travel, mode.handle_pitch, float(speed)), height
 
     def plan_strike(self, tube: int, arm: str, mode_name: str, velocity: float = 0.5, jitter: bool = True) -> StrikePlan | None:
         """IK-solved strike of `tube` with `arm` in mode `mode_name`, or None if unreachable or blocked."""
-        cfg, mode = self.config, STRIKE_MODES[mode_name]
-        rng = self.rng if jitter else None
+        scale = self.config.strike_jitter if jitter else 0.0
 
-        def noise(scale: float) -> float:
-            return float(rng.uniform(-scale, scale)) if rng is not None else 0.0
+        def noise(width: float) -> float:
+            return float(self.rng.uniform(-width * scale, width * scale)) if scale > 0 else 0.0
 
-        height = float(np.clip(mode.height_fraction + noise(mode.height_jitter), 0.15, 0.85))
-        aim, travel, handle = self._contact_frame(tube, mode, height, mode.travel_yaw_deg + noise(mode.yaw_jitter_deg))
-        aim = aim + np.array([0.0, noise(cfg.aim_jitter_m), noise(cfg.aim_jitter_m)])
-        speed = mode.speed_mps * (0.6 + 0.8 * velocity) * (1.0 + noise(mode.speed_jitter))
-        reach = self.world.config.rack.material.outer_radius_m + self.tip_radius
-        ticks = max(1, round((cfg.standoff_m + cfg.overshoot_m) / (speed * self.dt)))
-        standoff = float(np.clip(speed * ticks * self.dt - cfg.overshoot_m, 0.035, 0.12))
-        tip_touch = aim - reach * travel
-        tip_pre = tip_touch - standoff * travel
-        tip_through = tip_touch + cfg.overshoot_m * travel
-        tip_retreat = tip_pre - 0.01 * travel + np.array([0.0, 0.0, 0.01])
-        ik = self.iks[arm]
+        target, height = self.strike_target(tube, arm, STRIKE_MODES[mode_name], velocity, noise)
+        solved = self.renderer.solve(target)
+        if solved is None:
+            return None
         home = self.home_arm[arm]
-        pre = ik.solve(tip_pre, handle, home, home)
-        through = ik.solve(tip_through, handle, pre.q, home) if pre.converged else None
-        retreat = ik.solve(tip_retreat, handle, through.q, home) if through is not None and through.converged else None
-        if retreat is None or not retreat.converged:
+        if not (self._path_clear(arm, [home, solved.q_pre], None) and self._path_clear(arm, [solved.q_pre, target.tip_touch_m], tube, cartesian=True)):
             return None
-        if not (self._path_clear(arm, [home, pre.q], None) and self._path_clear(arm, [pre.q, tip_touch], tube, cartesian=True)):
-            return None
-        return StrikePlan(tube, arm, mode_name, height, travel, speed, ticks, standoff, pre.q, through.q, retreat.q)
+        return StrikePlan(tube, mode_name, height, target, solved)
 
     def _path_clear(self, arm: str, path: list, target: int | None, cartesian: bool = False, samples: int = 24) -> bool:
         """True if the tip sphere keeps `clearance_m` from every obstacle (the target excepted) along
@@ -173,10 +171,8 @@ class ScriptedOperator:
 
     def _schedule(self, strike: StrikePlan, onset_s: float) -> tuple[float, float]:
         """(pre-strike time on a control tick, planned first-touch time) for contact at `onset_s`."""
-        drive = strike.strike_ticks * self.dt
-        touch_fraction = strike.standoff_m / (strike.standoff_m + self.config.overshoot_m)
-        t_pre = round((onset_s - drive * touch_fraction) / self.dt) * self.dt
-        return t_pre, t_pre + drive * touch_fraction
+        t_pre = self.renderer.schedule(strike.solved, onset_s)
+        return t_pre, t_pre + strike.solved.strike_ticks * self.dt * strike.solved.touch_fraction(self.config.overshoot_m)
 
     # ------------------------------------------------------------ performance
     def perform(self, plan: NotePlan, n_steps: int | None = None) -> Performance:
@@ -191,7 +187,8 @@ class ScriptedOperator:
             note = plan.notes[idx]
             if note.pitch not in notes:
                 raise InfeasibleStrike(f"note {note.pitch} is not on this rack {list(notes)}")
-            onset = plan.onset_s(note) + float(self.rng.uniform(-cfg.timing_jitter_s, cfg.timing_jitter_s))
+            jitter = cfg.timing_jitter_s * cfg.strike_jitter
+            onset = plan.onset_s(note) + (float(self.rng.uniform(-jitter, jitter)) if jitter > 0 else 0.0)
             tube = notes.index(note.pitch)
             candidates = (note.hand,) if note.hand else tuple(HANDS)
             scheduled = None
@@ -208,18 +205,10 @@ class ScriptedOperator:
             if scheduled is None:
                 raise InfeasibleStrike(f"note {idx} ({note.pitch} at {onset:.2f} s): no arm is free and able to strike it")
             arm, strike, t_pre, t_touch = scheduled
-            approach = min(float(self.rng.uniform(*cfg.approach_s)), t_pre - free_at[arm])
-            frames = keyframes[arm]
-            if t_pre - approach > frames[-1].t_s:
-                frames.append(Keyframe(t_pre - approach, frames[-1].q))
-            t_through = t_pre + strike.strike_ticks * dt
-            frames += [
-                Keyframe(t_pre, strike.q_pre),
-                Keyframe(t_through, strike.q_through, "linear"),
-                Keyframe(t_through + cfg.retreat_s, strike.q_retreat),
-                Keyframe(t_through + cfg.retreat_s + cfg.return_s, self.home_arm[arm]),
-            ]
-            free_at[arm] = t_through + cfg.retreat_s
+            low, high = cfg.approach_s
+            approach = min(float(self.rng.uniform(low, high)) if high > low else low, t_pre - free_at[arm])
+            keyframes[arm] += self.renderer.keyframes(arm, strike.solved, t_pre, approach, keyframes[arm][-1])
+            free_at[arm] = t_pre + strike.solved.strike_ticks * dt + cfg.retreat_s
             strikes.append(ScheduledStrike(idx, strike, t_pre, t_touch))
         end_s = max(f[-1].t_s for f in keyframes.values())
         total = n_steps if n_steps is not None else int(math.ceil(end_s / dt)) + 1
