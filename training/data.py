@@ -7,6 +7,16 @@ from pathlib import Path
 
 import torch
 
+AUX_POSE_KEY = "aux.rack_pose"
+RACK_OFFSET_SCALE_M, RACK_YAW_SCALE_DEG = 0.025, 8.0
+
+
+def rack_pose_target(scene: dict) -> torch.Tensor:
+    """(4,) the recorded rack offset x, y, z / 2.5 cm and yaw / 8 deg (about unit scale): the
+    training-only target of the auxiliary perception loss."""
+    x, y, z = scene["rack_offset_m"]
+    return torch.tensor([x / RACK_OFFSET_SCALE_M, y / RACK_OFFSET_SCALE_M, z / RACK_OFFSET_SCALE_M, scene["rack_yaw_deg"] / RACK_YAW_SCALE_DEG], dtype=torch.float32)
+
 
 class EmptySplitError(ValueError):
     """The requested split has no episodes."""
@@ -18,10 +28,14 @@ class SegmentSamples:
     keyframe: one sample per episode, its pre-action frame 0 with the whole segment;
     chunk: every frame with the next H actions. Decoded samples are cached (images as uint8).
     `observation_indices` (a policy config's `observation_delta_indices`, e.g. [0] or [-1, 0])
-    gives observations a time axis (B, T, ...); None keeps them (B, ...).
+    gives observations a time axis (B, T, ...); None keeps them (B, ...). `action_key` names the
+    learned feature, served as `action` (e.g. `action.strike` (8,) for strike-space policies; the
+    joint segment then stays available as `action.joints`). `aux_pose` adds `aux.rack_pose` (4,)
+    from `meta/copolicy_episodes.parquet` (training targets only; never a policy input).
     """
 
-    def __init__(self, root: Path | str, split: str, horizon: int, mode: str, observation_indices: list[int] | None = None, video_backend: str = "pyav"):
+    def __init__(self, root: Path | str, split: str, horizon: int, mode: str, observation_indices: list[int] | None = None,
+                 video_backend: str = "pyav", action_key: str = "action", aux_pose: bool = False):
         from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
 
         root = Path(root)
@@ -35,6 +49,9 @@ class SegmentSamples:
         if not episodes:
             raise EmptySplitError(f"{root}: split {split!r} is empty")
         self.meta = LeRobotDatasetMetadata("copolicy/chime", root=root)
+        if action_key not in self.meta.features:
+            raise ValueError(f"{root}: no feature {action_key!r}; rebuild the dataset with `copolicy build`")
+        self.action_key = action_key
         fps = self.meta.fps
         deltas = {"action": [k / fps for k in range(horizon)]}
         if observation_indices is not None:
@@ -43,6 +60,13 @@ class SegmentSamples:
         meta_eps = self.meta.episodes
         starts = {int(e): int(s) for e, s in zip(meta_eps["episode_index"], meta_eps["dataset_from_index"])}
         ends = {int(e): int(s) for e, s in zip(meta_eps["episode_index"], meta_eps["dataset_to_index"])}
+        self._pose: dict[int, torch.Tensor] = {}
+        if aux_pose:
+            import pyarrow.parquet as pq
+
+            side = pq.read_table(root / "meta" / "copolicy_episodes.parquet", columns=["episode_index", "scene_json"]).to_pylist()
+            pose = {int(r["episode_index"]): rack_pose_target(json.loads(r["scene_json"])) for r in side}
+            self._pose = {i: pose[e] for e in episodes for i in range(starts[e], ends[e])}
         if mode == "keyframe":
             self.indices = [starts[e] for e in episodes]
         elif mode == "chunk":
@@ -57,8 +81,12 @@ class SegmentSamples:
     def _sample(self, i: int) -> dict:
         index = self.indices[i]
         if index not in self._cache:
-            s = self.dataset[index]
-            self._cache[index] = {k: (v * 255).round().to(torch.uint8) if k.startswith("observation.images") else v for k, v in s.items() if isinstance(v, torch.Tensor)}
+            s = {k: v for k, v in self.dataset[index].items() if isinstance(v, torch.Tensor)}
+            if self.action_key != "action":
+                s["action.joints"], s["action"] = s["action"], s[self.action_key]
+            if self._pose:
+                s[AUX_POSE_KEY] = self._pose[index]
+            self._cache[index] = {k: (v * 255).round().to(torch.uint8) if k.startswith("observation.images") else v for k, v in s.items()}
         return self._cache[index]
 
     def batch(self, positions: list[int]) -> dict[str, torch.Tensor]:

@@ -68,20 +68,29 @@ DIFFUSION_CPU = {
     "normalization_mapping": {"VISUAL": NormalizationMode.MEAN_STD, "STATE": NormalizationMode.MIN_MAX, "ENV": NormalizationMode.MIN_MAX, "ACTION": NormalizationMode.MIN_MAX},
 }
 
+# The task-space strike (pipeline.teleop.strike), rendered to joints by the robot's own IK at
+# execution: on the validation suite it took GMP from Acc_a 0.00 (dense joint segment) to 0.33 at
+# the same data and steps (README, "What was tried"). Every copolicy policy learns it; LeRobot's
+# Diffusion Policy keeps the joint segment (its U-Net needs a temporal axis).
+STRIKE = {"action_space": "strike", "horizon": 1, "n_action_steps": 1}
+
 POLICIES: dict[str, PolicySpec] = {
     s.name: s
     for s in (
-        PolicySpec("gmp", _gmp, {}, "GSA encoder + K=6 mixture-density head (the paper's GMP)"),
-        PolicySpec("gmp_no_swin", _gmp, {"use_swin": False}, "ablation: no Swin (global) stream; queries from the local stream"),
-        PolicySpec("gmp_no_densenet", _gmp, {"use_densenet": False}, "ablation: no DenseNet (local) stream; keys/values from Swin"),
-        PolicySpec("gmp_no_gsa", _gmp, {"use_gsa": False}, "ablation: plain fusion of the pooled streams instead of guided attention"),
-        PolicySpec("gmp_mse", _gmp, {"head": "mse"}, "ablation: MSE regression head instead of the mixture"),
-        PolicySpec("bc_resnet", _bc, {"encoder": "resnet"}, "RH20T-style BC: ResNet-18 encoder + MSE"),
-        PolicySpec("bc_tokens", _bc, {"encoder": "tokens"}, "DROID-adapted BC: patch tokens + transformer encoder + MSE"),
+        PolicySpec("gmp", _gmp, STRIKE, "GSA encoder + K=6 mixture-density head (the paper's GMP) over the task-space strike"),
+        PolicySpec("gmp_no_swin", _gmp, {**STRIKE, "use_swin": False}, "ablation: no Swin (global) stream; queries from the local stream"),
+        PolicySpec("gmp_no_densenet", _gmp, {**STRIKE, "use_densenet": False}, "ablation: no DenseNet (local) stream; keys/values from Swin"),
+        PolicySpec("gmp_no_gsa", _gmp, {**STRIKE, "use_gsa": False}, "ablation: plain fusion of the pooled streams instead of guided attention"),
+        PolicySpec("gmp_mse", _gmp, {**STRIKE, "head": "mse"}, "ablation: MSE regression head instead of the mixture"),
+        PolicySpec("gmp_joints", _gmp, {}, "representation ablation: GMP over the dense H x 12 joint segment"),
+        PolicySpec("gmp_privileged", _gmp, {**STRIKE, "privileged_pose": True},
+                   "ladder reference, not a policy: GMP's head and training on the recorded rack pose instead of the frame"),
+        PolicySpec("bc_resnet", _bc, {**STRIKE, "encoder": "resnet"}, "RH20T-style BC: ResNet-18 encoder + MSE"),
+        PolicySpec("bc_tokens", _bc, {**STRIKE, "encoder": "tokens"}, "DROID-adapted BC: patch tokens + transformer encoder + MSE"),
         PolicySpec("diffusion", _diffusion, DIFFUSION_CPU, "LeRobot Diffusion Policy: CNN U-Net, DDPM, 100 sampling steps"),
         PolicySpec("diffusion_ddim10", _diffusion, DIFFUSION_CPU, "the diffusion checkpoint sampled with DDIM in 10 steps",
                    checkpoint_of="diffusion", inference_overrides={"noise_scheduler_type": "DDIM", "num_inference_steps": 10}),
-        PolicySpec("gp2e", _gp2e, {}, "ManiSkill2-1st (GP2E recipe): joint self-attention BC, chunk pre-training then keyframe fine-tuning"),
+        PolicySpec("gp2e", _gp2e, STRIKE, "ManiSkill2-1st (GP2E recipe): joint self-attention BC, chunk pre-training then keyframe fine-tuning"),
     )
 }
 

@@ -25,7 +25,7 @@ import torch
 from tqdm import tqdm
 
 from pipeline.atomic import atomic_open, atomic_write_json
-from training.data import EmptySplitError, SegmentSamples
+from training.data import AUX_POSE_KEY, EmptySplitError, SegmentSamples
 from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
 
@@ -33,6 +33,8 @@ CHECKPOINTS = "checkpoints"
 LAST = "last.json"
 RUN_INFO = "copolicy_policy.json"  # beside the LeRobot config in every saved model: registry name, mode, stages
 MODES = ("keyframe", "chunk")
+TRAINING_ONLY_KEYS = (AUX_POSE_KEY,)
+ACTION_BATCH_KEY = "action"
 
 
 @dataclass(frozen=True)
@@ -89,10 +91,20 @@ def build_policy(config: TrainConfig, meta):
         raise ValueError(f"--set mode: expected one of {MODES}, got {config.overrides['mode']!r}")
     values = {k: v for k, v in {**spec.overrides, **spec.inference_overrides, **config.overrides}.items() if k in fields}
     policy_config = config_cls(device=config.device, push_to_hub=False, input_features=inputs, output_features=outputs, **values)
+    key = action_key(policy_config)
+    if key not in features:
+        raise ValueError(f"{meta.root}: the dataset has no {key!r} feature for {config.policy} (action_space "
+                         f"{getattr(policy_config, 'action_space', 'joints')!r}); rebuild it with `copolicy build`")
+    policy_config.output_features = {"action": features[key]}  # the learned target is fed to the policy as `action`
     torch.manual_seed(config.seed)
     policy = policy_cls(policy_config).to(config.device)
-    pre, post = make_processors(policy_config, dataset_stats=meta.stats)
+    pre, post = make_processors(policy_config, dataset_stats={**meta.stats, "action": meta.stats[key]})
     return policy, pre, post, policy_config
+
+
+def action_key(policy_config) -> str:
+    """The dataset feature a policy learns: `action` (joint targets) unless its config says otherwise."""
+    return getattr(policy_config, "action_key", "action")
 
 
 def training_mode(policy_config, config: TrainConfig) -> str:
@@ -116,6 +128,14 @@ def _apply_freezing(policy, stage: TrainingStage) -> None:
         parameter.requires_grad_(not any(name.startswith(prefix) for prefix in stage.frozen))
 
 
+def preprocess(pre, raw: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """`pre(raw)` keeping the training-only targets (e.g. `aux.rack_pose`) that LeRobot's pipeline drops."""
+    extras = {k: raw.pop(k) for k in TRAINING_ONLY_KEYS if k in raw}
+    batch = pre(raw)
+    batch.update({k: v.to(batch[ACTION_BATCH_KEY].device) for k, v in extras.items()})
+    return batch
+
+
 def _batch_positions(n: int, batch: int, seed: int, step: int) -> list[int]:
     g = torch.Generator().manual_seed(seed * 1_000_003 + step)
     return torch.randint(0, n, (batch,), generator=g).tolist()
@@ -127,7 +147,7 @@ def validation_loss(policy, pre, samples: SegmentSamples, config: TrainConfig) -
     losses = []
     for b in range(config.val_batches):
         positions = [(b * config.batch_size + i) % len(samples) for i in range(config.batch_size)]
-        loss, _ = policy.forward(pre(samples.batch(positions)))
+        loss, _ = policy.forward(preprocess(pre, samples.batch(positions)))
         losses.append(float(loss))
     policy.train()
     return sum(losses) / len(losses)
@@ -181,9 +201,12 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     policy, pre, post, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=Path(dataset)))
     mode, stages = training_mode(policy_config, config), training_stages(policy_config, config)
     obs_indices = policy_config.observation_delta_indices
-    train_samples = {m: SegmentSamples(dataset, "train", policy_config.horizon, m, obs_indices) for m in dict.fromkeys(s.mode for s in stages)}
-    try:
-        val_samples = SegmentSamples(dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices)
+    key = action_key(policy_config)
+    privileged = getattr(policy_config, "privileged_pose", False)
+    aux = privileged or getattr(policy_config, "aux_pose_weight", 0.0) > 0
+    train_samples = {m: SegmentSamples(dataset, "train", policy_config.horizon, m, obs_indices, action_key=key, aux_pose=aux) for m in dict.fromkeys(s.mode for s in stages)}
+    try:  # the val loss is the policy's loss alone (no auxiliary term) unless the pose is its input
+        val_samples = SegmentSamples(dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices, action_key=key, aux_pose=privileged)
     except EmptySplitError as exc:  # tiny datasets (e.g. the smoke profile) may have no val scene
         print(f"train: {exc}; training without validation loss", file=sys.stderr)
         val_samples = None
@@ -201,7 +224,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
             _apply_freezing(policy, stage)
             bar.set_description(f"train {config.policy} seed {config.seed} [{stage.name}: {stage.mode}]")
         samples = train_samples[stage.mode]
-        batch = pre(samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step)))
+        batch = preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step)))
         loss, info = policy.forward(batch)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()

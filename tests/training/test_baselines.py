@@ -10,7 +10,7 @@ from training.trainer import TrainConfig, build_policy
 @pytest.mark.parametrize("name", ["bc_resnet", "bc_tokens"])
 def test_bc_baselines_train_predict_and_round_trip(chunk_batch, tmp_path, name):
     meta, batch = chunk_batch
-    policy, pre, post, config = build_policy(TrainConfig(policy=name, overrides={"horizon": 16, "n_action_steps": 8}), meta)
+    policy, pre, post, config = build_policy(TrainConfig(policy=name, overrides={"action_space": "joints", "horizon": 16, "n_action_steps": 8}), meta)
     normalised = pre(dict(batch))
     loss, info = policy.forward(normalised)
     assert torch.isfinite(loss) and "mse" in info
@@ -28,7 +28,7 @@ def test_bc_baselines_train_predict_and_round_trip(chunk_batch, tmp_path, name):
 @pytest.mark.parametrize("name", ["bc_resnet", "bc_tokens"])
 def test_bc_baselines_fit_a_batch(chunk_batch, name):
     meta, batch = chunk_batch
-    policy, pre, _, _ = build_policy(TrainConfig(policy=name, overrides={"horizon": 16, "n_action_steps": 8, "image_size": 64}), meta)
+    policy, pre, _, _ = build_policy(TrainConfig(policy=name, overrides={"action_space": "joints", "horizon": 16, "n_action_steps": 8, "image_size": 64}), meta)
     normalised = pre(dict(batch))
     losses = fit(policy, normalised, 120)
     assert losses[-1] < 0.2 * losses[0], (losses[0], losses[-1])  # overfits four real samples

@@ -14,7 +14,7 @@ from training.registry import policy_spec
 from training.trainer import TrainConfig, build_policy, train
 
 DIFFUSION_SMALL = {"horizon": 16, "n_action_steps": 16, "down_dims": [32, 64], "diffusion_step_embed_dim": 32}
-GP2E_SMALL = {"image_size": 64, "token_dim": 64, "token_layers": 2, "fusion_dim": 64, "horizon": 16, "n_action_steps": 16}
+GP2E_SMALL = {"action_space": "joints", "image_size": 64, "token_dim": 64, "token_layers": 2, "fusion_dim": 64, "horizon": 16, "n_action_steps": 16}
 
 
 def _with_time_axis(batch):

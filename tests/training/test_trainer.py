@@ -8,7 +8,7 @@ from safetensors.torch import load_file
 
 from training.trainer import TrainConfig, train
 
-SMALL = {"image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64, "horizon": 32, "n_action_steps": 32}
+SMALL = {"action_space": "joints", "image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64, "horizon": 32, "n_action_steps": 32}
 
 
 def weights(path):

@@ -23,6 +23,9 @@ from torchvision.models.densenet import _DenseBlock, _Transition
 from torchvision.models.swin_transformer import PatchMerging, SwinTransformerBlock
 
 
+POOLS = ("mean", "keypoints")
+
+
 @dataclass(frozen=True)
 class GSAConfig:
     image_size: int = 128  # frames are resized to image_size x image_size
@@ -37,8 +40,11 @@ class GSAConfig:
     use_swin: bool = True
     use_densenet: bool = True
     use_gsa: bool = True
+    pool: str = "mean"  # Pool of the guided term: "mean" (spatial average) or "keypoints" (spatial soft-argmax, keeps where)
 
     def __post_init__(self) -> None:
+        if self.pool not in POOLS:
+            raise ValueError(f"pool must be one of {POOLS}, got {self.pool!r}")
         if self.image_size % 32:
             raise ValueError(f"image_size must be a multiple of 32 (two stride-2 stages after a /4 stem), got {self.image_size}")
         if self.model_dim % self.heads:
@@ -148,6 +154,22 @@ class GuidedAttention(nn.Module):
         return self.out(out.transpose(1, 2).reshape(b, n, d))
 
 
+class SpatialSoftmax(nn.Module):
+    """Keypoints: per channel the softmax-weighted mean (x, y) in [-1, 1] over a g x g map, with a
+    learned temperature. (B, N = g·g, C) tokens -> (B, 2C)."""
+
+    def __init__(self, grid: int):
+        super().__init__()
+        axis = torch.linspace(-1.0, 1.0, grid)
+        ys, xs = torch.meshgrid(axis, axis, indexing="ij")
+        self.register_buffer("coords", torch.stack([xs.flatten(), ys.flatten()], -1), persistent=False)  # (N, 2)
+        self.log_temperature = nn.Parameter(torch.zeros(1))
+
+    def forward(self, tokens: Tensor) -> Tensor:
+        weights = torch.softmax(tokens / self.log_temperature.exp(), dim=1)  # (B, N, C)
+        return (weights.transpose(1, 2) @ self.coords).flatten(1)  # (B, C, 2) -> (B, 2C)
+
+
 class GSAEncoder(nn.Module):
     """Frame (B, 3, H, W) in [0, 1] -> h (B, out_dim)."""
 
@@ -167,7 +189,9 @@ class GSAEncoder(nn.Module):
             self.v = nn.Linear(local_dim, d)
             self.local = nn.Linear(local_dim, d)
             self.attention = GuidedAttention(d, cfg.heads, cfg.grid)
-        self.out_dim = d + local_dim if cfg.use_gsa else query_dim + local_dim
+        self.keypoints = SpatialSoftmax(cfg.grid) if cfg.pool == "keypoints" else None
+        pooled = d * (2 if self.keypoints is not None else 1)
+        self.out_dim = pooled + local_dim if cfg.use_gsa else query_dim + local_dim
 
     def forward(self, image: Tensor) -> Tensor:
         if image.shape[-1] != self.cfg.image_size or image.shape[-2] != self.cfg.image_size:
@@ -183,4 +207,6 @@ class GSAEncoder(nn.Module):
         if not self.cfg.use_gsa:
             return torch.cat([queries.mean(1), avg_f1], -1)
         guided = self.attention(self.q(queries), self.k(refined), self.v(refined))  # G
-        return torch.cat([(guided * self.local(refined)).mean(1), avg_f1], -1)
+        gated = guided * self.local(refined)  # G ⊙ P_s(A_w(F1)), (B, N, d)
+        pooled = self.keypoints(gated) if self.keypoints is not None else gated.mean(1)
+        return torch.cat([pooled, avg_f1], -1)

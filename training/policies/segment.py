@@ -15,6 +15,10 @@ import torch
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from torch import Tensor, nn
 
+from training.data import AUX_POSE_KEY
+
+AUX_POSE_DIM = 4  # training-only target `aux.rack_pose` (training.data.rack_pose_target)
+
 
 class SegmentPolicyMixin:
     def _init_io(self, config) -> None:
@@ -29,6 +33,8 @@ class SegmentPolicyMixin:
         cond_in = config.env_state_feature.shape[0] + state_dim
         self.cond = nn.Sequential(nn.Linear(cond_in, config.cond_dim), nn.GELU(), nn.Linear(config.cond_dim, config.cond_dim))
         self.fuse = nn.Sequential(nn.Linear(encoder_dim + config.cond_dim, config.fusion_dim), nn.GELU(), nn.Linear(config.fusion_dim, config.fusion_dim), nn.GELU())
+        # auxiliary perception loss (training only): a linear read-out of the rack pose from h
+        self.aux_pose = nn.Linear(encoder_dim, AUX_POSE_DIM) if getattr(config, "aux_pose_weight", 0.0) > 0 else None
 
     def get_optim_params(self) -> dict:
         return self.parameters()
@@ -46,16 +52,30 @@ class SegmentPolicyMixin:
         image = batch[self.image_key]
         return image[:, -1] if image.ndim == 5 else image
 
-    def _latent(self, batch: dict[str, Tensor]) -> Tensor:
+    def _fused(self, batch: dict[str, Tensor], h: Tensor) -> Tensor:
         parts = [batch[OBS_ENV_STATE]]
         if self.config.robot_state_feature is not None:
             parts.append(batch[OBS_STATE])
         cond = torch.cat([self._last(p) for p in parts], -1)
-        return self.fuse(torch.cat([self.encoder(self._frame(batch)), self.cond(cond)], -1))
+        return self.fuse(torch.cat([h, self.cond(cond)], -1))
+
+    def _encode(self, batch: dict[str, Tensor]) -> Tensor:
+        """The visual feature h (B, encoder_dim) of the batch's frame."""
+        return self.encoder(self._frame(batch))
+
+    def _latent(self, batch: dict[str, Tensor]) -> Tensor:
+        return self._fused(batch, self._encode(batch))
 
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
-        """Loss on a normalised batch; `action` (B, H, A)."""
-        return self.head.loss(self._latent(batch), batch[ACTION].flatten(1), getattr(self.config, "mean_weight", 0.0))
+        """Loss on a normalised batch; `action` (B, H, A). With `aux_pose_weight` > 0 and the batch
+        carrying `aux.rack_pose` (B, 4), adds weight x MSE of the rack pose read out from h."""
+        mean_weight = getattr(self.config, "mean_weight", 0.0)
+        if getattr(self, "aux_pose", None) is None or AUX_POSE_KEY not in batch:
+            return self.head.loss(self._latent(batch), batch[ACTION].flatten(1), mean_weight)
+        h = self._encode(batch)
+        loss, info = self.head.loss(self._fused(batch, h), batch[ACTION].flatten(1), mean_weight)
+        pose = ((self.aux_pose(h) - batch[AUX_POSE_KEY]) ** 2).mean()
+        return loss + self.config.aux_pose_weight * pose, {**info, "aux_pose_mse": pose.item()}
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
@@ -65,6 +85,9 @@ class SegmentPolicyMixin:
 
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
+        if getattr(self.config, "action_space", "joints") != "joints":
+            raise NotImplementedError(f"{self.name}: a {self.config.action_space!r}-space policy has no per-tick action; "
+                                      "execute it with evaluation.controllers.PolicyController (it renders the strike with the arm model)")
         if not self._queue:
             chunk = self.predict_action_chunk(batch)[:, : self.config.n_action_steps]
             self._queue.extend(chunk.transpose(0, 1))

@@ -23,7 +23,28 @@ class TrainingStage:
     frozen: tuple[str, ...] = ()
 
 
+ACTION_SPACES = ("joints", "strike")
+
+
 class SegmentConfigMixin:
+    """`action_space` "joints": the segment tau (horizon, 12) rad; "strike": the task-space strike
+    (1, 8) (`pipeline.teleop.strike.StrikeTarget`), rendered to joints by the robot's own IK at
+    execution, so it needs horizon = n_action_steps = 1 and one call per segment (keyframe)."""
+
+    def validate_action_space(self, policy: str) -> None:
+        if self.action_space not in ACTION_SPACES:
+            raise ValueError(f"{policy}.action_space: expected one of {ACTION_SPACES}, got {self.action_space!r}")
+        if self.action_space == "strike" and (self.horizon != 1 or self.n_action_steps != 1 or self.mode != "keyframe"):
+            raise ValueError(f"{policy}.action_space 'strike' needs horizon = n_action_steps = 1 and mode 'keyframe', "
+                             f"got horizon={self.horizon}, n_action_steps={self.n_action_steps}, mode={self.mode!r}")
+
+    @property
+    def action_key(self) -> str:
+        """The dataset feature this policy learns (the trainer feeds it to the policy as `action`)."""
+        from pipeline.dataset.layout import ACTION_KEY, STRIKE_KEY
+
+        return STRIKE_KEY if self.action_space == "strike" else ACTION_KEY
+
     @property
     def observation_delta_indices(self) -> None:
         return None

@@ -21,6 +21,8 @@ class BCConfig(SegmentConfigMixin, PreTrainedConfig):
     horizon: int = 32
     n_action_steps: int = 32
     mode: str = "keyframe"
+    action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
+    aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MEAN_STD, "ENV": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD}
     )
@@ -40,6 +42,7 @@ class BCConfig(SegmentConfigMixin, PreTrainedConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        self.validate_action_space("bc")
         if self.encoder not in ENCODERS:
             raise ValueError(f"bc.encoder: expected one of {ENCODERS}, got {self.encoder!r}")
         if self.mode not in ("keyframe", "chunk"):

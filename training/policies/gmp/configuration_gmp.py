@@ -30,6 +30,9 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     horizon: int = 32  # H
     n_action_steps: int = 32  # actions executed per policy call
     mode: str = "keyframe"
+    action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
+    aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
+    privileged_pose: bool = False  # ladder reference: perceive the recorded rack pose instead of the frame (not a policy)
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {
             "VISUAL": NormalizationMode.IDENTITY,
@@ -47,6 +50,7 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     use_swin: bool = True
     use_densenet: bool = True
     use_gsa: bool = True
+    pool: str = "mean"  # "mean" or "keypoints" (spatial soft-argmax of the guided term)
     # conditioning and fusion
     cond_dim: int = 128
     fusion_dim: int = 256
@@ -65,6 +69,7 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        self.validate_action_space("gmp")
         for name, value, allowed in (("mode", self.mode, MODES), ("head", self.head, HEADS), ("inference", self.inference, INFERENCE)):
             if value not in allowed:
                 raise ValueError(f"gmp.{name}: expected one of {allowed}, got {value!r}")
@@ -78,7 +83,8 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
 
     def gsa_config(self) -> GSAConfig:
         return GSAConfig(image_size=self.image_size, swin_dim=self.swin_dim, dense_growth=self.dense_growth, model_dim=self.model_dim,
-                         heads=self.attention_heads, use_swin=self.use_swin, use_densenet=self.use_densenet, use_gsa=self.use_gsa)
+                         heads=self.attention_heads, use_swin=self.use_swin, use_densenet=self.use_densenet, use_gsa=self.use_gsa,
+                         pool=self.pool)
 
     def validate_features(self) -> None:
         if len(self.image_features) != 1:

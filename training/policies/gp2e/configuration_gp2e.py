@@ -22,6 +22,7 @@ class GP2EConfig(SegmentConfigMixin, PreTrainedConfig):
     horizon: int = 32
     n_action_steps: int = 32
     mode: str = "keyframe"  # the fine-tuning (final) stage's samples, and how it is executed
+    action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MEAN_STD, "ENV": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD}
     )
@@ -43,6 +44,7 @@ class GP2EConfig(SegmentConfigMixin, PreTrainedConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        self.validate_action_space("gp2e")
         for name in ("mode", "pretrain_mode"):
             if getattr(self, name) not in MODES:
                 raise ValueError(f"gp2e.{name}: expected one of {MODES}, got {getattr(self, name)!r}")

@@ -1,0 +1,61 @@
+"""Strike-space policies: learn the task-space strike, execute it through the arm model."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from evaluation.controllers import Observation, PolicyController
+from evaluation.rollout import run_trial
+from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+from pipeline.params import load_params
+from pipeline.sim.scene import Scene
+from pipeline.sim.world import ChimeWorld
+from training.data import SegmentSamples
+from training.trainer import TrainConfig, train
+
+SMALL = {"image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64}
+STRIKE = {"action_space": "strike", "horizon": 1, "n_action_steps": 1}
+
+
+def test_strike_samples_serve_the_strike_vector_as_action(built_dataset):
+    root, _ = built_dataset
+    samples = SegmentSamples(root, "train", 1, "keyframe", action_key="action.strike")
+    batch = samples.batch([0])
+    assert batch["action"].shape == (1, 8) and batch["action.joints"].shape == (1, 1, 12)
+    assert batch["action"][0, 0].abs() == 1.0  # the arm sign
+    with pytest.raises(ValueError, match="no feature 'action.nope'"):
+        SegmentSamples(root, "train", 1, "keyframe", action_key="action.nope")
+
+
+def test_strike_space_needs_a_one_step_keyframe_config(built_dataset, tmp_path):
+    with pytest.raises(ValueError, match="action_space 'strike' needs horizon"):
+        train(built_dataset[0], tmp_path / "x", TrainConfig(steps=1, overrides={**SMALL, "horizon": 32}), progress=False)
+    with pytest.raises(ValueError, match="action_space: expected one of"):
+        train(built_dataset[0], tmp_path / "x", TrainConfig(steps=1, overrides={**SMALL, "action_space": "torques"}), progress=False)
+
+
+def test_a_strike_space_gmp_fits_its_demonstrations_and_executes_them_as_joint_segments(built_dataset, tmp_path, world_config, teleop_config, ablation_scenarios):
+    root, _ = built_dataset
+    config = TrainConfig(steps=200, batch_size=4, val_every=200, checkpoint_every=200, warmup_steps=10, threads=2,
+                         overrides={**SMALL, **STRIKE, "optimizer_lr": 2e-3, "optimizer_weight_decay": 0.0})
+    train(root, tmp_path / "gmp", config, progress=False)
+    assert json.loads((tmp_path / "gmp" / "model" / "config.json").read_text())["action_space"] == "strike"
+    controller = PolicyController(tmp_path / "gmp", teleop=teleop_config)
+    assert controller.action_space == "strike" and controller.horizon == teleop_config.horizon_steps
+    samples = SegmentSamples(root, "train", teleop_config.horizon_steps, "keyframe")
+    errors = []
+    with ChimeWorld(world_config, Scene.nominal(7)) as world:
+        for i in range(len(samples)):
+            sample = samples.batch([i])
+            frame = (sample[IMAGE_KEY][0].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
+            with pytest.raises(RuntimeError, match="needs begin"):
+                PolicyController(tmp_path / "gmp", teleop=teleop_config).act(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy()))
+            controller.begin(world, None)
+            segment = controller.act(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy()))
+            assert segment.shape == (teleop_config.horizon_steps, 12)
+            errors.append(np.abs(segment - sample["action"][0].numpy()).max())
+    assert max(errors) < 0.15, errors  # the rendered strike follows the demonstrated segment after fitting
+    row, _, _ = run_trial(world_config, teleop_config, ablation_scenarios[0], controller)
+    assert row["calls"] == 1 and row["controller"] == "gmp"
