@@ -56,3 +56,22 @@ class CocreateConfig:
         unknown = set(self.planners) - {"anchored", "unanchored"}
         if unknown:
             raise ValueError(f"cocreate.planners: unknown {sorted(unknown)}; expected anchored, unanchored")
+
+
+@dataclass(frozen=True)
+class LadderConfig:
+    """params.yaml `ladder` (copolicy diagnose ladder): rungs and the consistency measurement."""
+
+    suite: str = "validation"  # never an evaluation suite: the ladder is used to choose
+    trials: int | None = None  # first N trials of the suite (None = all)
+    rack_errors_m: tuple[float, ...] = (0.003, 0.006, 0.01, 0.02)
+    joint_offsets_rad: tuple[float, ...] = (0.005, 0.01, 0.02)
+    blind: bool = True
+    consistency_scenes: int = 12  # near-identical scene pairs, one (tube, arm, mode) each
+    near_shift_m: float = 0.001
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.consistency_scenes < 1 or self.near_shift_m < 0:
+            raise ValueError(f"ladder.consistency_scenes must be >= 1 and near_shift_m >= 0, got {self.consistency_scenes}, {self.near_shift_m}")
+

@@ -16,10 +16,14 @@ from typing import Protocol
 import numpy as np
 import torch
 
-from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, ONSET_INDEX, STATE_KEY
 from pipeline.music.plan import Note, NotePlan
+from pipeline.sim.mjcf import ARMS
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, TeleopConfig
+from pipeline.teleop.ik import ArmIK
+from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, TeleopConfig, home_pose, strike_timing
+from pipeline.teleop.strike import StrikeRenderer, StrikeTarget
+from training.data import AUX_POSE_KEY, rack_pose_target
 from training.registry import policy_spec
 from training.trainer import RUN_INFO
 
@@ -68,9 +72,14 @@ def checked_checkpoint(checkpoint: Path | str, policy: str | None = None):
 
 class PolicyController:
     """A trained checkpoint: LeRobot config + safetensors weights + the saved processors.
-    `policy` may name a registry variant of the trained policy (e.g. diffusion_ddim10)."""
+    `policy` may name a registry variant of the trained policy (e.g. diffusion_ddim10).
 
-    def __init__(self, checkpoint: Path | str, policy: str | None = None, device: str = "cpu"):
+    A strike-space policy (config `action_space: strike`) predicts a `StrikeTarget`; `act` renders
+    it into the (H, 12) segment with the robot's own kinematics and the demonstrations' timing
+    (`StrikeRenderer`, built in `begin` from the world's arm model; the scene is never read), with
+    contact at the observation's planned onset."""
+
+    def __init__(self, checkpoint: Path | str, policy: str | None = None, device: str = "cpu", teleop: TeleopConfig | None = None):
         from lerobot.configs.policies import PreTrainedConfig
         from lerobot.processor import PolicyProcessorPipeline
         from lerobot.processor.converters import policy_action_to_transition, transition_to_policy_action
@@ -88,22 +97,47 @@ class PolicyController:
         self.post = PolicyProcessorPipeline.from_pretrained(model_dir, config_filename="policy_postprocessor.json",
                                                             to_transition=policy_action_to_transition, to_output=transition_to_policy_action)
         self.name, self.mode, self.seed = spec.name, info["mode"], info["seed"]
+        self.action_space = getattr(config, "action_space", "joints")
+        self.teleop = teleop or TeleopConfig()
         self.n_action_steps = int(config.n_action_steps)
-        self.horizon = int(config.horizon)
+        self.horizon = int(config.horizon) if self.action_space == "joints" else self.teleop.horizon_steps
         self.parameters = sum(p.numel() for p in self.policy.parameters())
+        self.privileged = bool(getattr(config, "privileged_pose", False))
+        self._renderer: StrikeRenderer | None = None
+        self._pose: torch.Tensor | None = None
 
     def begin(self, world: ChimeWorld, scenario) -> None:
         self.policy.reset()
+        if self.privileged:  # the ladder's privileged learner reads the scene's rack pose: a reference, not a policy
+            if scenario is None:
+                raise ValueError(f"{self.name}: a privileged_pose checkpoint needs the scenario's scene")
+            self._pose = rack_pose_target(scenario.scene.to_dict())[None]
+        if self.action_space == "strike":
+            iks = {arm: ArmIK(world.model, arm, self.teleop.ik) for arm in ARMS}
+            self._renderer = StrikeRenderer(iks, home_pose(self.teleop), strike_timing(self.teleop, world.config.physics.control_hz))
 
     @torch.no_grad()
-    def act(self, observation: Observation) -> np.ndarray:
+    def predict(self, observation: Observation) -> np.ndarray:
+        """The policy's raw output, unnormalised: (T, 12) rad joints or (1, 8) strike vector."""
         batch = {
             IMAGE_KEY: torch.from_numpy(np.ascontiguousarray(observation.frame)).permute(2, 0, 1).float() / 255.0,
             STATE_KEY: torch.as_tensor(observation.state, dtype=torch.float32),
             ENV_KEY: torch.as_tensor(observation.env_state, dtype=torch.float32),
         }
-        segment = self.post(self.policy.predict_action_chunk(self.pre(batch)))
-        return segment[0].cpu().numpy().astype(np.float64)
+        batch = self.pre(batch)
+        if self.privileged:
+            batch[AUX_POSE_KEY] = self._pose
+        return self.post(self.policy.predict_action_chunk(batch))[0].cpu().numpy().astype(np.float64)
+
+    def act(self, observation: Observation) -> np.ndarray:
+        output = self.predict(observation)
+        if self.action_space == "joints":
+            return output
+        if self._renderer is None:
+            raise RuntimeError(f"{self.name}: a strike-space policy needs begin(world, scenario) before act() (it renders with the arm model)")
+        target = StrikeTarget.from_vector(output[0])
+        onset = float(observation.env_state[ONSET_INDEX])
+        return self._renderer.segment(target, onset, sum(self.teleop.approach_s) / 2.0, self.teleop.horizon_steps)
 
 
 class ExpertController:

@@ -23,6 +23,7 @@ from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partial
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.operator import TeleopConfig
 from evaluation.metrics import latency_summary, striking_metrics
+from evaluation.perturbed_expert import ExpertPerturbation, PerturbedExpertController
 from evaluation.config import EvaluateConfig, RolloutConfig
 from evaluation.rollout import run_trial
 from evaluation.scenarios import Scenario
@@ -35,14 +36,15 @@ class ControllerSpec:
     kind: str  # "expert" | "policy"
     checkpoint: str | None = None
     policy: str | None = None
+    perturbation: ExpertPerturbation | None = None  # expert only: a rung of the learnability ladder
 
     def build(self, teleop: TeleopConfig):
         from evaluation.controllers import ExpertController, PolicyController
 
         if self.kind == "expert":
-            return ExpertController(teleop)
+            return PerturbedExpertController(teleop, self.perturbation) if self.perturbation else ExpertController(teleop)
         if self.kind == "policy" and self.checkpoint:
-            return PolicyController(self.checkpoint, self.policy)
+            return PolicyController(self.checkpoint, self.policy, teleop=teleop)
         raise ValueError(f"controller spec: kind must be 'expert' or 'policy' with a checkpoint, got {self}")
 
     def validate(self) -> None:
@@ -158,7 +160,7 @@ def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig
     spec.validate()
     done = _load_done(out, scenarios)
     todo = [s for s in scenarios if s.index not in done]
-    name = spec.policy or spec.kind
+    name = spec.policy or (spec.perturbation.name if spec.perturbation else spec.kind)
     bar = tqdm(total=len(scenarios), initial=len(done), desc=f"evaluate {name}", unit="trial", disable=not progress)
     sample_rate = world.physics.audio_rate_hz
     if todo:

@@ -45,6 +45,7 @@ def striking_metrics(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> dic
         "acc": _cell(_ci(lambda x, y: x.mean() * y.mean(), [a, t], n_boot, seed + 2)),
         "acc_trial_mean": _cell(_ci(lambda x, y: (x * y).mean(), [a, t], n_boot, seed + 3)),
         "labels": {k: labels.get(k, 0) for k in LABELS},
+        "reasons": dict(Counter(r["reason"] for r in rows if "reason" in r).most_common()),
         "realised_modes": dict(sorted(modes.items())),
         "acc_a_by_realised_mode": dict(sorted(success_by_mode.items())),
         "median_abs_timing_error_s": float(np.median(np.abs(timing))) if len(timing) else None,

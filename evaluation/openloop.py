@@ -45,25 +45,34 @@ def compare_segments(predicted: list[np.ndarray], demonstrated: list[np.ndarray]
             "input_sensitivity": sensitivity, "arm_agreement": float(np.mean(agree))}
 
 
-def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", max_samples: int | None = None, policy: str | None = None) -> dict:
-    """Predict every keyframe sample of `split` with the checkpoint; returns `compare_segments` + provenance."""
+def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", max_samples: int | None = None, policy: str | None = None,
+             params=None) -> dict:
+    """Predict every keyframe sample of `split` with the checkpoint; returns `compare_segments` + provenance.
+    A strike-space checkpoint renders its strikes with the arms of `params.world` (default params),
+    in a world at the nominal scene (the renderer reads only the arm model)."""
     import torch
     from tqdm import tqdm
 
     from evaluation.controllers import Observation, PolicyController
     from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+    from pipeline.params import load_params
+    from pipeline.sim.scene import Scene
+    from pipeline.sim.world import ChimeWorld
     from training.data import SegmentSamples
 
-    controller = PolicyController(checkpoint, policy)
+    params = params or load_params(None)
+    controller = PolicyController(checkpoint, policy, teleop=params.teleop)
     samples = SegmentSamples(dataset, split, controller.horizon, "keyframe")
     count = len(samples) if max_samples is None else min(max_samples, len(samples))
     predicted, demonstrated = [], []
-    for i in tqdm(range(count), desc=f"openloop {controller.name}", unit="sample", leave=False):
-        sample = samples.batch([i])
-        frame = (sample[IMAGE_KEY][0].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
-        torch.manual_seed(i)  # stochastic samplers (diffusion) are seeded per sample
-        predicted.append(controller.act(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy())))
-        demonstrated.append(sample["action"][0].numpy().astype(np.float64))
+    with ChimeWorld(params.world, Scene.nominal(len(params.world.rack.notes))) as world:
+        for i in tqdm(range(count), desc=f"openloop {controller.name}", unit="sample", leave=False):
+            sample = samples.batch([i])
+            frame = (sample[IMAGE_KEY][0].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
+            torch.manual_seed(i)  # stochastic samplers (diffusion) are seeded per sample
+            controller.begin(world, None)
+            predicted.append(controller.act(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy())))
+            demonstrated.append(sample["action"][0].numpy().astype(np.float64))
     return {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}
 
 
@@ -87,7 +96,9 @@ def run_openloop(args: argparse.Namespace) -> int:
     from pipeline.atomic import atomic_write_json
 
     torch.set_num_threads(args.threads)
-    result = openloop(args.checkpoint, args.dataset, args.split, args.samples, args.policy)
+    from pipeline.params import params_from_args
+
+    result = openloop(args.checkpoint, args.dataset, args.split, args.samples, args.policy, params_from_args(args))
     if args.out:
         atomic_write_json(args.out, result)
     print(f"openloop: {result['policy']} on {args.split} (n={result['n']}): joint RMSE median {result['rmse_rad']['median']:.3f} rad, "

@@ -2,7 +2,7 @@
 
 Top-level keys: `profile` (the active one), `profiles` (name -> overrides, deep-merged over the
 base sections), and the base sections `world`, `teleop`, `collect`, `build`, `anchors`, `train`,
-`train_matrix`, `evaluate`, `scenario_suites`, `evaluation_rows`, `cocreate`. Pick a profile by editing
+`train_matrix`, `evaluate`, `scenario_suites`, `evaluation_rows`, `cocreate`, `ladder`. Pick a profile by editing
 `profile:`, with `dvc exp run -S profile=smoke`, or per command with `--profile`.
 """
 
@@ -17,7 +17,7 @@ from pipeline.config_loading import ConfigError, build_config, read_yaml
 from pipeline.anchors.bank import AnchorConfig
 from pipeline.dataset.build import BuildConfig
 from training.trainer import TrainConfig
-from evaluation.config import CocreateConfig, EvaluateConfig
+from evaluation.config import CocreateConfig, EvaluateConfig, LadderConfig
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.operator import TeleopConfig
 
@@ -72,6 +72,7 @@ class ProjectParams:
     scenario_suites: tuple[str, ...] = ("default", "ablation", "generalisation")
     evaluation_rows: dict[str, EvaluationRow] = field(default_factory=dict)
     cocreate: CocreateConfig = field(default_factory=CocreateConfig)
+    ladder: LadderConfig = field(default_factory=LadderConfig)
 
 
 def _deep_merge(base: dict, override: dict) -> dict:

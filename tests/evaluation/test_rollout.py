@@ -99,7 +99,7 @@ def test_realised_strike_modes_are_recognised_from_expert_strikes(world_config, 
 
 def test_checkpoint_controller_runs_a_trial_and_rejects_a_mismatched_variant(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path):
     controller = PolicyController(tiny_checkpoint)
-    assert controller.name == "gmp" and controller.mode == "keyframe" and controller.n_action_steps == 32
+    assert controller.name == "gmp" and controller.mode == "keyframe" and controller.action_space == "strike" and controller.horizon == 32
     row, _, _ = run_trial(world_config, teleop_config, ablation_scenarios[0], controller)
     assert row["controller"] == "gmp" and row["calls"] == 1 and row["first_call_latency_s"] > 0
     with pytest.raises(CheckpointError, match="needs a 'diffusion' checkpoint"):

@@ -1,0 +1,82 @@
+"""The scripted expert with a known imperfection: the rungs of the learnability ladder.
+
+Each perturbation answers "how precise must a policy be?": the expert plans for a rack that is
+mis-located by a fixed distance (a perception error), adds a constant per-joint offset to its
+commands (an action-regression error), or plans for the nominal rack pose whatever the image
+shows ("blind": what a policy that ignores the frame can reach at best). The perturbation is
+drawn from the trial's seed, so a rung is the same set of errors for every run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.operator import InfeasibleStrike, TeleopConfig, home_pose
+from evaluation.controllers import ExpertController, Observation
+
+
+@dataclass(frozen=True)
+class ExpertPerturbation:
+    rack_error_m: float = 0.0  # the expert plans for the rack shifted this far, in a random horizontal direction
+    joint_offset_rad: float = 0.0  # std of a constant offset N(0, sigma) added to each joint's commands
+    blind: bool = False  # plan for the nominal rack pose (offset 0, yaw 0), ignoring the scene's
+
+    def __post_init__(self) -> None:
+        if self.rack_error_m < 0 or self.joint_offset_rad < 0:
+            raise ValueError(f"perturbation sizes must be >= 0, got rack_error_m={self.rack_error_m}, joint_offset_rad={self.joint_offset_rad}")
+
+    @property
+    def name(self) -> str:
+        parts = []
+        if self.blind:
+            parts.append("blind")
+        if self.rack_error_m:
+            parts.append(f"rack_error_{self.rack_error_m * 1000:g}mm")
+        if self.joint_offset_rad:
+            parts.append(f"joint_offset_{self.joint_offset_rad:g}rad")
+        return "expert_" + "_".join(parts) if parts else "expert"
+
+    def belief_scene(self, scene, rng: np.random.Generator):
+        """The scene the expert plans for."""
+        if self.blind:
+            return dataclasses.replace(scene, rack_offset_m=(0.0, 0.0, 0.0), rack_yaw_deg=0.0)
+        if self.rack_error_m:
+            angle = float(rng.uniform(0.0, 2.0 * math.pi))
+            x, y, z = scene.rack_offset_m
+            return dataclasses.replace(scene, rack_offset_m=(x + self.rack_error_m * math.cos(angle), y + self.rack_error_m * math.sin(angle), z))
+        return scene
+
+
+class PerturbedExpertController(ExpertController):
+    """The expert planning in a believed scene (its own copy of the world) and/or with joint offsets."""
+
+    def __init__(self, teleop: TeleopConfig, perturbation: ExpertPerturbation):
+        super().__init__(teleop)
+        self.perturbation = perturbation
+        self.name = perturbation.name
+        self._offset = np.zeros(12)
+
+    def begin(self, world: ChimeWorld, scenario) -> None:
+        rng = np.random.default_rng([scenario.seed, 23])
+        belief = self.perturbation.belief_scene(scenario.scene, rng)
+        self._offset = rng.normal(0.0, self.perturbation.joint_offset_rad, 12) if self.perturbation.joint_offset_rad else np.zeros(12)
+        if belief == scenario.scene:
+            super().begin(world, scenario)
+            self._segment = None
+            return
+        with ChimeWorld(world.config, belief) as believed:
+            believed.reset(home_pose(self.teleop))
+            super().begin(believed, scenario)
+            try:  # plan now, while the believed world is open
+                self._segment = self._operator.perform(self._plan, n_steps=self.teleop.horizon_steps).commands
+            except InfeasibleStrike:
+                self._segment = np.tile(home_pose(self.teleop), (self.teleop.horizon_steps, 1))
+
+    def act(self, observation: Observation) -> np.ndarray:
+        segment = self._segment if self._segment is not None else super().act(observation)
+        return segment + self._offset
