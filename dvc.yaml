@@ -161,12 +161,40 @@ stages:
     outs:
       - runs/cocreate
 
+  ladder:
+    cmd: copolicy diagnose ladder --params params.yaml --out runs/ladder --no-progress
+    deps:
+      - runs/train/gmp/0
+      - runs/train/gmp_privileged/0
+      - runs/train/bc_resnet/0
+      - evaluation/ladder.py
+      - evaluation/ladder_command.py
+      - evaluation/perturbed_expert.py
+      - evaluation/suites
+      - evaluation/scenarios.py
+      - evaluation/controllers.py
+      - evaluation/rollout.py
+      - evaluation/evaluate.py
+      - pipeline/sim
+      - pipeline/teleop
+      - training
+    params:
+      - profile
+      - profiles
+      - ladder
+      - evaluate
+      - world
+      - teleop
+    outs:
+      - runs/ladder
+
   report:
-    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
+    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --ladder runs/ladder --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
     deps:
       - runs/eval
       - runs/cocreate
       - runs/train
+      - runs/ladder
       - evaluation/reporting
       - evaluation/metrics.py
     params:

@@ -11,6 +11,7 @@ profiles:
     train: {steps: 2, batch_size: 4, val_every: 2, checkpoint_every: 2, val_batches: 1}
     evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
     cocreate: {max_sessions_per_kind: 1, bootstrap: 200}
+    ladder: {trials: 2, consistency_scenes: 2}
   default:          # a 2-core laptop
     collect: {episodes: 240}
     anchors: {count: 240}
@@ -78,7 +79,7 @@ train:
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
 train_matrix:               # DVC stage train@<policy>-<seed>
-  policies: [gmp, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, bc_resnet, bc_tokens, diffusion, gp2e]
+  policies: [gmp, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_joints, gmp_privileged, bc_resnet, bc_tokens, diffusion, gp2e]
   seeds: [0, 1, 2]
 
 evaluate:                   # closed-loop striking evaluation (copolicy evaluate)
@@ -106,6 +107,21 @@ evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, ever
   gmp_no_densenet:  {policy: gmp_no_densenet, checkpoints: runs/train/gmp_no_densenet, suites: [ablation]}
   gmp_no_gsa:       {policy: gmp_no_gsa, checkpoints: runs/train/gmp_no_gsa, suites: [ablation]}
   gmp_mse:          {policy: gmp_mse, checkpoints: runs/train/gmp_mse, suites: [ablation]}
+  gmp_joints:       {policy: gmp_joints, checkpoints: runs/train/gmp_joints, suites: [ablation]}
+
+ladder:                     # copolicy diagnose ladder (DVC stage ladder): how precise a policy must be
+  suite: validation         # selection data, never an evaluation suite
+  trials: null              # all 60
+  rack_errors_m: [0.003, 0.006, 0.01, 0.02]
+  joint_offsets_rad: [0.005, 0.01, 0.02]
+  blind: true
+  consistency_scenes: 12
+  near_shift_m: 0.001
+  seed: 0
+  policies:                 # rung name -> checkpoint (seed 0)
+    gmp_privileged: runs/train/gmp_privileged/0
+    gmp: runs/train/gmp/0
+    bc_resnet: runs/train/bc_resnet/0
 
 cocreate:                   # co-creation study (copolicy cocreate); DVC stage cocreate
   sessions: default         # evaluation/sessions/default.yaml

@@ -70,6 +70,7 @@ class LadderConfig:
     consistency_scenes: int = 12  # near-identical scene pairs, one (tube, arm, mode) each
     near_shift_m: float = 0.001
     seed: int = 0
+    policies: dict[str, str] = field(default_factory=dict)  # rung name -> checkpoint dir[:registry variant]
 
     def __post_init__(self) -> None:
         if self.consistency_scenes < 1 or self.near_shift_m < 0:

@@ -71,6 +71,15 @@ def demonstration_consistency(world: WorldConfig, teleop: TeleopConfig, config: 
             "per_mode_median_rad": {m: float(np.median(v)) for m, v in sorted(per_mode.items())}}
 
 
+def _reads_the_scene(checkpoint: str) -> bool:
+    """True for a privileged_pose checkpoint (a reference that perceives the recorded rack pose)."""
+    import json
+
+    from evaluation.controllers import model_dir_of
+
+    return bool(json.loads((model_dir_of(checkpoint) / "config.json").read_text()).get("privileged_pose", False))
+
+
 def run_ladder(out: Path | str, world: WorldConfig, teleop: TeleopConfig, evaluate_config: EvaluateConfig, config: LadderConfig = LadderConfig(),
                policies: tuple[PolicyRung, ...] = (), progress: bool = True) -> dict:
     """Every rung on the same scenarios (resumable: each rung is an `evaluate` output folder)."""
@@ -82,7 +91,7 @@ def run_ladder(out: Path | str, world: WorldConfig, teleop: TeleopConfig, evalua
     scenarios = expand(suite, world, teleop, config.trials)
     rows = []
     specs = [(p.name, ControllerSpec("expert", perturbation=p if p != ExpertPerturbation() else None), "reference") for p in expert_rungs(config)]
-    specs += [(p.name, ControllerSpec("policy", p.checkpoint, p.policy), "policy") for p in policies]
+    specs += [(p.name, ControllerSpec("policy", p.checkpoint, p.policy), "privileged" if _reads_the_scene(p.checkpoint) else "policy") for p in policies]
     for name, spec, kind in specs:
         metrics = evaluate(spec, scenarios, world, teleop, out / name, evaluate_config, progress=progress)
         rows.append({"rung": name, "kind": kind, "n": metrics["n"], "acc_a": metrics["acc_a"], "acc": metrics["acc"],

@@ -16,7 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                           "spread of the demonstrations' joint waypoints for near-identical scenes. Writes ladder.json and ladder.md.")
     lad.add_argument("--out", type=Path, default=Path("runs/ladder"))
     lad.add_argument("--checkpoint", action="append", default=[], metavar="NAME=DIR[:VARIANT]",
-                     help="a policy rung: a `copolicy train` output, optionally a registry variant (repeatable)")
+                     help="a policy rung besides params ladder.policies: a `copolicy train` output, optionally a registry variant (repeatable)")
     lad.add_argument("--trials", type=int, help="first N trials of the suite (default: ladder.trials)")
     lad.add_argument("--workers", type=int)
     lad.add_argument("--params", type=Path)
@@ -45,8 +45,9 @@ def run_ladder_command(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     config = params.ladder if args.trials is None else dataclasses.replace(params.ladder, trials=args.trials)
     evaluate_config = params.evaluate if args.workers is None else dataclasses.replace(params.evaluate, workers=args.workers)
-    result = run_ladder(args.out, params.world, params.teleop, dataclasses.replace(evaluate_config, save_audio=False), config,
-                        _policy_rungs(args.checkpoint), progress=not args.no_progress)
+    rungs = _policy_rungs([f"{name}={directory}" for name, directory in config.policies.items()] + args.checkpoint)
+    result = run_ladder(args.out, params.world, params.teleop, dataclasses.replace(evaluate_config, save_audio=False), config, rungs,
+                        progress=not args.no_progress)
     worst = min(result["rungs"], key=lambda r: r["acc_a"]["mean"])
     c = result["consistency"]
     print(f"ladder: {len(result['rungs'])} rungs x {result['trials']} trials on {result['suite']}; lowest {worst['rung']} "

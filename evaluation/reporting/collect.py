@@ -25,6 +25,7 @@ class RunData:
     cocreate: dict | None = None
     training: dict[str, list[dict]] = field(default_factory=dict)  # policy -> metrics per seed
     curves: dict[str, dict[int, list[dict]]] = field(default_factory=dict)  # policy -> seed -> rows
+    ladder: dict | None = None  # `copolicy diagnose ladder` output (ladder.json)
 
     def rows(self, suite: str) -> list[str]:
         return list(dict.fromkeys(e.row for e in self.evals if e.suite == suite))
@@ -67,8 +68,10 @@ def read_training(root: Path) -> tuple[dict[str, list[dict]], dict[str, dict[int
     return metrics, curves
 
 
-def read_all(eval_root: Path, cocreate_root: Path | None, train_root: Path | None) -> RunData:
+def read_all(eval_root: Path, cocreate_root: Path | None, train_root: Path | None, ladder_root: Path | None = None) -> RunData:
     data = RunData(evals=read_evals(eval_root))
+    if ladder_root is not None and (Path(ladder_root) / "ladder.json").exists():
+        data.ladder = _read_json(Path(ladder_root) / "ladder.json")
     if cocreate_root is not None and (Path(cocreate_root) / "summary.json").exists():
         data.cocreate = _read_json(Path(cocreate_root) / "summary.json")
     if train_root is not None and Path(train_root).exists():

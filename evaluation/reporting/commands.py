@@ -17,6 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--eval", type=Path, default=Path("runs/eval"))
     p.add_argument("--cocreate", type=Path, default=Path("runs/cocreate"))
     p.add_argument("--train", type=Path, default=Path("runs/train"))
+    p.add_argument("--ladder", type=Path, default=Path("runs/ladder"), help="`copolicy diagnose ladder` output (section skipped when absent)")
     p.add_argument("--out", type=Path, default=Path("evaluation/reports"))
     p.add_argument("--metrics", type=Path, default=Path("evaluation/report_metrics.json"))
     p.add_argument("--plots", type=Path, default=Path("evaluation/report_plots"))
@@ -61,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     n_boot = args.bootstrap or params.evaluate.bootstrap
-    data = read_all(args.eval, args.cocreate, args.train)
+    data = read_all(args.eval, args.cocreate, args.train, args.ladder)
     if not data.evals:
         raise FileNotFoundError(f"{args.eval}: no evaluation runs found; run `dvc repro evaluate` (or `copolicy evaluate`) first")
     staging = args.out.parent / f".{args.out.name}.partial"

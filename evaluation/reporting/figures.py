@@ -147,3 +147,20 @@ def training_curves(curves: dict[str, dict[int, list[dict]]], path: Path) -> Pat
     if ax.lines:
         ax.legend(fontsize=7, ncol=3)
     return _save(fig, path)
+
+
+def ladder_bars(rungs: list[dict], path: Path) -> Path:
+    """Acc_a with its 95% CI per ladder rung (references grey, privileged hatched, policies blue)."""
+    fig, ax = plt.subplots(figsize=(8, 0.38 * len(rungs) + 1.4))
+    y = np.arange(len(rungs))[::-1]
+    colours = {"reference": "0.6", "privileged": "tab:orange", "policy": "tab:blue"}
+    for yi, r in zip(y, rungs):
+        a = r["acc_a"]
+        ax.barh(yi, a["mean"], color=colours.get(r["kind"], "tab:blue"), hatch="//" if r["kind"] == "privileged" else None)
+        ax.errorbar(a["mean"], yi, xerr=[[a["mean"] - a["ci95"][0]], [a["ci95"][1] - a["mean"]]], color="k", capsize=3)
+    ax.set_yticks(y, [r["rung"] for r in rungs])
+    ax.set_xlim(0, 1.05)
+    ax.set_xlabel("Acc_a (closed loop, validation suite)")
+    ax.set_title("Learnability ladder: how precise a policy must be, and where each stands")
+    return _save(fig, path)
+

@@ -121,7 +121,7 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
         sections.append(Section(
             "Ablation study of GMP modules (suite `ablation`)",
             ["Randomly positioned racks (suite seed 2002; 30 per seed in the default profile, as in the paper's protocol), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant)."],
-            Table(["ST", "DN", "GSA", "GMP head", "Acc_a", "Acc_t", "Acc", "ΔAcc", "n", "seeds"],
+            Table(["ST", "DN", "GSA", "GMP head", "strike action", "Acc_a", "Acc_t", "Acc", "ΔAcc", "n", "seeds"],
                   [[*(mark[f] for f in flags), *((_ci(r.metrics["acc_a"]), _ci(r.metrics["acc_t"]), _ci(r.metrics["acc"], 3), f"{delta:+.3f}" if delta is not None else "–", str(r.metrics["n"]), _seeds(r.seeds))
                                                if r is not None else ("not run",) * 6)] for flags, r, delta in abl]),
         ))
@@ -134,6 +134,21 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
              "Cells: Acc [95% CI] (Acc_a); n trials per cell = groups' trials × seeds."],
             Table(["Method", *groups, "seeds"], [[label, *(f"{_ci(m[g]['acc'], 3)} ({m[g]['acc_a']['mean']:.2f}; n={m[g]['n']})" if g in m else "–" for g in groups), _seeds(seeds)]
                                                  for label, m, seeds in gen]),
+        ))
+    # --- learnability ladder
+    if data.ladder is not None:
+        lad, c = data.ladder, data.ladder["consistency"]
+        sections.append(Section(
+            f"Learnability ladder (suite `{lad['suite']}`, seed {lad['suite_seed']}: selection data, not an evaluation suite)",
+            [f"Closed-loop Acc_a [95% CI] of the scripted expert under known errors (a mis-located rack, constant joint offsets, blind = planning "
+             f"for the nominal rack pose), of the privileged learner (GMP's head and training on the recorded rack pose instead of the frame: a "
+             f"reference that reads the scene, not a policy) and of each policy, on the same {lad['trials']} trials. "
+             f"Demonstration consistency: the operator's joint waypoints for the same tube, arm and mode in scenes {c['near_shift_m'] * 1000:g} mm "
+             f"apart differ by a median {c['median_rad']:.4f} rad (p90 {c['p90_rad']:.4f}; n = {c['n']}; strike_jitter {c['strike_jitter']})."],
+            Table(["Rung", "kind", "Acc_a", "n", "main failures"],
+                  [[r["rung"], r["kind"], _ci(r["acc_a"]), str(r["n"]),
+                    ", ".join(f"{k} {v}" for k, v in sorted(r.get("reasons", {}).items(), key=lambda kv: -kv[1]) if k != "ok") or "—"] for r in lad["rungs"]]),
+            [("Learnability ladder (Acc_a, 95% CI)", figures.ladder_bars(lad["rungs"], figure_dir / "ladder.png"))],
         ))
     # --- training
     train = training_table(data)

@@ -16,8 +16,9 @@ NOT_RUN = {
 }
 MAIN_ROWS = (("gp2e", "ManiSkill2-1st (GP2E recipe)"), ("bc_resnet", "BC (RH20T-style)"), ("diffusion", "Diffusion Policy (DDPM-100)"),
              ("diffusion_ddim10", "Diffusion Policy (DDIM-10)"), ("bc_tokens", "DROID-adapted BC"), ("gmp", "Co-policy GMP (ours)"))
-ABLATION_ROWS = (("gmp_no_swin", (False, True, True, True)), ("gmp_no_densenet", (True, False, True, True)), ("gmp_no_gsa", (True, True, False, True)),
-                 ("gmp_mse", (True, True, True, False)), ("gmp", (True, True, True, True)))
+# flags: Swin stream, DenseNet stream, GSA, mixture head, task-space strike action (False = the dense joint segment)
+ABLATION_ROWS = (("gmp_no_swin", (False, True, True, True, True)), ("gmp_no_densenet", (True, False, True, True, True)), ("gmp_no_gsa", (True, True, False, True, True)),
+                 ("gmp_mse", (True, True, True, False, True)), ("gmp_joints", (True, True, True, True, False)), ("gmp", (True, True, True, True, True)))
 PLANNER_LABELS = {"unanchored": "unanchored (Qwen-vl role)", "anchored": "anchored (F-Qwen role)"}
 LABEL_OF = dict(MAIN_ROWS) | {"expert": "scripted expert (ground truth, reference)"}
 
