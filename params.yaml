@@ -12,8 +12,8 @@ profiles:
     evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
     cocreate: {max_sessions_per_kind: 1, bootstrap: 200}
     ladder: {trials: 2, consistency_scenes: 2}
-  default:          # a 2-core laptop
-    collect: {episodes: 240}
+  default:          # a 2-core laptop; 1,000 demonstrations from the measured data-scaling curve (README)
+    collect: {episodes: 1000}
     anchors: {count: 240}
     train: {steps: 300}
   paper:            # the paper's 350 demonstrations; train on a GPU (--device cuda)
@@ -115,7 +115,7 @@ ladder:                     # copolicy diagnose ladder (DVC stage ladder): how p
   rack_errors_m: [0.003, 0.006, 0.01, 0.02]
   joint_offsets_rad: [0.005, 0.01, 0.02]
   blind: true
-  consistency_scenes: 12
+  consistency_scenes: 30
   near_shift_m: 0.001
   seed: 0
   policies:                 # rung name -> checkpoint (seed 0)

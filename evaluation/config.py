@@ -67,7 +67,7 @@ class LadderConfig:
     rack_errors_m: tuple[float, ...] = (0.003, 0.006, 0.01, 0.02)
     joint_offsets_rad: tuple[float, ...] = (0.005, 0.01, 0.02)
     blind: bool = True
-    consistency_scenes: int = 12  # near-identical scene pairs, one (tube, arm, mode) each
+    consistency_scenes: int = 30  # near-identical scene pairs, one (tube, arm, mode) each
     near_shift_m: float = 0.001
     seed: int = 0
     policies: dict[str, str] = field(default_factory=dict)  # rung name -> checkpoint dir[:registry variant]

@@ -73,20 +73,24 @@ DIFFUSION_CPU = {
 # the same data and steps (README, "What was tried"). Every copolicy policy learns it; LeRobot's
 # Diffusion Policy keeps the joint segment (its U-Net needs a temporal axis).
 STRIKE = {"action_space": "strike", "horizon": 1, "n_action_steps": 1}
+# Training-only perception loss on the recorded rack pose (read out linearly from the image
+# feature): at 3,000 steps it took GMP from 0.38 to 0.55 on the validation suite. Given to every
+# policy with a separate image encoder (GMP and its ablations, BC), as the same tuning effort.
+AUX = {"aux_pose_weight": 1.0}
 
 POLICIES: dict[str, PolicySpec] = {
     s.name: s
     for s in (
-        PolicySpec("gmp", _gmp, STRIKE, "GSA encoder + K=6 mixture-density head (the paper's GMP) over the task-space strike"),
-        PolicySpec("gmp_no_swin", _gmp, {**STRIKE, "use_swin": False}, "ablation: no Swin (global) stream; queries from the local stream"),
-        PolicySpec("gmp_no_densenet", _gmp, {**STRIKE, "use_densenet": False}, "ablation: no DenseNet (local) stream; keys/values from Swin"),
-        PolicySpec("gmp_no_gsa", _gmp, {**STRIKE, "use_gsa": False}, "ablation: plain fusion of the pooled streams instead of guided attention"),
-        PolicySpec("gmp_mse", _gmp, {**STRIKE, "head": "mse"}, "ablation: MSE regression head instead of the mixture"),
-        PolicySpec("gmp_joints", _gmp, {}, "representation ablation: GMP over the dense H x 12 joint segment"),
+        PolicySpec("gmp", _gmp, {**STRIKE, **AUX}, "GSA encoder + K=6 mixture-density head (the paper's GMP) over the task-space strike"),
+        PolicySpec("gmp_no_swin", _gmp, {**STRIKE, **AUX, "use_swin": False}, "ablation: no Swin (global) stream; queries from the local stream"),
+        PolicySpec("gmp_no_densenet", _gmp, {**STRIKE, **AUX, "use_densenet": False}, "ablation: no DenseNet (local) stream; keys/values from Swin"),
+        PolicySpec("gmp_no_gsa", _gmp, {**STRIKE, **AUX, "use_gsa": False}, "ablation: plain fusion of the pooled streams instead of guided attention"),
+        PolicySpec("gmp_mse", _gmp, {**STRIKE, **AUX, "head": "mse"}, "ablation: MSE regression head instead of the mixture"),
+        PolicySpec("gmp_joints", _gmp, AUX, "representation ablation: GMP over the dense H x 12 joint segment"),
         PolicySpec("gmp_privileged", _gmp, {**STRIKE, "privileged_pose": True},
                    "ladder reference, not a policy: GMP's head and training on the recorded rack pose instead of the frame"),
-        PolicySpec("bc_resnet", _bc, {**STRIKE, "encoder": "resnet"}, "RH20T-style BC: ResNet-18 encoder + MSE"),
-        PolicySpec("bc_tokens", _bc, {**STRIKE, "encoder": "tokens"}, "DROID-adapted BC: patch tokens + transformer encoder + MSE"),
+        PolicySpec("bc_resnet", _bc, {**STRIKE, **AUX, "encoder": "resnet"}, "RH20T-style BC: ResNet-18 encoder + MSE"),
+        PolicySpec("bc_tokens", _bc, {**STRIKE, **AUX, "encoder": "tokens"}, "DROID-adapted BC: patch tokens + transformer encoder + MSE"),
         PolicySpec("diffusion", _diffusion, DIFFUSION_CPU, "LeRobot Diffusion Policy: CNN U-Net, DDPM, 100 sampling steps"),
         PolicySpec("diffusion_ddim10", _diffusion, DIFFUSION_CPU, "the diffusion checkpoint sampled with DDIM in 10 steps",
                    checkpoint_of="diffusion", inference_overrides={"noise_scheduler_type": "DDIM", "num_inference_steps": 10}),

@@ -161,6 +161,6 @@ def ladder_bars(rungs: list[dict], path: Path) -> Path:
     ax.set_yticks(y, [r["rung"] for r in rungs])
     ax.set_xlim(0, 1.05)
     ax.set_xlabel("Acc_a (closed loop, validation suite)")
-    ax.set_title("Learnability ladder: how precise a policy must be, and where each stands")
+    ax.set_title("Learnability ladder (validation suite)")
     return _save(fig, path)
 

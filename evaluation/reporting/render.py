@@ -155,7 +155,8 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
     if train:
         sections.append(Section(
             f"Training ({profile} profile)",
-            ["Same demonstrations, horizon H = 32, conditioning and budget for every policy; wall time per run on this machine (2 CPU threads). "
+            ["Same demonstrations, conditioning and budget for every policy; the copolicy policies learn the task-space strike (`action.strike`), "
+             "Diffusion Policy and `gmp_joints` the H = 32 joint segment; wall time per run on this machine (2 CPU threads). "
              "Validation losses are each policy's own objective and are not comparable across policy families."],
             Table(["Policy", "stages", "parameters", "steps × batch", "wall s / run", "samples/s", "final val loss (mean ± sd)", "seeds"],
                   [[t["policy"], "+".join(t["stages"]), f"{t['parameters']:,}", f"{t['steps']} × {t['batch_size']}", f"{t['wall_s']:.0f}", f"{t['samples_per_s']:.1f}",

@@ -1,7 +1,8 @@
 import json
 
-from evaluation.config import EvaluateConfig
+from evaluation.config import EvaluateConfig, LadderConfig
 from evaluation.evaluate import ControllerSpec, evaluate
+from evaluation.ladder import PolicyRung, run_ladder
 
 
 def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, built_dataset, tmp_path, capsys):
@@ -15,16 +16,19 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
     train = tmp_path / "train" / "gmp"
     train.mkdir(parents=True)
     (train / "0").symlink_to(tiny_checkpoint)
+    ladder = LadderConfig(suite="ablation", trials=2, rack_errors_m=(0.02,), joint_offsets_rad=(), consistency_scenes=2)
+    run_ladder(tmp_path / "ladder", world_config, teleop_config, fast, ladder, (PolicyRung("gmp", str(tiny_checkpoint)),), progress=False)
     out = tmp_path / "reports"
-    code = main(["report", "--eval", str(runs), "--cocreate", str(tmp_path / "none"), "--train", str(tmp_path / "train"), "--out", str(out),
+    code = main(["report", "--eval", str(runs), "--cocreate", str(tmp_path / "none"), "--train", str(tmp_path / "train"), "--ladder", str(tmp_path / "ladder"), "--out", str(out),
                  "--metrics", str(tmp_path / "m.json"), "--plots", str(tmp_path / "plots"), "--bootstrap", "100"])
     assert code == 0 and "report:" in capsys.readouterr().out
     md = (out / "report.md").read_text()
-    for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 | {0} |", "Training (default profile)"):
+    for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 | {0} |", "Training (default profile)",
+                 "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |"):
         assert text in md, text
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and 'src="figures/' not in html  # self-contained
-    assert {p.name for p in (out / "figures").glob("*.png")} >= {"latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png"}
+    assert {p.name for p in (out / "figures").glob("*.png")} >= {"latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png", "ladder.png"}
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert metrics["striking"]["expert"]["acc_a"] == 1.0 and metrics["striking"]["gmp"]["n"] == 2
     assert (tmp_path / "plots" / "striking.csv").read_text().startswith("policy,")

@@ -9,7 +9,8 @@ from pipeline.sim.constraints import CONSTRAINT_DIM, constraint_names, estimate_
 
 def test_repo_params_load_for_every_profile():
     sizes = {p: load_params("params.yaml", p).collect.episodes for p in ("smoke", "default", "paper")}
-    assert sizes["smoke"] < sizes["default"] < sizes["paper"] == 350
+    assert sizes["smoke"] < sizes["paper"] == 350  # the paper's demonstration count
+    assert sizes["default"] >= 500  # the measured data-scaling curve (README, Learning to strike)
     # profiles select sizes only: the world is the same
     assert load_params("params.yaml", "smoke").world == load_params("params.yaml", "paper").world
 
