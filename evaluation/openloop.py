@@ -12,6 +12,10 @@ path as a closed-loop trial, and is compared with the demonstrated segment tau: 
                      segment whatever the input
   arm_agreement      share of samples whose predicted striking arm (the arm with the larger
                      joint excursion from the segment's first step) is the demonstrated one
+  touch_error_mm     strike-space checkpoints only: distance (mm) of the predicted tip touch
+                     point from the target tube's surface in the sample's recorded scene (a
+                     diagnostic read from the dataset's scene record; 0 = touching it); the
+                     strike mode itself is free, so this is what a strike must get right
 """
 
 from __future__ import annotations
@@ -45,6 +49,42 @@ def compare_segments(predicted: list[np.ndarray], demonstrated: list[np.ndarray]
             "input_sensitivity": sensitivity, "arm_agreement": float(np.mean(agree))}
 
 
+def touch_error_m(tip_touch_m: np.ndarray, world, tube: int) -> float:
+    """Distance (m) of a tip touch point (3,) from tube `tube`'s surface in `world` (signed: < 0 inside)."""
+    top, bottom = world.tube_axis_point(tube, 0.0), world.tube_axis_point(tube, 1.0)
+    axis = bottom - top
+    u = float(np.clip(np.dot(tip_touch_m - top, axis) / np.dot(axis, axis), 0.0, 1.0))
+    reach = world.config.rack.material.outer_radius_m + world.config.arms.tip_radius_m
+    return float(np.linalg.norm(tip_touch_m - (top + u * axis)) - reach)
+
+
+def _touch_errors_mm(controller, samples, params, count: int) -> list[float]:
+    """Per-sample |touch_error| (mm) of a strike-space checkpoint against each sample's recorded scene."""
+    import json
+
+    import pyarrow.parquet as pq
+    import torch
+
+    from evaluation.controllers import Observation
+    from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+    from pipeline.sim.scene import Scene
+    from pipeline.sim.world import ChimeWorld
+    from pipeline.teleop.operator import home_pose
+    from pipeline.teleop.strike import StrikeTarget
+
+    side = {int(r["episode_index"]): r for r in pq.read_table(samples.root / "meta" / "copolicy_episodes.parquet").to_pylist()}
+    errors = []
+    for i in range(count):
+        sample = samples.batch([i])
+        row = side[int(sample["episode_index"][0])]
+        frame = (sample[IMAGE_KEY][0].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
+        target = StrikeTarget.from_vector(controller.predict(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy()))[0])
+        with ChimeWorld(params.world, Scene.from_dict(json.loads(row["scene_json"]))) as world:
+            world.reset(home_pose(params.teleop))
+            errors.append(abs(touch_error_m(target.tip_touch_m, world, int(row["target_tube"]))) * 1000.0)
+    return errors
+
+
 def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", max_samples: int | None = None, policy: str | None = None,
              params=None) -> dict:
     """Predict every keyframe sample of `split` with the checkpoint; returns `compare_segments` + provenance.
@@ -73,7 +113,11 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
             controller.begin(world, None)
             predicted.append(controller.act(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy())))
             demonstrated.append(sample["action"][0].numpy().astype(np.float64))
-    return {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}
+    result = {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}
+    if controller.action_space == "strike":
+        errors = np.array(_touch_errors_mm(controller, samples, params, count))
+        result["touch_error_mm"] = {"median": float(np.median(errors)), "p90": float(np.percentile(errors, 90)), "per_sample": errors.round(3).tolist()}
+    return result
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -102,5 +146,7 @@ def run_openloop(args: argparse.Namespace) -> int:
     if args.out:
         atomic_write_json(args.out, result)
     print(f"openloop: {result['policy']} on {args.split} (n={result['n']}): joint RMSE median {result['rmse_rad']['median']:.3f} rad, "
-          f"input sensitivity {result['input_sensitivity']:.2f}, striking arm agrees {result['arm_agreement']:.0%}" + (f" -> {args.out}" if args.out else ""))
+          f"input sensitivity {result['input_sensitivity']:.2f}, striking arm agrees {result['arm_agreement']:.0%}"
+          + (f", touch point {result['touch_error_mm']['median']:.1f} mm from the tube (median)" if "touch_error_mm" in result else "")
+          + (f" -> {args.out}" if args.out else ""))
     return 0

@@ -39,6 +39,7 @@ class SegmentSamples:
         from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
 
         root = Path(root)
+        self.root = root
         try:
             splits = json.loads((root / "meta" / "splits.json").read_text())["episodes"]
         except FileNotFoundError:

@@ -42,4 +42,19 @@ def test_openloop_cli_checks_a_real_checkpoint_on_its_dataset(tiny_checkpoint, b
     result = json.loads(out.read_text())
     assert result["policy"] == "gmp" and result["n"] >= 1 and result["steps"] == 32
     assert np.isfinite(result["rmse_rad"]["median"]) and 0.0 <= result["arm_agreement"] <= 1.0
+    assert len(result["touch_error_mm"]["per_sample"]) == result["n"] and result["touch_error_mm"]["median"] >= 0.0  # a strike-space checkpoint
     assert "openloop: gmp on train" in capsys.readouterr().out
+
+
+def test_the_touch_error_is_zero_for_the_demonstrated_strike_and_grows_with_a_miss(world_config, teleop_config):
+    from evaluation.openloop import touch_error_m
+    from pipeline.sim.scene import Scene
+    from tests.helpers import make_world
+
+    world, operator = make_world(world_config, Scene.nominal(7), teleop_config)
+    with world:
+        plan = operator.plan_strike(3, "right", "swing_left", jitter=False)
+        tip = plan.target.tip_touch_m
+        assert abs(touch_error_m(tip, world, 3)) < 1e-6
+        assert touch_error_m(tip - 0.01 * plan.target.travel_dir, world, 3) > 0.009  # 1 cm short of the tube
+        assert touch_error_m(tip, world, 4) > 0.03  # aimed at the neighbour
