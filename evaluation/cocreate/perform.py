@@ -55,7 +55,6 @@ def perform(controller, world_config: WorldConfig, teleop: TeleopConfig, scene: 
             reachable: dict[str, list[bool]], seed: int, rollout: RolloutConfig = RolloutConfig()) -> tuple[np.ndarray, list[dict]]:
     """(clip audio (n,) float32, one row per response note). `response.lead_in_s` places beat 0."""
     rack = world_config.rack.notes
-    beat_s = 60.0 / response.tempo_bpm
     events = list(human)
     rows = []
     for k, note in enumerate(response.notes):

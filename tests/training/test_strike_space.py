@@ -9,7 +9,6 @@ import torch
 from evaluation.controllers import Observation, PolicyController
 from evaluation.rollout import run_trial
 from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
-from pipeline.params import load_params
 from pipeline.sim.scene import Scene
 from pipeline.sim.world import ChimeWorld
 from training.data import SegmentSamples
