@@ -130,7 +130,11 @@ class PolicyController:
         return self.post(self.policy.predict_action_chunk(batch))[0].cpu().numpy().astype(np.float64)
 
     def act(self, observation: Observation) -> np.ndarray:
-        output = self.predict(observation)
+        return self.render(self.predict(observation), observation)
+
+    def render(self, output: np.ndarray, observation: Observation) -> np.ndarray:
+        """The (T, 12) joint targets of a `predict` output: joints as they are, a strike rendered
+        with the arm model and contact at the observation's planned onset."""
         if self.action_space == "joints":
             return output
         if self._renderer is None:

@@ -51,38 +51,10 @@ def compare_segments(predicted: list[np.ndarray], demonstrated: list[np.ndarray]
 
 def touch_error_m(tip_touch_m: np.ndarray, world, tube: int) -> float:
     """Distance (m) of a tip touch point (3,) from tube `tube`'s surface in `world` (signed: < 0 inside)."""
-    top, bottom = world.tube_axis_point(tube, 0.0), world.tube_axis_point(tube, 1.0)
-    axis = bottom - top
-    u = float(np.clip(np.dot(tip_touch_m - top, axis) / np.dot(axis, axis), 0.0, 1.0))
+    from pipeline.teleop.clearance import segment_distance
+
     reach = world.config.rack.material.outer_radius_m + world.config.arms.tip_radius_m
-    return float(np.linalg.norm(tip_touch_m - (top + u * axis)) - reach)
-
-
-def _touch_errors_mm(controller, samples, params, count: int) -> list[float]:
-    """Per-sample |touch_error| (mm) of a strike-space checkpoint against each sample's recorded scene."""
-    import json
-
-    import pyarrow.parquet as pq
-    import torch
-
-    from evaluation.controllers import Observation
-    from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
-    from pipeline.sim.scene import Scene
-    from pipeline.sim.world import ChimeWorld
-    from pipeline.teleop.operator import home_pose
-    from pipeline.teleop.strike import StrikeTarget
-
-    side = {int(r["episode_index"]): r for r in pq.read_table(samples.root / "meta" / "copolicy_episodes.parquet").to_pylist()}
-    errors = []
-    for i in range(count):
-        sample = samples.batch([i])
-        row = side[int(sample["episode_index"][0])]
-        frame = (sample[IMAGE_KEY][0].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
-        target = StrikeTarget.from_vector(controller.predict(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy()))[0])
-        with ChimeWorld(params.world, Scene.from_dict(json.loads(row["scene_json"]))) as world:
-            world.reset(home_pose(params.teleop))
-            errors.append(abs(touch_error_m(target.tip_touch_m, world, int(row["target_tube"]))) * 1000.0)
-    return errors
+    return segment_distance(tip_touch_m, world.tube_axis_point(tube, 0.0), world.tube_axis_point(tube, 1.0)) - reach
 
 
 def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", max_samples: int | None = None, policy: str | None = None,
@@ -93,29 +65,44 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
     import torch
     from tqdm import tqdm
 
+    import json
+
+    import pyarrow.parquet as pq
+
     from evaluation.controllers import Observation, PolicyController
     from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
     from pipeline.params import load_params
     from pipeline.sim.scene import Scene
     from pipeline.sim.world import ChimeWorld
+    from pipeline.teleop.operator import home_pose
+    from pipeline.teleop.strike import StrikeTarget
     from training.data import SegmentSamples
 
     params = params or load_params(None)
     controller = PolicyController(checkpoint, policy, teleop=params.teleop)
+    strike = controller.action_space == "strike"
     samples = SegmentSamples(dataset, split, controller.horizon, "keyframe")
+    side = {int(r["episode_index"]): r for r in pq.read_table(samples.root / "meta" / "copolicy_episodes.parquet").to_pylist()} if strike else {}
     count = len(samples) if max_samples is None else min(max_samples, len(samples))
-    predicted, demonstrated = [], []
+    predicted, demonstrated, touch_mm = [], [], []
     with ChimeWorld(params.world, Scene.nominal(len(params.world.rack.notes))) as world:
         for i in tqdm(range(count), desc=f"openloop {controller.name}", unit="sample", leave=False):
             sample = samples.batch([i])
             frame = (sample[IMAGE_KEY][0].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
+            observation = Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy())
             torch.manual_seed(i)  # stochastic samplers (diffusion) are seeded per sample
             controller.begin(world, None)
-            predicted.append(controller.act(Observation(frame, sample[STATE_KEY][0].numpy(), sample[ENV_KEY][0].numpy())))
+            output = controller.predict(observation)
+            predicted.append(controller.render(output, observation))
             demonstrated.append(sample["action"][0].numpy().astype(np.float64))
+            if strike:  # where the predicted touch point is, in the sample's recorded scene
+                row = side[int(sample["episode_index"][0])]
+                with ChimeWorld(params.world, Scene.from_dict(json.loads(row["scene_json"]))) as recorded:
+                    recorded.reset(home_pose(params.teleop))
+                    touch_mm.append(abs(touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, recorded, int(row["target_tube"]))) * 1000.0)
     result = {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}
-    if controller.action_space == "strike":
-        errors = np.array(_touch_errors_mm(controller, samples, params, count))
+    if strike:
+        errors = np.array(touch_mm)
         result["touch_error_mm"] = {"median": float(np.median(errors)), "p90": float(np.percentile(errors, 90)), "per_sample": errors.round(3).tolist()}
     return result
 

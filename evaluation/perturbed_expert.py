@@ -60,6 +60,7 @@ class PerturbedExpertController(ExpertController):
         self.perturbation = perturbation
         self.name = perturbation.name
         self._offset = np.zeros(12)
+        self._segment: np.ndarray | None = None  # planned in the believed world (None: the true world plans in act)
 
     def begin(self, world: ChimeWorld, scenario) -> None:
         rng = np.random.default_rng([scenario.seed, 23])

@@ -18,18 +18,13 @@ from pipeline.sim.config import WorldConfig
 from pipeline.sim.mjcf import ARMS
 from pipeline.sim.outcome import assess_strike
 from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.clearance import segment_distance
 from pipeline.teleop.operator import TeleopConfig, home_pose
 from evaluation.config import RolloutConfig
 from evaluation.controllers import Controller, Observation
 from evaluation.errors import error_label
 from evaluation.scenarios import Scenario
 from evaluation.strike_mode import classify_mode, travel_yaw_deg
-
-
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    t = float(np.clip(np.dot(p - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))
 
 
 class _Tracker:
@@ -46,7 +41,7 @@ class _Tracker:
         pos = {a: self.world.data.geom_xpos[g].copy() for a, g in self.geoms.items()}
         self.positions.append(pos)
         for tube in range(self.world.n_tubes):
-            d = _segment_distance(pos[self.arm], self.world.tube_axis_point(tube, 0.0), self.world.tube_axis_point(tube, 1.0)) - self.clearance
+            d = segment_distance(pos[self.arm], self.world.tube_axis_point(tube, 0.0), self.world.tube_axis_point(tube, 1.0)) - self.clearance
             self.min_rack_distance_m = min(self.min_rack_distance_m, d)
 
     def travel(self, arm: str, t_s: float, dt: float) -> np.ndarray:

@@ -84,8 +84,9 @@ By scene (collection seed, episode index), fractions {config.split_fractions}, s
   {meta["teleop_config"].get("overshoot_m")} m.
 - Why the demonstrations are consistent (format 2): with the earlier jitter (yaw ±5°, height
   ±4 %, aim ±3 mm, speed ±15 %, timing ±15 ms, approach 0.35–0.55 s) one tube, arm and mode's
-  joint waypoints spread by ~0.2 rad in scenes a policy cannot tell apart, against a joint
-  tolerance of ~0.01 rad; a regression averaged incompatible strikes. The discrete strategies
+  joint waypoints differed by a median 0.10 rad for racks 1 mm apart (`copolicy diagnose ladder`;
+  0.003 rad without the jitter), against the ~0.005 rad the expert tolerates; a regression
+  averaged incompatible strikes. The discrete strategies
   (arm, strike mode) stay random; within one of them the strike is a smooth function of the
   scene. `action.strike` records each demonstration's strike in task space (arm, tip touch point,
   travel direction, handle pitch, speed), which the operator's own IK renders into `action`.

@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 
 
-def _segment_distance(point: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+def segment_distance(point: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Distance (m) of `point` (3,) from the segment a-b."""
     ab = b - a
     u = float(np.clip(np.dot(point - a, ab) / max(np.dot(ab, ab), 1e-12), 0.0, 1.0))
     return float(np.linalg.norm(point - (a + u * ab)))
@@ -52,6 +53,6 @@ class Obstacles:
                 gap = _box_distance(point, *params) - tip_radius
             else:
                 a, b, radius = params
-                gap = _segment_distance(point, a, b) - radius - tip_radius
+                gap = segment_distance(point, a, b) - radius - tip_radius
             best = min(best, gap)
         return best

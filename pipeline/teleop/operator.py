@@ -172,7 +172,7 @@ class ScriptedOperator:
     def _schedule(self, strike: StrikePlan, onset_s: float) -> tuple[float, float]:
         """(pre-strike time on a control tick, planned first-touch time) for contact at `onset_s`."""
         t_pre = self.renderer.schedule(strike.solved, onset_s)
-        return t_pre, t_pre + strike.solved.strike_ticks * self.dt * strike.solved.touch_fraction(self.config.overshoot_m)
+        return t_pre, t_pre + self.renderer.touch_delay_s(strike.solved)
 
     # ------------------------------------------------------------ performance
     def perform(self, plan: NotePlan, n_steps: int | None = None) -> Performance:

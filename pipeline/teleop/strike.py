@@ -124,11 +124,14 @@ class StrikeRenderer:
             solved.append(q)
         return SolvedStrike(solved[0], solved[1], solved[2], ticks, standoff)
 
+    def touch_delay_s(self, solved: SolvedStrike) -> float:
+        """Time (s) from the pre-strike pose to the tip's first touch."""
+        return solved.strike_ticks * self.timing.dt_s * solved.touch_fraction(self.timing.overshoot_m)
+
     def schedule(self, solved: SolvedStrike, onset_s: float) -> float:
         """Pre-strike time (s, on a control tick) so that the tip touches at `onset_s`."""
         dt = self.timing.dt_s
-        touch = solved.strike_ticks * dt * solved.touch_fraction(self.timing.overshoot_m)
-        return round((onset_s - touch) / dt) * dt
+        return round((onset_s - self.touch_delay_s(solved)) / dt) * dt
 
     def keyframes(self, arm: str, solved: SolvedStrike, t_pre_s: float, approach_s: float, hold_from: Keyframe) -> list[Keyframe]:
         """Hold `hold_from`, min-jerk approach over `approach_s` to the pre-strike pose at `t_pre_s`,
