@@ -135,3 +135,4 @@ cocreate:                   # co-creation study (copolicy cocreate); DVC stage c
   workers: 2
   max_sessions_per_kind: null
   bootstrap: 2000
+  controls: [planned_clean, off_beat, wrong_key, flail, monotone, echo, silence]   # validity controls (evaluation/cocreate/controls.py), rated blind with the policies

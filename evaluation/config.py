@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+# Reference performances of known quality (evaluation.cocreate.controls), best to worst as a listener must rank them.
+CONTROLS = ("planned_clean", "off_beat", "wrong_key", "flail", "monotone", "echo", "silence")
+
 
 @dataclass(frozen=True)
 class RolloutConfig:
@@ -49,10 +52,13 @@ class CocreateConfig:
     workers: int = 2
     max_sessions_per_kind: int | None = None  # smoke runs
     bootstrap: int = 2000
+    controls: tuple[str, ...] = CONTROLS  # validity controls rendered for every planned session (evaluation.cocreate.controls)
 
     def __post_init__(self) -> None:
         if self.raters < 1 or self.workers < 1:
             raise ValueError(f"cocreate.raters and cocreate.workers must be >= 1, got {self.raters}, {self.workers}")
+        if set(self.controls) - set(CONTROLS):
+            raise ValueError(f"cocreate.controls: unknown {sorted(set(self.controls) - set(CONTROLS))}; expected any of {list(CONTROLS)}")
         unknown = set(self.planners) - {"anchored", "unanchored"}
         if unknown:
             raise ValueError(f"cocreate.planners: unknown {sorted(unknown)}; expected anchored, unanchored")

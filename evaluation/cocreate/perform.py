@@ -25,12 +25,12 @@ from pipeline.sim.scene import Scene, tube_frequencies_hz
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.demo import tempo_limit_bpm
 from pipeline.teleop.operator import ScriptedOperator, TeleopConfig, home_pose
+from evaluation.cocreate.controls import ControlNote, clean_strikes
 from evaluation.config import RolloutConfig
 from evaluation.rollout import run_trial
 from evaluation.scenarios import Scenario
 
 NOTE_LEAD_S = 0.75  # planned contact time within each note's trial (inside the demonstrations' 0.65-0.9 s)
-HUMAN_IMPULSE_NS = 0.015
 
 
 def reachability(world_config: WorldConfig, scene: Scene, teleop: TeleopConfig) -> dict[str, list[bool]]:
@@ -42,8 +42,7 @@ def reachability(world_config: WorldConfig, scene: Scene, teleop: TeleopConfig) 
 
 def human_events(notes: tuple[str, ...], onsets_s: list[float], rack_notes: tuple[str, ...]) -> list[ContactEvent]:
     """Clean strikes of the human's part (mid-height, mezzo)."""
-    return [ContactEvent("strike", "", rack_notes.index(n), -1, t, t + 0.004, HUMAN_IMPULSE_NS, (0.0, 0.0, 0.0), 0.5, 0.6, False)
-            for n, t in zip(notes, onsets_s) if n in rack_notes]
+    return clean_strikes([ControlNote(t, n, 0.5) for n, t in zip(notes, onsets_s)], rack_notes)
 
 
 def _shift(event: ContactEvent, dt: float) -> ContactEvent:

@@ -5,8 +5,10 @@ Output (`out/`): `plans.json` (each planner's structured plan and response per s
 rows; finished clips are kept, so a run resumes), `study/` (the rating study of
 `pipeline.ratings`: anonymised audio, blind clip and assignment tables, the key, ratings),
 `panel.json` (each computational listener's weights, bias and noise), `summary.json` (condition
-x axis mean, bootstrap 95% CI, n). Conditions are "<policy>|<planner>|<kind>"; every condition
-has the same clips (one per session of its kind). Human ratings imported into `study/` with
+x axis mean, bootstrap 95% CI, n, and the panel's validity checks). Conditions are
+"<policy>|<planner>|<kind>"; every condition has the same clips (one per session of its kind).
+The validity controls (`evaluation.cocreate.controls`) are clips of the same study under the
+policy "control:<name>" (`clips/control/<name>/...`), rated blind with everything else. Human ratings imported into `study/` with
 `copolicy ratings import` enter the same summary (source "human").
 """
 
@@ -24,14 +26,18 @@ from pipeline.atomic import atomic_open, atomic_write_json
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.scene import Scene, Vibration, sample_scene, tube_frequencies_hz
 from pipeline.teleop.operator import TeleopConfig
-from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, features, make_panel, robot_part
+from evaluation.cocreate.features import features
+from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, make_panel, robot_part
+from evaluation.cocreate.controls import CONTROL_PREFIX, clean_strikes, control_notes
 from evaluation.cocreate.perform import human_events, perform, reachability
 from evaluation.cocreate.sessions import Session, SessionSet, load_sessions
-from evaluation.config import CocreateConfig, RolloutConfig
+from evaluation.cocreate.validity import validity_summary
+from evaluation.config import CONTROLS, CocreateConfig, RolloutConfig
 
 PROXY_SOURCE = "proxy:computational-listeners-v1"
 POLICY_LABELS = {"gmp": "GMP (ours)", "diffusion": "Diffusion Policy", "bc_resnet": "BC (RH20T-style)", "bc_tokens": "DROID-adapted BC",
-                 "gp2e": "ManiSkill2-1st (GP2E)", "expert": "scripted expert (reference)"}
+                 "gp2e": "ManiSkill2-1st (GP2E)", "expert": "scripted expert (reference)",
+                 **{f"{CONTROL_PREFIX}{c}": f"control: {c}" for c in CONTROLS}}
 
 
 @dataclass(frozen=True)
@@ -71,6 +77,20 @@ def _parser(name: str, bank_dir: Path, anchors_config):
     return AnchoredParser(AnchorBank.load(bank_dir, anchors_config)) if name == "anchored" else UnanchoredParser()
 
 
+def human_part(session: Session, bar_beats: float, response_start_beats: float, response_end_beats: float) -> list[tuple[str, float]]:
+    """(note, onset beats) of the human: the seed from beat 0; in concerto sessions the human keeps
+    playing the line (repeated every whole number of bars) under the response until it ends."""
+    onsets = list(np.concatenate([[0.0], np.cumsum(session.seed_beats)[:-1]]))
+    human = [(n, float(b)) for n, b in zip(session.seed_notes, onsets)]
+    if session.kind == "concerto":
+        span = float(np.ceil(sum(session.seed_beats) / bar_beats) * bar_beats)
+        start = response_start_beats
+        while start < response_end_beats - 1e-9:
+            human += [(n, float(start + b)) for n, b in zip(session.seed_notes, onsets) if start + b < response_end_beats - 1e-9]
+            start += span
+    return human
+
+
 def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig, planners: tuple[str, ...], bank_dir: Path, anchors_config) -> list[PlannedSession]:
     from pipeline.music.plan import NotePlan
     from pipeline.planner.request import PlanRequest
@@ -89,23 +109,17 @@ def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig
             response = respond(parsed.plan, session.seed_notes, session.seed_beats).plan
             response = NotePlan(response.notes, response.tempo_bpm, response.meter, sessions.lead_in_s)
             beat_s = 60.0 / response.tempo_bpm
-            onsets = list(np.concatenate([[0.0], np.cumsum(session.seed_beats)[:-1]]))
-            human = [(n, b) for n, b in zip(session.seed_notes, onsets)]
             bar = _beats_per_bar(response.meter)
             start_beats = min(n.onset_beats for n in response.notes)
-            if session.kind == "concerto":  # the human keeps playing the line under the response
-                span = float(np.ceil(sum(session.seed_beats) / bar) * bar)
-                end_beats = max(n.onset_beats + n.duration_beats for n in response.notes)
-                k = 1
-                while start_beats + (k - 1) * span < end_beats - 1e-9:
-                    human += [(n, start_beats + (k - 1) * span + b) for n, b in zip(session.seed_notes, onsets) if start_beats + (k - 1) * span + b < end_beats - 1e-9]
-                    k += 1
+            human = human_part(session, bar, start_beats, max(n.onset_beats + n.duration_beats for n in response.notes))
             out.append(PlannedSession(session, i, scene, reach, name, response.to_dict(), tuple(n for n, _ in human),
                                       tuple(sessions.lead_in_s + b * beat_s for _, b in human), sessions.lead_in_s + start_beats * beat_s, bar, parsed.plan.to_dict()))
     return out
 
 
 def _clip_stem(out: Path, policy: str, planned: PlannedSession) -> Path:
+    if policy.startswith(CONTROL_PREFIX):
+        return out / "clips" / "control" / policy[len(CONTROL_PREFIX):] / planned.planner / planned.session.id
     return out / "clips" / policy / planned.planner / planned.session.id
 
 
@@ -149,8 +163,44 @@ def _perform_policy(job: _Job) -> int:
     return written
 
 
+def available_tubes(planned: PlannedSession, rack_notes: tuple[str, ...]) -> tuple[str, ...]:
+    """Tubes the planner could use in this session: reachable by an arm, neither occluded nor vibrating."""
+    blocked = set(planned.session.occluded) | set(planned.session.vibrating)
+    return tuple(n for k, n in enumerate(rack_notes) if (planned.reachable["left"][k] or planned.reachable["right"][k]) and n not in blocked)
+
+
+def render_controls(planned: list[PlannedSession], controls: tuple[str, ...], world: WorldConfig, out: Path) -> None:
+    """Every validity control for every planned session: clean strikes of the control's robot part
+    and the session's human part, one synthesis, written like a performed clip (kept if present)."""
+    import soundfile as sf
+
+    from pipeline.music.plan import NotePlan
+    from pipeline.sim.audio import synthesize
+
+    rack = world.rack.notes
+    for p in planned:
+        response = NotePlan.from_dict(p.response)
+        human = human_events(p.human_notes, list(p.human_onsets_s), rack)
+        for name in controls:
+            stem = _clip_stem(out, f"{CONTROL_PREFIX}{name}", p)
+            if stem.with_suffix(".json").exists():
+                continue
+            rng = np.random.default_rng([p.index, CONTROLS.index(name), len(p.planner)])
+            notes = control_notes(name, response, p.session.seed_notes, p.session.seed_beats, available_tubes(p, rack), rng)
+            events = human + clean_strikes(notes, rack)
+            end = max([e.t_end_s for e in events] + [response.lead_in_s]) + 0.5
+            audio = synthesize(events, tube_frequencies_hz(world.rack, p.scene), p.scene.vibrating, end, world.sound, world.physics.audio_rate_hz,
+                               np.random.default_rng([p.index, 99]))
+            with atomic_open(stem.with_suffix(".flac"), "wb") as handle:
+                sf.write(handle, audio, world.physics.audio_rate_hz, format="FLAC", subtype="PCM_16")
+            atomic_write_json(stem.with_suffix(".json"), {"policy": f"{CONTROL_PREFIX}{name}", "planner": p.planner, "session": p.session.id,
+                                                           "duration_s": len(audio) / world.physics.audio_rate_hz,
+                                                           "robot_part": [{"onset_s": n.onset_s, "pitch": n.pitch, "velocity": n.velocity} for n in notes]})
+
+
 def brief_of(planned: PlannedSession, world: WorldConfig) -> Brief:
-    return Brief(planned.session.kind, planned.session.intended_style, planned.session.seed_notes, planned.response["tempo_bpm"], planned.meter_beats,
+    return Brief(planned.session.kind, planned.session.intended_style, planned.session.seed_notes, planned.session.seed_beats, planned.response["tempo_bpm"],
+                 planned.meter_beats,
                  planned.response_start_s, planned.human_notes, planned.human_onsets_s, world.rack.notes,
                  tuple(float(f) for f in tube_frequencies_hz(world.rack, planned.scene)))
 
@@ -205,7 +255,8 @@ def summarize_study(study: Path, n_boot: int, seed: int) -> dict:
     for c in cells:
         c["policy"], c["planner"], c["kind"] = c["condition"].split("|")
     sources = sorted({r["source"] for r in ratings})
-    return {"cells": cells, "averages": averages, "sources": sources, "agreement_alpha": agreement_per_axis(study)}
+    validity = validity_summary([r for r in ratings if r["source"] == PROXY_SOURCE], condition_of, n_boot, seed)
+    return {"cells": cells, "averages": averages, "sources": sources, "agreement_alpha": agreement_per_axis(study), "validity": validity}
 
 
 def _human_ratings(study: Path) -> list[dict]:
@@ -245,7 +296,7 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
             checkpoint = str(Path(config.checkpoints_dir) / policy_spec(policy).trained_as / str(config.checkpoint_seed))
         jobs.append(_Job(policy, checkpoint, tuple(planned), str(out), world, teleop, rollout))
     bar = tqdm(total=len(jobs), desc="cocreate policies", unit="policy", disable=not progress)
-    if config.workers == 1:
+    if config.workers == 1 or len(jobs) <= 1:
         for job in jobs:
             _perform_policy(job)
             bar.update()
@@ -254,6 +305,7 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
             for _ in pool.imap_unordered(_perform_policy, jobs):
                 bar.update()
     bar.close()
+    render_controls(planned, config.controls, world, out)
     study = out / "study"
     kept = _human_ratings(study)
     if study.exists():  # the study is rebuilt from the clips; proxy ratings are regenerated, human ratings kept
@@ -261,12 +313,12 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
 
         shutil.rmtree(study)
     clips = []
-    for job in jobs:
+    for policy in [job.policy for job in jobs] + [f"{CONTROL_PREFIX}{c}" for c in config.controls]:
         for p in planned:
-            stem = _clip_stem(out, job.policy, p)
+            stem = _clip_stem(out, policy, p)
             info = json.loads(stem.with_suffix(".json").read_text())
             brief = {**asdict(brief_of(p, world)), "session": p.session.id}
-            clips.append(ClipSpec(str(stem.with_suffix(".flac")), info["duration_s"], f"{job.policy}|{p.planner}|{p.session.kind}", json.dumps(brief)))
+            clips.append(ClipSpec(str(stem.with_suffix(".flac")), info["duration_s"], f"{policy}|{p.planner}|{p.session.kind}", json.dumps(brief)))
     create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)] + list(config.human_raters), config.panel_seed)
     atomic_write_json(out / "panel.json", {"source": PROXY_SOURCE, "listeners": rate_study(study, config.raters, config.panel_seed)})
     if kept:
@@ -280,6 +332,6 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
                                "notes": len(info["notes"]), "struck_ok": sum(n["success"] for n in info["notes"])})
     summary.update({"proxy": True, "raters": config.raters, "panel_seed": config.panel_seed, "checkpoint_seed": config.checkpoint_seed,
                     "sessions": [s.id for s in sessions.sessions], "axes_by_kind": AXES_BY_KIND, "executions": executions,
-                    "policy_labels": POLICY_LABELS})
+                    "policy_labels": POLICY_LABELS, "controls": list(config.controls)})
     atomic_write_json(out / "summary.json", summary)
     return summary

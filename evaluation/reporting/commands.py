@@ -51,6 +51,9 @@ def headline_metrics(data, n_boot: int) -> dict:
             out["ablation"][r.row] = {"acc": round(r.metrics["acc"]["mean"], 4), "delta_acc": round(delta, 4) if delta is not None else None}
     for a in (data.cocreate or {}).get("averages", []):
         out["cocreate"][f"{a['policy']}.{a['planner']}.{a['kind']}_avg_proxy"] = round(a["mean"], 2)
+    checks = ((data.cocreate or {}).get("validity") or {}).get("checks", [])
+    if checks:
+        out["cocreate"]["validity_checks_passed"] = f"{sum(c['passed'] for c in checks)}/{len(checks)}"
     return out
 
 

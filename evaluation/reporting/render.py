@@ -76,7 +76,23 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
              ("Planner-side gain (anchored − unanchored) — computational raters (proxy)", figures.planner_gain(co_rows, labels, figure_dir / "planner_gain.png")),
              ("Per-axis radar, anchored planner — computational raters (proxy)", figures.axis_radar(co_rows, labels, figure_dir / "axis_radar.png"))],
         ))
-        executions = c["executions"]
+        validity = c.get("validity") or {}
+        if validity.get("cells"):
+            cell = {(v["control"], v["group"]): v for v in validity["cells"]}
+            controls = list(dict.fromkeys(v["control"] for v in validity["cells"]))
+            failed = [k for k in validity["checks"] if not k["passed"]]
+            sections.append(Section(
+                "Listener validity: reference performances of known quality — computational raters (proxy)",
+                [PROXY_NOTE,
+                 "Each control (`evaluation/cocreate/controls.py`) is rendered for every planned session through the same synthesis and rated blind "
+                 "in the same study. Cells pool planners and sessions: mean [bootstrap 95% CI] (n ratings); answer = intent (semantic) and "
+                 "complementarity (concerto). Required: planned_clean > off_beat > {flail, monotone, wrong_key} > silence on answer and "
+                 "coherence with non-overlapping CIs, echo lowest on novelty, silence ≤ 5, flail ≤ 30, monotone ≤ 35.",
+                 f"Checks passed: {len(validity['checks']) - len(failed)} of {len(validity['checks'])}."
+                 + ("" if not failed else " Failing: " + "; ".join(f"{k['name']} ({k['detail']})" for k in failed) + ".")],
+                Table(["Control", "Answer", "Novelty", "Coherence"], [[c, *[_score(cell.get((c, g))) for g in ("answer", "novelty", "coherence")]] for c in controls]),
+            ))
+        executions = [e for e in c["executions"] if not e["policy"].startswith("control:")]
         exec_rows = {}
         for e in executions:
             key = (e["policy"], e["planner"])

@@ -37,6 +37,8 @@ class TranscriberConfig:
     merge_s: float = 0.15  # detections of the same note closer than this are one strike (highest gain wins)
     min_snr: float = 3.0  # known instrument: the note's partial amplitude after the onset over the clip's quietest
     # window (the room's noise and hum); rejects onsets that noise and servo hum alone produce
+    max_notes_per_onset: int = 1  # > 1: also report the runner-up notes struck at the same onset (two players)
+    chord_ratio: float = 0.35  # a runner-up counts when its template score is at least this share of the best
 
 
 @dataclass(frozen=True)
@@ -97,11 +99,13 @@ def quietest_spectrum(y: np.ndarray, sr: int) -> np.ndarray:
     return _spectrum(y, start, start + n, 1 << 13)
 
 
-def match_template(y: np.ndarray, sr: int, onset_s: float, instrument: Instrument, floor: np.ndarray | None = None) -> tuple[int, float, float, float]:
-    """(note index, confidence, gain, snr) of the strike at `onset_s`. Confidence is the margin of
-    the best note's template score over the runner-up's; gain is the best note's partial energy
-    after the onset over before it (about 1 for a tube that only keeps ringing); snr is its partial
-    amplitude after the onset over the `floor` spectrum's (inf without a floor)."""
+def match_template(y: np.ndarray, sr: int, onset_s: float, instrument: Instrument, floor: np.ndarray | None = None,
+                   notes: int = 1, chord_ratio: float = 1.0) -> list[tuple[int, float, float, float]]:
+    """[(note index, confidence, gain, snr)] of the strike at `onset_s`, best first: the best note
+    and up to `notes - 1` runners-up whose template score is at least `chord_ratio` of the best.
+    Confidence is a note's template score margin over the best note not reported; gain is its
+    partial energy after the onset over before it (about 1 for a tube that only keeps ringing);
+    snr is its partial amplitude after the onset over the `floor` spectrum's (inf without a floor)."""
     n_fft = 1 << 13
     t = int(onset_s * sr)
     post = _spectrum(y, t + int(0.01 * sr), t + int(POST_S * sr), n_fft)
@@ -116,11 +120,15 @@ def match_template(y: np.ndarray, sr: int, onset_s: float, instrument: Instrumen
 
     scores = np.array([template(novelty, f0) for f0 in instrument.fundamentals_hz])
     order = np.argsort(-scores)
-    best, second = scores[order[0]], scores[order[1]]
-    f_best = instrument.fundamentals_hz[order[0]]
-    gain = (template(post, f_best) / (template(pre, f_best) + 1e-12)) ** 2
-    snr = template(post, f_best) / (template(floor, f_best) + 1e-12) if floor is not None else float("inf")
-    return int(order[0]), float((best - second) / best) if best > 0 else 0.0, float(gain), float(snr)
+    chosen = [int(order[0])] + [int(k) for k in order[1:notes] if scores[k] >= chord_ratio * scores[order[0]]]
+    rest = scores[order[len(chosen)]] if len(order) > len(chosen) else 0.0
+    out = []
+    for k in chosen:
+        f0 = instrument.fundamentals_hz[k]
+        gain = (template(post, f0) / (template(pre, f0) + 1e-12)) ** 2
+        snr = template(post, f0) / (template(floor, f0) + 1e-12) if floor is not None else float("inf")
+        out.append((k, float((scores[k] - rest) / scores[k]) if scores[k] > 0 else 0.0, float(gain), float(snr)))
+    return out
 
 
 def yin_pitch(y: np.ndarray, sr: int, onset_s: float) -> tuple[float, float]:
@@ -158,9 +166,9 @@ def transcribe(y: np.ndarray, sr: int, tempo_bpm: float, instrument: Instrument 
     floor = quietest_spectrum(y, sr) if instrument is not None and onsets else None
     for t in onsets:
         if instrument is not None:
-            index, confidence, gain, snr = match_template(y, sr, t, instrument, floor)
-            if confidence >= config.min_confidence and gain >= config.min_gain and snr >= config.min_snr:
-                candidates.append((t, index, confidence, gain))
+            for index, confidence, gain, snr in match_template(y, sr, t, instrument, floor, config.max_notes_per_onset, config.chord_ratio):
+                if confidence >= config.min_confidence and gain >= config.min_gain and snr >= config.min_snr:
+                    candidates.append((t, index, confidence, gain))
         else:
             f_s, voiced = yin_pitch(y, sr, t)
             if math.isfinite(f_s):
@@ -171,6 +179,7 @@ def transcribe(y: np.ndarray, sr: int, tempo_bpm: float, instrument: Instrument 
             continue  # another detection of the same strike is stronger
         f_s = _precise_peak(y, sr, int(t * sr) + int(0.01 * sr), instrument.fundamentals_hz[index])
         found.append((t, f_s, instrument.notes[index], confidence))
+    found.sort(key=lambda f: f[0])
     beats, durations = quantize([f[0] for f in found], tempo_bpm, config.subdivisions, t0_s)
     return [TranscribedNote(t, b, d, f, n, c) for (t, f, n, c), b, d in zip(found, beats, durations)]
 

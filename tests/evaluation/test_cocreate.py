@@ -6,7 +6,8 @@ import pytest
 
 from pipeline.config_loading import ConfigError
 from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
-from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, features, make_panel
+from evaluation.cocreate.features import features
+from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, make_panel
 from evaluation.cocreate.sessions import load_sessions
 from evaluation.config import CocreateConfig, RolloutConfig
 
@@ -22,7 +23,7 @@ def test_builtin_sessions_cover_both_kinds_and_bad_files_name_the_field(tmp_path
 
 
 def _brief(**kw):
-    base = dict(kind="semantic", intended_style="joyful", seed_notes=("C4", "E4", "G4", "E4"), tempo_bpm=120.0, meter_beats=4.0, response_start_s=2.5,
+    base = dict(kind="semantic", intended_style="joyful", seed_notes=("C4", "E4", "G4", "E4"), seed_beats=(1.0, 1.0, 1.0, 1.0), tempo_bpm=120.0, meter_beats=4.0, response_start_s=2.5,
                 human_notes=("C4", "E4", "G4", "E4"), human_onsets_s=(0.5, 1.0, 1.5, 2.0), instrument=("C4", "D4", "E4", "F4", "G4", "A4", "B4"),
                 instrument_hz=(261.6, 293.7, 329.6, 349.2, 392.0, 440.0, 493.9))
     return Brief(**{**base, **kw})
@@ -30,10 +31,14 @@ def _brief(**kw):
 
 def test_listener_features_reward_a_performed_response_over_silence():
     brief = _brief()
-    played = [(2.5 + 0.5 * k, n) for k, n in enumerate(["E4", "G4", "A4", "G4", "E4", "D4", "E4", "C4"])]
+    played = [(2.5 + 0.5 * k, n) for k, n in enumerate(["D4", "F4", "A4", "F4", "E4", "D4", "E4", "C4"])]  # the seed sequenced up a step, then a cadence
     good, silent = features(played, brief), features([], brief)
     assert all(v == 0.0 for v in silent.values())
-    assert good["fullness"] == 1.0 and good["key_fit"] == 1.0 and good["steadiness"] > 0.9 and good["style_match"] > 0.5
+    assert good["fullness"] == 1.0 and good["key_fit"] == 1.0 and good["timing"] > 0.9 and good["style_match"] > 0.5
+    assert good["motif"] > 0.5 and good["variety"] > 0.5
+    late = features([(t + 0.15 * (-1) ** k, n) for k, (t, n) in enumerate(played)], brief)
+    drone = features([(2.5 + 0.5 * k, "C4") for k in range(8)], brief)
+    assert late["timing"] < 0.3 and late["rhythm"] < good["rhythm"] and drone["variety"] == 0.0 and drone["motif"] == 0.0
     panel = make_panel(10, seed=0)
     assert len({l.bias for l in panel}) == 10 and make_panel(10, 0) == panel
     rng = np.random.default_rng(0)
@@ -49,15 +54,17 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
 
     (tmp_path / "ckpts" / "gmp").mkdir(parents=True)
     (tmp_path / "ckpts" / "gmp" / "0").symlink_to(tiny_checkpoint)
-    config = CocreateConfig(policies=("gmp", "expert"), checkpoints_dir=str(tmp_path / "ckpts"), max_sessions_per_kind=1, workers=1, bootstrap=100)
+    config = CocreateConfig(policies=("gmp", "expert"), checkpoints_dir=str(tmp_path / "ckpts"), max_sessions_per_kind=1, workers=1, bootstrap=100,
+                            controls=("planned_clean", "silence"))
     out = tmp_path / "cc"
     summary = run_cocreate(config, world_config, teleop_config, RolloutConfig(), small_bank[0], AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5), out, progress=False)
     key = pq.read_table(out / "study" / KEY_FILE).to_pylist()
     conditions = {k["condition"] for k in key}
-    assert conditions == {f"{p}|{q}|{k}" for p in ("gmp", "expert") for q in ("anchored", "unanchored") for k in ("semantic", "concerto")}
+    assert conditions == {f"{p}|{q}|{k}" for p in ("gmp", "expert", "control:planned_clean", "control:silence") for q in ("anchored", "unanchored")
+                          for k in ("semantic", "concerto")}
     assert all(sum(k["condition"] == c for k in key) == 1 for c in conditions)  # equal clips per condition
     clips = pq.read_table(out / "study" / "blind" / "clips.parquet").to_pylist()
-    assert all("gmp" not in c["audio_path"] and "expert" not in c["brief"] for c in clips)  # nothing rater-facing names the condition
+    assert all("gmp" not in c["audio_path"] and "expert" not in c["brief"] and "control" not in c["audio_path"] + c["brief"] for c in clips)  # nothing rater-facing names the condition
     ratings = pq.read_table(out / "study" / RATINGS_FILE).to_pylist()
     assert len(ratings) == 10 * len(key) * 3 and {r["source"] for r in ratings} == {PROXY_SOURCE}
     assert summary["proxy"] is True and len(summary["averages"]) == len(conditions)
@@ -66,3 +73,6 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     avg = {a["condition"]: a["mean"] for a in summary["averages"]}
     assert avg["expert|anchored|semantic"] > avg["gmp|anchored|semantic"]  # an untrained policy's misses reach the listeners
     assert json.loads((out / "panel.json").read_text())["source"] == PROXY_SOURCE
+    cells = {(c["control"], c["group"]): c for c in summary["validity"]["cells"]}
+    assert cells[("planned_clean", "answer")]["mean"] > cells[("silence", "answer")]["mean"] and cells[("silence", "answer")]["mean"] <= 5
+    assert any(c["name"] == "answer: planned_clean > off_beat" for c in summary["validity"]["checks"]) is False  # only present controls are checked

@@ -68,6 +68,18 @@ def test_transcribes_distinct_notes_completely():
     assert [n.note for n in notes] == [DIATONIC7[k] for k in tubes]
 
 
+def test_two_players_on_one_onset_are_both_heard_only_when_asked():
+    from pipeline.music.transcribe import TranscriberConfig
+
+    rng = np.random.default_rng(5)
+    tubes, onsets = [0, 4, 2, 6], [0.3, 0.3, 1.3, 1.3]  # C4 + G4 together, then E4 + B4 together
+    audio = _session(tubes, onsets, RACK, rng)
+    one = transcribe(audio, 22050, 120.0, Instrument.nominal(DIATONIC7))
+    two = transcribe(audio, 22050, 120.0, Instrument.nominal(DIATONIC7), TranscriberConfig(max_notes_per_onset=2))
+    assert len(one) <= 2  # one note per onset by default (the striking evaluation's single-strike trials)
+    assert sorted(n.note for n in two) == sorted(DIATONIC7[k] for k in tubes)
+
+
 def test_a_wrong_tube_scores_zero_tuning_accuracy():
     rng = np.random.default_rng(4)
     audio = _session([4], [0.3], RACK, rng)  # G4 struck
