@@ -27,8 +27,8 @@ import numpy as np
 
 from pipeline.music.pitch import note_to_midi
 from pipeline.music.plan import NotePlan
-from pipeline.planner.parsers import estimate_key
 from pipeline.sim.contacts import ContactEvent
+from evaluation.cocreate.features import seed_key
 from evaluation.config import CONTROLS
 
 CONTROL_PREFIX = "control:"  # condition policy field of a control clip: "control:<name>"
@@ -43,14 +43,6 @@ class ControlNote:
     onset_s: float
     pitch: str
     velocity: float  # 0..1, 0.5 = mezzo
-
-
-def key_scale(seed_notes: tuple[str, ...]) -> set[int]:
-    """Pitch classes of the seed's estimated key (`estimate_key`)."""
-    key = estimate_key(seed_notes)
-    tonic = note_to_midi(key.split()[0] + "4") % 12
-    steps = (0, 2, 4, 5, 7, 9, 11) if key.endswith("major") else (0, 2, 3, 5, 7, 8, 10)
-    return {(tonic + s) % 12 for s in steps}
 
 
 def _planned(response: NotePlan) -> list[ControlNote]:
@@ -97,7 +89,7 @@ def control_notes(name: str, response: NotePlan, seed_notes: tuple[str, ...], se
         signs = rng.choice((-1.0, 1.0), len(planned))
         return [ControlNote(c.onset_s + s * OFF_BEAT_S, c.pitch, c.velocity) for c, s in zip(planned, signs)]
     if name == "wrong_key":
-        return _wrong_key(planned, available, key_scale(seed_notes))
+        return _wrong_key(planned, available, seed_key(seed_notes)[2])
     if name == "flail":
         last = max(response.onset_s(n) + n.duration_beats * beat_s for n in response.notes)
         return _flail(planned, available, (start, last - 0.25 * beat_s), rng)

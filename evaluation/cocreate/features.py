@@ -48,10 +48,11 @@ TIMING_SCALE_S = 0.05
 ON_BEAT = 0.1  # beats: a note this close to a beat line is on the beat
 
 
-def _key(seed_notes: tuple[str, ...]) -> tuple[int, bool]:
-    """(tonic pitch class, major) of the seed's estimated key."""
+def seed_key(seed_notes: tuple[str, ...]) -> tuple[int, bool, set[int]]:
+    """(tonic pitch class, major, scale pitch classes) of the seed's estimated key (`estimate_key`)."""
     key = estimate_key(seed_notes)
-    return note_to_midi(key.split()[0] + "4") % 12, key.endswith("major")
+    tonic, major = note_to_midi(key.split()[0] + "4") % 12, key.endswith("major")
+    return tonic, major, {(tonic + s) % 12 for s in ((0, 2, 4, 5, 7, 9, 11) if major else (0, 2, 3, 5, 7, 8, 10))}
 
 
 def motif_relation(seed_steps: list[int], steps: list[int]) -> float:
@@ -94,8 +95,7 @@ def features(robot: list[tuple[float, str]], brief) -> dict[str, float]:
     seed_steps = [brief.instrument.index(n) for n in brief.seed_notes if n in brief.instrument]
     span_beats = 2 * brief.meter_beats
     beats = (onsets - brief.response_start_s) / beat_s
-    tonic, major = _key(brief.seed_notes)
-    scale = {(tonic + s) % 12 for s in ((0, 2, 4, 5, 7, 9, 11) if major else (0, 2, 3, 5, 7, 8, 10))}
+    tonic, major, scale = seed_key(brief.seed_notes)
     triad = {tonic, (tonic + (4 if major else 3)) % 12, (tonic + 7) % 12}
 
     leaps = np.abs(np.diff(steps)) if len(steps) > 1 else np.zeros(1)

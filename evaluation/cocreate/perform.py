@@ -67,8 +67,12 @@ def perform(controller, world_config: WorldConfig, teleop: TeleopConfig, scene: 
         events += [_shift(e, planned_s - NOTE_LEAD_S) for e in note_events]
         rows.append({"note": k, "pitch": note.pitch, "hand": hand, "planned_s": planned_s, "success": row["success"], "reason": row["reason"],
                      "timing_error_s": row["timing_error_s"], "label": row["label"], "first_call_latency_s": row["first_call_latency_s"]})
-    end = max([e.t_end_s for e in events] + [response.lead_in_s]) + 0.5
-    audio = synthesize(events, tube_frequencies_hz(world_config.rack, scene), scene.vibrating, end, world_config.sound, world_config.physics.audio_rate_hz,
-                       np.random.default_rng([seed, 99]))
-    return audio, rows
+    return synthesize_clip(events, world_config, scene, response.lead_in_s, np.random.default_rng([seed, 99])), rows
+
+
+def synthesize_clip(events: list[ContactEvent], world_config: WorldConfig, scene: Scene, lead_in_s: float, rng: np.random.Generator) -> np.ndarray:
+    """The heard clip (n,) float32: one synthesis of every contact in `scene`, until 0.5 s after
+    the last contact ends (at least after the lead-in)."""
+    end = max([e.t_end_s for e in events] + [lead_in_s]) + 0.5
+    return synthesize(events, tube_frequencies_hz(world_config.rack, scene), scene.vibrating, end, world_config.sound, world_config.physics.audio_rate_hz, rng)
 

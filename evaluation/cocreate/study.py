@@ -29,7 +29,7 @@ from pipeline.teleop.operator import TeleopConfig
 from evaluation.cocreate.features import features
 from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, make_panel, robot_part
 from evaluation.cocreate.controls import CONTROL_PREFIX, clean_strikes, control_notes
-from evaluation.cocreate.perform import human_events, perform, reachability
+from evaluation.cocreate.perform import human_events, perform, reachability, synthesize_clip
 from evaluation.cocreate.sessions import Session, SessionSet, load_sessions
 from evaluation.cocreate.validity import validity_summary
 from evaluation.config import CONTROLS, CocreateConfig, RolloutConfig
@@ -136,7 +136,6 @@ class _Job:
 
 def _perform_policy(job: _Job) -> int:
     """Perform every planned session with one policy (in a worker process); returns clips written."""
-    import soundfile as sf
     import torch
 
     from evaluation.evaluate import ControllerSpec
@@ -155,12 +154,19 @@ def _perform_policy(job: _Job) -> int:
         seed = int(np.random.SeedSequence([planned.index, len(planned.planner)]).generate_state(1)[0])
         torch.manual_seed(seed % 2**31)
         audio, rows = perform(controller, job.world, job.teleop, planned.scene, response, human, planned.reachable, seed, job.rollout)
-        with atomic_open(stem.with_suffix(".flac"), "wb") as handle:
-            sf.write(handle, audio, job.world.physics.audio_rate_hz, format="FLAC", subtype="PCM_16")
-        atomic_write_json(stem.with_suffix(".json"), {"policy": job.policy, "planner": planned.planner, "session": planned.session.id,
-                                                       "duration_s": len(audio) / job.world.physics.audio_rate_hz, "notes": rows})
+        _write_clip(stem, audio, job.world.physics.audio_rate_hz, {"policy": job.policy, "planner": planned.planner, "session": planned.session.id, "notes": rows})
         written += 1
     return written
+
+
+def _write_clip(stem: Path, audio: np.ndarray, sample_rate: int, info: dict) -> None:
+    """<stem>.flac (16-bit) and <stem>.json (`info` + duration_s), both written atomically; the JSON
+    last, so its presence marks a finished clip."""
+    import soundfile as sf
+
+    with atomic_open(stem.with_suffix(".flac"), "wb") as handle:
+        sf.write(handle, audio, sample_rate, format="FLAC", subtype="PCM_16")
+    atomic_write_json(stem.with_suffix(".json"), {**info, "duration_s": len(audio) / sample_rate})
 
 
 def available_tubes(planned: PlannedSession, rack_notes: tuple[str, ...]) -> tuple[str, ...]:
@@ -172,10 +178,7 @@ def available_tubes(planned: PlannedSession, rack_notes: tuple[str, ...]) -> tup
 def render_controls(planned: list[PlannedSession], controls: tuple[str, ...], world: WorldConfig, out: Path) -> None:
     """Every validity control for every planned session: clean strikes of the control's robot part
     and the session's human part, one synthesis, written like a performed clip (kept if present)."""
-    import soundfile as sf
-
     from pipeline.music.plan import NotePlan
-    from pipeline.sim.audio import synthesize
 
     rack = world.rack.notes
     for p in planned:
@@ -187,15 +190,9 @@ def render_controls(planned: list[PlannedSession], controls: tuple[str, ...], wo
                 continue
             rng = np.random.default_rng([p.index, CONTROLS.index(name), len(p.planner)])
             notes = control_notes(name, response, p.session.seed_notes, p.session.seed_beats, available_tubes(p, rack), rng)
-            events = human + clean_strikes(notes, rack)
-            end = max([e.t_end_s for e in events] + [response.lead_in_s]) + 0.5
-            audio = synthesize(events, tube_frequencies_hz(world.rack, p.scene), p.scene.vibrating, end, world.sound, world.physics.audio_rate_hz,
-                               np.random.default_rng([p.index, 99]))
-            with atomic_open(stem.with_suffix(".flac"), "wb") as handle:
-                sf.write(handle, audio, world.physics.audio_rate_hz, format="FLAC", subtype="PCM_16")
-            atomic_write_json(stem.with_suffix(".json"), {"policy": f"{CONTROL_PREFIX}{name}", "planner": p.planner, "session": p.session.id,
-                                                           "duration_s": len(audio) / world.physics.audio_rate_hz,
-                                                           "robot_part": [{"onset_s": n.onset_s, "pitch": n.pitch, "velocity": n.velocity} for n in notes]})
+            audio = synthesize_clip(human + clean_strikes(notes, rack), world, p.scene, response.lead_in_s, np.random.default_rng([p.index, 99]))
+            _write_clip(stem, audio, world.physics.audio_rate_hz, {"policy": f"{CONTROL_PREFIX}{name}", "planner": p.planner, "session": p.session.id,
+                                                                   "robot_part": [asdict(n) for n in notes]})
 
 
 def brief_of(planned: PlannedSession, world: WorldConfig) -> Brief:

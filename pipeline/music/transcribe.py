@@ -179,7 +179,6 @@ def transcribe(y: np.ndarray, sr: int, tempo_bpm: float, instrument: Instrument 
             continue  # another detection of the same strike is stronger
         f_s = _precise_peak(y, sr, int(t * sr) + int(0.01 * sr), instrument.fundamentals_hz[index])
         found.append((t, f_s, instrument.notes[index], confidence))
-    found.sort(key=lambda f: f[0])
     beats, durations = quantize([f[0] for f in found], tempo_bpm, config.subdivisions, t0_s)
     return [TranscribedNote(t, b, d, f, n, c) for (t, f, n, c), b, d in zip(found, beats, durations)]
 
