@@ -115,6 +115,7 @@ ladder:                     # copolicy diagnose ladder (DVC stage ladder): how p
   rack_errors_m: [0.003, 0.006, 0.01, 0.02]
   joint_offsets_rad: [0.005, 0.01, 0.02]
   blind: true
+  camera_blind: true        # expert planning for the rack as the nominal camera would see it (the camera jitter ignored)
   consistency_scenes: 30
   near_shift_m: 0.001
   seed: 0

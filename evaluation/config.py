@@ -73,6 +73,7 @@ class LadderConfig:
     rack_errors_m: tuple[float, ...] = (0.003, 0.006, 0.01, 0.02)
     joint_offsets_rad: tuple[float, ...] = (0.005, 0.01, 0.02)
     blind: bool = True
+    camera_blind: bool = True  # the rung that ignores the camera's jitter (perturbed_expert.rack_seen_from_nominal_camera)
     consistency_scenes: int = 30  # near-identical scene pairs, one (tube, arm, mode) each
     near_shift_m: float = 0.001
     seed: int = 0

@@ -26,9 +26,10 @@ from evaluation.perturbed_expert import ExpertPerturbation
 
 
 def expert_rungs(config: LadderConfig) -> list[ExpertPerturbation]:
-    """The reference rungs in order: expert, rack errors, joint offsets, blind."""
+    """The reference rungs in order: expert, rack errors, joint offsets, camera-blind, blind."""
     return ([ExpertPerturbation()] + [ExpertPerturbation(rack_error_m=e) for e in config.rack_errors_m]
-            + [ExpertPerturbation(joint_offset_rad=s) for s in config.joint_offsets_rad] + ([ExpertPerturbation(blind=True)] if config.blind else []))
+            + [ExpertPerturbation(joint_offset_rad=s) for s in config.joint_offsets_rad]
+            + ([ExpertPerturbation(camera_blind=True)] if config.camera_blind else []) + ([ExpertPerturbation(blind=True)] if config.blind else []))
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,9 @@ from pathlib import Path
 import torch
 
 AUX_POSE_KEY = "aux.rack_pose"
+AUX_CAMERA_KEY = "aux.camera_pose"
 RACK_OFFSET_SCALE_M, RACK_YAW_SCALE_DEG = 0.025, 8.0
+CAMERA_POSITION_SCALE_M, CAMERA_LOOKAT_SCALE_M = 0.008, 0.015
 
 
 def rack_pose_target(scene: dict) -> torch.Tensor:
@@ -16,6 +18,16 @@ def rack_pose_target(scene: dict) -> torch.Tensor:
     training-only target of the auxiliary perception loss."""
     x, y, z = scene["rack_offset_m"]
     return torch.tensor([x / RACK_OFFSET_SCALE_M, y / RACK_OFFSET_SCALE_M, z / RACK_OFFSET_SCALE_M, scene["rack_yaw_deg"] / RACK_YAW_SCALE_DEG], dtype=torch.float32)
+
+
+def camera_pose_target(scene: dict) -> torch.Tensor:
+    """(6,) the recorded camera jitter: position offset xyz / 8 mm, look-at offset xyz / 15 mm
+    (about unit scale): the training-only target of the auxiliary camera loss. The camera's
+    jitter is what a policy must read off the arms and the room to place the rack in the robot's
+    frame (`evaluation.perturbed_expert.rack_seen_from_nominal_camera`)."""
+    position = [v / CAMERA_POSITION_SCALE_M for v in scene["camera_offset_m"]]
+    lookat = [v / CAMERA_LOOKAT_SCALE_M for v in scene["camera_lookat_offset_m"]]
+    return torch.tensor(position + lookat, dtype=torch.float32)
 
 
 class EmptySplitError(ValueError):
@@ -31,7 +43,8 @@ class SegmentSamples:
     gives observations a time axis (B, T, ...); None keeps them (B, ...). `action_key` names the
     learned feature, served as `action` (e.g. `action.strike` (8,) for strike-space policies; the
     joint segment then stays available as `action.joints`). `aux_pose` adds `aux.rack_pose` (4,)
-    from `meta/copolicy_episodes.parquet` (training targets only; never a policy input).
+    and `aux.camera_pose` (6,) from `meta/copolicy_episodes.parquet` (training targets only;
+    never a policy input).
     """
 
     def __init__(self, root: Path | str, split: str, horizon: int, mode: str, observation_indices: list[int] | None = None,
@@ -61,12 +74,13 @@ class SegmentSamples:
         meta_eps = self.meta.episodes
         starts = {int(e): int(s) for e, s in zip(meta_eps["episode_index"], meta_eps["dataset_from_index"])}
         ends = {int(e): int(s) for e, s in zip(meta_eps["episode_index"], meta_eps["dataset_to_index"])}
-        self._pose: dict[int, torch.Tensor] = {}
+        self._pose: dict[int, dict[str, torch.Tensor]] = {}
         if aux_pose:
             import pyarrow.parquet as pq
 
             side = pq.read_table(root / "meta" / "copolicy_episodes.parquet", columns=["episode_index", "scene_json"]).to_pylist()
-            pose = {int(r["episode_index"]): rack_pose_target(json.loads(r["scene_json"])) for r in side}
+            scenes = {int(r["episode_index"]): json.loads(r["scene_json"]) for r in side}
+            pose = {e: {AUX_POSE_KEY: rack_pose_target(scenes[e]), AUX_CAMERA_KEY: camera_pose_target(scenes[e])} for e in episodes}
             self._pose = {i: pose[e] for e in episodes for i in range(starts[e], ends[e])}
         if mode == "keyframe":
             self.indices = [starts[e] for e in episodes]
@@ -86,7 +100,7 @@ class SegmentSamples:
             if self.action_key != "action":
                 s["action.joints"], s["action"] = s["action"], s[self.action_key]
             if self._pose:
-                s[AUX_POSE_KEY] = self._pose[index]
+                s.update(self._pose[index])
             self._cache[index] = {k: (v * 255).round().to(torch.uint8) if k.startswith("observation.images") else v for k, v in s.items()}
         return self._cache[index]
 

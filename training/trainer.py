@@ -25,7 +25,7 @@ import torch
 from tqdm import tqdm
 
 from pipeline.atomic import atomic_open, atomic_write_json
-from training.data import AUX_POSE_KEY, EmptySplitError, SegmentSamples
+from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, SegmentSamples
 from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
 
@@ -33,7 +33,7 @@ CHECKPOINTS = "checkpoints"
 LAST = "last.json"
 RUN_INFO = "copolicy_policy.json"  # beside the LeRobot config in every saved model: registry name, mode, stages
 MODES = ("keyframe", "chunk")
-TRAINING_ONLY_KEYS = (AUX_POSE_KEY,)
+TRAINING_ONLY_KEYS = (AUX_POSE_KEY, AUX_CAMERA_KEY)
 ACTION_BATCH_KEY = "action"
 
 
@@ -203,7 +203,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     obs_indices = policy_config.observation_delta_indices
     key = action_key(policy_config)
     privileged = getattr(policy_config, "privileged_pose", False)
-    aux = privileged or getattr(policy_config, "aux_pose_weight", 0.0) > 0
+    aux = privileged or getattr(policy_config, "aux_pose_weight", 0.0) > 0 or getattr(policy_config, "aux_camera_weight", 0.0) > 0
     train_samples = {m: SegmentSamples(dataset, "train", policy_config.horizon, m, obs_indices, action_key=key, aux_pose=aux) for m in dict.fromkeys(s.mode for s in stages)}
     try:  # the val loss is the policy's loss alone (no auxiliary term) unless the pose is its input
         val_samples = SegmentSamples(dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices, action_key=key, aux_pose=privileged)

@@ -46,6 +46,15 @@ def camera_axes(position: np.ndarray, lookat: np.ndarray) -> tuple[np.ndarray, n
     return x_axis, y_axis
 
 
+def camera_pose(camera, position_offset_m=(0.0, 0.0, 0.0), lookat_offset_m=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """World position (3,) m and rotation (3, 3) (columns: the camera's x, y, z axes; it looks
+    along -z) of a `CameraConfig` camera moved by a scene's jitter offsets."""
+    position = np.asarray(camera.position_m, dtype=np.float64) + np.asarray(position_offset_m)
+    lookat = np.asarray(camera.lookat_m, dtype=np.float64) + np.asarray(lookat_offset_m)
+    x_axis, y_axis = camera_axes(position, lookat)
+    return position, np.stack([x_axis, y_axis, np.cross(x_axis, y_axis)], axis=1)
+
+
 def _v(values) -> str:
     return " ".join(f"{float(v):.6g}" for v in values)
 
@@ -119,9 +128,8 @@ def build_mjcf(config: WorldConfig, scene: Scene, distractors: tuple[Distractor,
         f'<geom name="post_left" class="frame" type="cylinder" fromto="0 {half_span:.6g} 0 0 {half_span:.6g} {-post_height:.6g}" size="0.012"/>'
         f'<geom name="post_right" class="frame" type="cylinder" fromto="0 {-half_span:.6g} 0 0 {-half_span:.6g} {-post_height:.6g}" size="0.012"/>'
     )
-    cam_pos = np.asarray(cam.position_m) + np.asarray(scene.camera_offset_m)
-    lookat = np.asarray(cam.lookat_m) + np.asarray(scene.camera_lookat_offset_m)
-    x_axis, y_axis = camera_axes(cam_pos, lookat)
+    cam_pos, cam_rotation = camera_pose(cam, scene.camera_offset_m, scene.camera_lookat_offset_m)
+    x_axis, y_axis = cam_rotation[:, 0], cam_rotation[:, 1]
     light_pos = np.array([0.1, 0.3, 1.8]) + np.asarray(scene.light_offset_m)
     light_dir = np.asarray(rack.position_m) - light_pos
     intensity = scene.light_intensity

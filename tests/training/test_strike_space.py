@@ -58,3 +58,41 @@ def test_a_strike_space_gmp_fits_its_demonstrations_and_executes_them_as_joint_s
     assert max(errors) < 0.15, errors  # the rendered strike follows the demonstrated segment after fitting
     row, _, _ = run_trial(world_config, teleop_config, ablation_scenarios[0], controller)
     assert row["calls"] == 1 and row["controller"] == "gmp"
+
+
+def test_auxiliary_targets_are_the_recorded_rack_pose_and_camera_jitter(built_dataset):
+    import pyarrow.parquet as pq
+
+    from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY
+
+    root, _ = built_dataset
+    samples = SegmentSamples(root, "train", 1, "keyframe", action_key="action.strike", aux_pose=True)
+    batch = samples.batch([0])
+    assert batch[AUX_POSE_KEY].shape == (1, 4) and batch[AUX_CAMERA_KEY].shape == (1, 6)
+    episode = int(batch["episode_index"][0])
+    side = {int(r["episode_index"]): json.loads(r["scene_json"]) for r in pq.read_table(root / "meta" / "copolicy_episodes.parquet").to_pylist()}
+    scene = side[episode]
+    expected = [v / 0.008 for v in scene["camera_offset_m"]] + [v / 0.015 for v in scene["camera_lookat_offset_m"]]
+    assert np.allclose(batch[AUX_CAMERA_KEY][0].numpy(), expected, atol=1e-5)
+    assert np.abs(batch[AUX_CAMERA_KEY]).max() <= 1.0 + 1e-5  # the jitter's own ranges scale it to [-1, 1]
+    assert AUX_CAMERA_KEY not in SegmentSamples(root, "train", 1, "keyframe", action_key="action.strike").batch([0])
+
+
+def test_the_camera_read_out_trains_with_the_policy_and_only_when_asked(built_dataset, tmp_path):
+    root, _ = built_dataset
+    config = TrainConfig(steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1,
+                         overrides={**SMALL, **STRIKE, "aux_pose_weight": 1.0, "aux_camera_weight": 0.5})
+    metrics = train(root, tmp_path / "both", config, progress=False)
+    assert metrics["final_val_loss"] is not None
+    from training.trainer import build_policy, preprocess
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    policy, pre, _, _ = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=root))
+    samples = SegmentSamples(root, "train", 1, "keyframe", action_key="action.strike", aux_pose=True)
+    batch = preprocess(pre, samples.batch([0, 1]))
+    loss, info = policy.forward(batch)
+    assert {"aux_pose_mse", "aux_camera_mse"} <= set(info)
+    alone, _ = policy.forward({k: v for k, v in batch.items() if not k.startswith("aux.")})
+    assert float(loss) == pytest.approx(float(alone) + info["aux_pose_mse"] + 0.5 * info["aux_camera_mse"], rel=1e-4)
+    plain, _, _, _ = build_policy(TrainConfig(overrides={**SMALL, **STRIKE, "aux_pose_weight": 0.0}), LeRobotDatasetMetadata("copolicy/chime", root=root))
+    assert plain.aux_camera is None and plain.aux_pose is None

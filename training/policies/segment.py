@@ -15,9 +15,10 @@ import torch
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from torch import Tensor, nn
 
-from training.data import AUX_POSE_KEY
+from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY
 
 AUX_POSE_DIM = 4  # training-only target `aux.rack_pose` (training.data.rack_pose_target)
+AUX_CAMERA_DIM = 6  # training-only target `aux.camera_pose` (training.data.camera_pose_target)
 
 
 class SegmentPolicyMixin:
@@ -33,8 +34,10 @@ class SegmentPolicyMixin:
         cond_in = config.env_state_feature.shape[0] + state_dim
         self.cond = nn.Sequential(nn.Linear(cond_in, config.cond_dim), nn.GELU(), nn.Linear(config.cond_dim, config.cond_dim))
         self.fuse = nn.Sequential(nn.Linear(encoder_dim + config.cond_dim, config.fusion_dim), nn.GELU(), nn.Linear(config.fusion_dim, config.fusion_dim), nn.GELU())
-        # auxiliary perception loss (training only): a linear read-out of the rack pose from h
+        # auxiliary perception losses (training only): linear read-outs of the rack pose and of the
+        # camera's jitter from h
         self.aux_pose = nn.Linear(encoder_dim, AUX_POSE_DIM) if getattr(config, "aux_pose_weight", 0.0) > 0 else None
+        self.aux_camera = nn.Linear(encoder_dim, AUX_CAMERA_DIM) if getattr(config, "aux_camera_weight", 0.0) > 0 else None
 
     def get_optim_params(self) -> dict:
         return self.parameters()
@@ -66,16 +69,30 @@ class SegmentPolicyMixin:
     def _latent(self, batch: dict[str, Tensor]) -> Tensor:
         return self._fused(batch, self._encode(batch))
 
+    def _aux_heads(self) -> list[tuple[str, nn.Module, str, float]]:
+        """(name, read-out, batch key, weight) of the auxiliary perception losses this policy has."""
+        heads = []
+        for name, key, weight in (("aux_pose", AUX_POSE_KEY, "aux_pose_weight"), ("aux_camera", AUX_CAMERA_KEY, "aux_camera_weight")):
+            module = getattr(self, name, None)
+            if module is not None:
+                heads.append((name, module, key, getattr(self.config, weight)))
+        return heads
+
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
-        """Loss on a normalised batch; `action` (B, H, A). With `aux_pose_weight` > 0 and the batch
-        carrying `aux.rack_pose` (B, 4), adds weight x MSE of the rack pose read out from h."""
+        """Loss on a normalised batch; `action` (B, H, A). Each auxiliary read-out (`aux_pose_weight`
+        > 0: `aux.rack_pose` (B, 4); `aux_camera_weight` > 0: `aux.camera_pose` (B, 6)) whose target
+        the batch carries adds weight x its MSE (validation batches carry none)."""
         mean_weight = getattr(self.config, "mean_weight", 0.0)
-        if getattr(self, "aux_pose", None) is None or AUX_POSE_KEY not in batch:
+        heads = [h for h in self._aux_heads() if h[2] in batch]
+        if not heads:
             return self.head.loss(self._latent(batch), batch[ACTION].flatten(1), mean_weight)
         h = self._encode(batch)
         loss, info = self.head.loss(self._fused(batch, h), batch[ACTION].flatten(1), mean_weight)
-        pose = ((self.aux_pose(h) - batch[AUX_POSE_KEY]) ** 2).mean()
-        return loss + self.config.aux_pose_weight * pose, {**info, "aux_pose_mse": pose.item()}
+        for name, module, key, weight in heads:
+            term = ((module(h) - batch[key]) ** 2).mean()
+            loss = loss + weight * term
+            info = {**info, f"{name}_mse": term.item()}
+        return loss, info
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:

@@ -23,6 +23,7 @@ class BCConfig(SegmentConfigMixin, PreTrainedConfig):
     mode: str = "keyframe"
     action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
+    aux_camera_weight: float = 0.0  # > 0: training-only loss on the recorded camera jitter read out from the image feature
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MEAN_STD, "ENV": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD}
     )

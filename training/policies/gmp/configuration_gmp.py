@@ -32,6 +32,7 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     mode: str = "keyframe"
     action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
+    aux_camera_weight: float = 0.0  # > 0: training-only loss on the recorded camera jitter read out from the image feature
     privileged_pose: bool = False  # ladder reference: perceive the recorded rack pose instead of the frame (not a policy)
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {
