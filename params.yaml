@@ -76,6 +76,7 @@ train:
   val_every: 100            # steps between validation losses (val split)
   checkpoint_every: 100
   val_batches: 4
+  image_shift_px: 0         # random-shift augmentation of training frames, pixels (training.augment)
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
 train_matrix:               # DVC stage train@<policy>-<seed>

@@ -23,7 +23,7 @@ from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.ik import ArmIK
 from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, TeleopConfig, home_pose, strike_timing
 from pipeline.teleop.strike import StrikeRenderer, StrikeTarget
-from training.data import AUX_POSE_KEY, rack_pose_target
+from training.data import AUX_POSE_KEY, AUX_SCALES, rack_pose_target
 from training.registry import policy_spec
 from training.trainer import RUN_INFO
 
@@ -116,9 +116,7 @@ class PolicyController:
             iks = {arm: ArmIK(world.model, arm, self.teleop.ik) for arm in ARMS}
             self._renderer = StrikeRenderer(iks, home_pose(self.teleop), strike_timing(self.teleop, world.config.physics.control_hz))
 
-    @torch.no_grad()
-    def predict(self, observation: Observation) -> np.ndarray:
-        """The policy's raw output, unnormalised: (T, 12) rad joints or (1, 8) strike vector."""
+    def _batch(self, observation: Observation) -> dict[str, torch.Tensor]:
         batch = {
             IMAGE_KEY: torch.from_numpy(np.ascontiguousarray(observation.frame)).permute(2, 0, 1).float() / 255.0,
             STATE_KEY: torch.as_tensor(observation.state, dtype=torch.float32),
@@ -127,7 +125,32 @@ class PolicyController:
         batch = self.pre(batch)
         if self.privileged:
             batch[AUX_POSE_KEY] = self._pose
-        return self.post(self.policy.predict_action_chunk(batch))[0].cpu().numpy().astype(np.float64)
+        return batch
+
+    @torch.no_grad()
+    def predict(self, observation: Observation) -> np.ndarray:
+        """The policy's raw output, unnormalised: (T, 12) rad joints or (1, 8) strike vector."""
+        return self.post(self.policy.predict_action_chunk(self._batch(observation)))[0].cpu().numpy().astype(np.float64)
+
+    def _read_out_heads(self) -> list:
+        return self.policy._aux_heads() if hasattr(self.policy, "_aux_heads") and not self.privileged else []
+
+    @property
+    def read_out_keys(self) -> tuple[str, ...]:
+        """The auxiliary targets this checkpoint reads out (`read_outs`), e.g. ("aux.rack_pose",)."""
+        return tuple(key for _, _, key, _ in self._read_out_heads())
+
+    @torch.no_grad()
+    def read_outs(self, observation: Observation) -> dict[str, np.ndarray]:
+        """The training-only auxiliary read-outs of the image feature, in physical units
+        (`training.data.AUX_SCALES`): `aux.rack_pose` (4,) m, m, m, deg and `aux.camera_pose` (6,) m;
+        empty for a checkpoint without them. A diagnostic of what the encoder perceives; no
+        controller acts on it."""
+        heads = self._read_out_heads()
+        if not heads:
+            return {}
+        h = self.policy._encode(self._batch(observation))
+        return {key: module(h)[0].cpu().numpy().astype(np.float64) * np.asarray(AUX_SCALES[key]) for _, module, key, _ in heads}
 
     def act(self, observation: Observation) -> np.ndarray:
         return self.render(self.predict(observation), observation)

@@ -82,9 +82,10 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
     controller = PolicyController(checkpoint, policy, teleop=params.teleop)
     strike = controller.action_space == "strike"
     samples = SegmentSamples(dataset, split, controller.horizon, "keyframe")
-    side = {int(r["episode_index"]): r for r in pq.read_table(samples.root / "meta" / "copolicy_episodes.parquet").to_pylist()} if strike else {}
+    read_outs = bool(controller.read_out_keys)
+    side = {int(r["episode_index"]): r for r in pq.read_table(samples.root / "meta" / "copolicy_episodes.parquet").to_pylist()} if strike or read_outs else {}
     count = len(samples) if max_samples is None else min(max_samples, len(samples))
-    predicted, demonstrated, touch_mm = [], [], []
+    predicted, demonstrated, touch_mm, read_errors = [], [], [], []
     with ChimeWorld(params.world, Scene.nominal(len(params.world.rack.notes))) as world:
         for i in tqdm(range(count), desc=f"openloop {controller.name}", unit="sample", leave=False):
             sample = samples.batch([i])
@@ -95,8 +96,11 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
             output = controller.predict(observation)
             predicted.append(controller.render(output, observation))
             demonstrated.append(sample["action"][0].numpy().astype(np.float64))
-            if strike:  # where the predicted touch point is, in the sample's recorded scene
+            if strike or read_outs:
                 row = side[int(sample["episode_index"][0])]
+            if read_outs:
+                read_errors.append(read_out_errors(controller.read_outs(observation), json.loads(row["scene_json"])))
+            if strike:  # where the predicted touch point is, in the sample's recorded scene
                 with ChimeWorld(params.world, Scene.from_dict(json.loads(row["scene_json"]))) as recorded:
                     recorded.reset(home_pose(params.teleop))
                     touch_mm.append(abs(touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, recorded, int(row["target_tube"]))) * 1000.0)
@@ -104,7 +108,24 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
     if strike:
         errors = np.array(touch_mm)
         result["touch_error_mm"] = {"median": float(np.median(errors)), "p90": float(np.percentile(errors, 90)), "per_sample": errors.round(3).tolist()}
+    if read_errors:
+        result["perception"] = {name: float(np.median([e[name] for e in read_errors])) for name in read_errors[0]}
     return result
+
+
+def read_out_errors(read_outs: dict[str, np.ndarray], scene: dict) -> dict[str, float]:
+    """Per-sample errors of `PolicyController.read_outs` against a recorded scene (dict): rack
+    horizontal / height (mm) and yaw (deg); camera position and look-at (mm, mean over axes)."""
+    from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY
+
+    errors = {}
+    if AUX_POSE_KEY in read_outs:
+        rack = read_outs[AUX_POSE_KEY] - np.array([*scene["rack_offset_m"], scene["rack_yaw_deg"]])
+        errors.update(rack_horizontal_mm=float(np.hypot(rack[0], rack[1]) * 1000), rack_height_mm=float(abs(rack[2]) * 1000), rack_yaw_deg=float(abs(rack[3])))
+    if AUX_CAMERA_KEY in read_outs:
+        camera = np.abs(read_outs[AUX_CAMERA_KEY] - np.array([*scene["camera_offset_m"], *scene["camera_lookat_offset_m"]])) * 1000
+        errors.update(camera_position_mm=float(camera[:3].mean()), camera_lookat_mm=float(camera[3:].mean()))
+    return errors
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -135,5 +156,6 @@ def run_openloop(args: argparse.Namespace) -> int:
     print(f"openloop: {result['policy']} on {args.split} (n={result['n']}): joint RMSE median {result['rmse_rad']['median']:.3f} rad, "
           f"input sensitivity {result['input_sensitivity']:.2f}, striking arm agrees {result['arm_agreement']:.0%}"
           + (f", touch point {result['touch_error_mm']['median']:.1f} mm from the tube (median)" if "touch_error_mm" in result else "")
+          + (", read-out " + ", ".join(f"{k} {v:.2f}" for k, v in result["perception"].items()) if "perception" in result else "")
           + (f" -> {args.out}" if args.out else ""))
     return 0

@@ -11,13 +11,17 @@ AUX_POSE_KEY = "aux.rack_pose"
 AUX_CAMERA_KEY = "aux.camera_pose"
 RACK_OFFSET_SCALE_M, RACK_YAW_SCALE_DEG = 0.025, 8.0
 CAMERA_POSITION_SCALE_M, CAMERA_LOOKAT_SCALE_M = 0.008, 0.015
+AUX_SCALES = {  # target unit -> physical unit (m, m, m, deg and m x 6), per auxiliary key
+    AUX_POSE_KEY: (RACK_OFFSET_SCALE_M,) * 3 + (RACK_YAW_SCALE_DEG,),
+    AUX_CAMERA_KEY: (CAMERA_POSITION_SCALE_M,) * 3 + (CAMERA_LOOKAT_SCALE_M,) * 3,
+}
 
 
 def rack_pose_target(scene: dict) -> torch.Tensor:
     """(4,) the recorded rack offset x, y, z / 2.5 cm and yaw / 8 deg (about unit scale): the
     training-only target of the auxiliary perception loss."""
-    x, y, z = scene["rack_offset_m"]
-    return torch.tensor([x / RACK_OFFSET_SCALE_M, y / RACK_OFFSET_SCALE_M, z / RACK_OFFSET_SCALE_M, scene["rack_yaw_deg"] / RACK_YAW_SCALE_DEG], dtype=torch.float32)
+    values = [*scene["rack_offset_m"], scene["rack_yaw_deg"]]
+    return torch.tensor([v / k for v, k in zip(values, AUX_SCALES[AUX_POSE_KEY])], dtype=torch.float32)
 
 
 def camera_pose_target(scene: dict) -> torch.Tensor:
@@ -25,9 +29,8 @@ def camera_pose_target(scene: dict) -> torch.Tensor:
     (about unit scale): the training-only target of the auxiliary camera loss. The camera's
     jitter is what a policy must read off the arms and the room to place the rack in the robot's
     frame (`evaluation.perturbed_expert.rack_seen_from_nominal_camera`)."""
-    position = [v / CAMERA_POSITION_SCALE_M for v in scene["camera_offset_m"]]
-    lookat = [v / CAMERA_LOOKAT_SCALE_M for v in scene["camera_lookat_offset_m"]]
-    return torch.tensor(position + lookat, dtype=torch.float32)
+    values = [*scene["camera_offset_m"], *scene["camera_lookat_offset_m"]]
+    return torch.tensor([v / k for v, k in zip(values, AUX_SCALES[AUX_CAMERA_KEY])], dtype=torch.float32)
 
 
 class EmptySplitError(ValueError):

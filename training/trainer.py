@@ -25,6 +25,7 @@ import torch
 from tqdm import tqdm
 
 from pipeline.atomic import atomic_open, atomic_write_json
+from training.augment import random_shift
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, SegmentSamples
 from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
@@ -50,12 +51,15 @@ class TrainConfig:
     val_every: int = 100
     checkpoint_every: int = 100
     val_batches: int = 4
+    image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
     overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}
 
     def __post_init__(self) -> None:
         for name in ("steps", "batch_size", "val_every", "checkpoint_every", "threads"):
             if getattr(self, name) < 1:
                 raise ValueError(f"train.{name} must be >= 1, got {getattr(self, name)}")
+        if self.image_shift_px < 0:
+            raise ValueError(f"train.image_shift_px must be >= 0, got {self.image_shift_px}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise ValueError(f"train.ema_decay must be in [0, 1), got {self.ema_decay}")
 
@@ -141,6 +145,15 @@ def _batch_positions(n: int, batch: int, seed: int, step: int) -> list[int]:
     return torch.randint(0, n, (batch,), generator=g).tolist()
 
 
+def augment(batch: dict[str, torch.Tensor], config: TrainConfig, step: int) -> dict[str, torch.Tensor]:
+    """The training batch with its frames randomly shifted (`image_shift_px`); the shifts depend
+    only on (seed, step), so a resumed run sees the same ones."""
+    if config.image_shift_px == 0:
+        return batch
+    g = torch.Generator().manual_seed(config.seed * 1_000_003 + step + 7_777_777)
+    return {k: random_shift(v, config.image_shift_px, g) if k.startswith("observation.images") else v for k, v in batch.items()}
+
+
 @torch.no_grad()
 def validation_loss(policy, pre, samples: SegmentSamples, config: TrainConfig) -> float:
     policy.eval()
@@ -224,7 +237,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
             _apply_freezing(policy, stage)
             bar.set_description(f"train {config.policy} seed {config.seed} [{stage.name}: {stage.mode}]")
         samples = train_samples[stage.mode]
-        batch = preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step)))
+        batch = augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
         loss, info = policy.forward(batch)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()

@@ -43,7 +43,22 @@ def test_openloop_cli_checks_a_real_checkpoint_on_its_dataset(tiny_checkpoint, b
     assert result["policy"] == "gmp" and result["n"] >= 1 and result["steps"] == 32
     assert np.isfinite(result["rmse_rad"]["median"]) and 0.0 <= result["arm_agreement"] <= 1.0
     assert len(result["touch_error_mm"]["per_sample"]) == result["n"] and result["touch_error_mm"]["median"] >= 0.0  # a strike-space checkpoint
+    assert set(result["perception"]) == {"rack_horizontal_mm", "rack_height_mm", "rack_yaw_deg"}  # its rack-pose read-out, no camera one
+    assert all(v >= 0.0 for v in result["perception"].values())
     assert "openloop: gmp on train" in capsys.readouterr().out
+
+
+def test_read_out_errors_are_measured_against_the_recorded_scene_in_physical_units():
+    from evaluation.openloop import read_out_errors
+
+    scene = {"rack_offset_m": [0.01, -0.02, 0.005], "rack_yaw_deg": 3.0, "camera_offset_m": [0.001, 0.0, -0.002], "camera_lookat_offset_m": [0.0, 0.01, 0.0]}
+    exact = {"aux.rack_pose": np.array([0.01, -0.02, 0.005, 3.0]), "aux.camera_pose": np.array([0.001, 0.0, -0.002, 0.0, 0.01, 0.0])}
+    assert all(v == pytest.approx(0.0, abs=1e-9) for v in read_out_errors(exact, scene).values())
+    off = {"aux.rack_pose": np.array([0.013, -0.016, 0.003, 1.0]), "aux.camera_pose": np.array([0.004, 0.0, -0.002, 0.0, 0.01, 0.006])}
+    errors = read_out_errors(off, scene)
+    assert errors["rack_horizontal_mm"] == pytest.approx(5.0) and errors["rack_height_mm"] == pytest.approx(2.0) and errors["rack_yaw_deg"] == pytest.approx(2.0)
+    assert errors["camera_position_mm"] == pytest.approx(1.0) and errors["camera_lookat_mm"] == pytest.approx(2.0)
+    assert read_out_errors({}, scene) == {}
 
 
 def test_the_touch_error_is_zero_for_the_demonstrated_strike_and_grows_with_a_miss(world_config, teleop_config):

@@ -79,3 +79,36 @@ def test_training_without_a_val_scene_still_works(built_dataset, tmp_path, capsy
     metrics = train(root, tmp_path / "out", TrainConfig(steps=2, batch_size=2, val_every=1, checkpoint_every=2, threads=1, overrides=SMALL), progress=False)
     assert metrics["final_val_loss"] is None and metrics["val_samples"] == 0
     assert "split 'val' is empty; training without validation loss" in capsys.readouterr().err
+
+
+def test_random_shift_translates_each_sample_and_is_reproducible():
+    from training.augment import random_shift
+
+    images = torch.rand(4, 3, 16, 16)
+    a = random_shift(images, 3, torch.Generator().manual_seed(1))
+    assert a.shape == images.shape and torch.equal(a, random_shift(images, 3, torch.Generator().manual_seed(1)))
+    assert not torch.equal(a, random_shift(images, 3, torch.Generator().manual_seed(2)))
+    for i in range(4):  # the centre of every shifted frame is the original moved by one integer offset within +-3 px
+        matches = [(dy, dx) for dy in range(-3, 4) for dx in range(-3, 4)
+                   if torch.equal(a[i, :, 4:12, 4:12], images[i, :, 4 + dy:12 + dy, 4 + dx:12 + dx])]
+        assert len(matches) == 1
+    timed = torch.rand(2, 2, 3, 16, 16)  # (B, T, C, H, W): both steps of a sample move together
+    shifted = random_shift(timed, 2, torch.Generator().manual_seed(0))
+    offsets = [[(dy, dx) for dy in range(-2, 3) for dx in range(-2, 3) if torch.equal(shifted[0, t, :, 3:13, 3:13], timed[0, t, :, 3 + dy:13 + dy, 3 + dx:13 + dx])] for t in range(2)]
+    assert offsets[0] == offsets[1] and len(offsets[0]) == 1
+    assert random_shift(images, 0, torch.Generator()) is images
+    with pytest.raises(ValueError, match="pad must be >= 0"):
+        random_shift(images, -1, torch.Generator())
+    with pytest.raises(ValueError, match="image_shift_px must be >= 0"):
+        TrainConfig(image_shift_px=-2)
+
+
+def test_shift_augmented_training_is_deterministic_and_changes_the_run(built_dataset, tmp_path):
+    root, _ = built_dataset
+    config = TrainConfig(steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1, threads=1, overrides=SMALL, image_shift_px=4)
+    train(root, tmp_path / "a", config, progress=False)
+    train(root, tmp_path / "b", config, progress=False)
+    train(root, tmp_path / "plain", TrainConfig(**{**config.__dict__, "image_shift_px": 0}), progress=False)
+    wa, wb, wp = weights(tmp_path / "a"), weights(tmp_path / "b"), weights(tmp_path / "plain")
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    assert not all(torch.equal(wa[k], wp[k]) for k in wa)
