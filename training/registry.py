@@ -74,9 +74,10 @@ DIFFUSION_CPU = {
 # Diffusion Policy keeps the joint segment (its U-Net needs a temporal axis).
 STRIKE = {"action_space": "strike", "horizon": 1, "n_action_steps": 1}
 # Training-only perception loss on the recorded rack pose (read out linearly from the image
-# feature): at 3,000 steps it took GMP from 0.38 to 0.55 on the validation suite. Given to every
-# policy with a separate image encoder (GMP and its ablations, BC), as the same tuning effort.
-AUX = {"aux_pose_weight": 1.0}
+# feature): at 3,000 steps weight 1 took GMP from 0.38 to 0.55 on the validation suite, and
+# weight 10 its touch point from 7.4 to 5.6 mm (README rows 12 and 21). Given to every policy
+# with a separate image encoder (GMP and its ablations, BC), as the same tuning effort.
+AUX = {"aux_pose_weight": 10.0}
 
 POLICIES: dict[str, PolicySpec] = {
     s.name: s
