@@ -133,7 +133,7 @@ class PolicyController:
         return self.post(self.policy.predict_action_chunk(self._batch(observation)))[0].cpu().numpy().astype(np.float64)
 
     def _read_out_heads(self) -> list:
-        return self.policy._aux_heads() if hasattr(self.policy, "_aux_heads") and not self.privileged else []
+        return self.policy.aux_heads() if hasattr(self.policy, "aux_heads") and not self.privileged else []
 
     @property
     def read_out_keys(self) -> tuple[str, ...]:

@@ -22,6 +22,15 @@ def test_builtin_sessions_cover_both_kinds_and_bad_files_name_the_field(tmp_path
         load_sessions(bad)
 
 
+def test_the_held_out_sessions_share_no_session_seed_or_wording_with_the_default_set():
+    default, heldout = load_sessions("default"), load_sessions("heldout")
+    assert heldout.name == "heldout" and heldout.seed != default.seed and len(heldout.sessions) == 8
+    assert {s.intended_style for s in heldout.sessions} == {s.intended_style for s in default.sessions}  # the same styles, new material
+    assert not {s.id for s in heldout.sessions} & {s.id for s in default.sessions}
+    assert not {s.instruction for s in heldout.sessions} & {s.instruction for s in default.sessions}
+    assert not {(s.seed_notes, s.seed_beats) for s in heldout.sessions} & {(s.seed_notes, s.seed_beats) for s in default.sessions}
+
+
 def _brief(**kw):
     base = dict(kind="semantic", intended_style="joyful", seed_notes=("C4", "E4", "G4", "E4"), seed_beats=(1.0, 1.0, 1.0, 1.0), tempo_bpm=120.0, meter_beats=4.0, response_start_s=2.5,
                 human_notes=("C4", "E4", "G4", "E4"), human_onsets_s=(0.5, 1.0, 1.5, 2.0), instrument=("C4", "D4", "E4", "F4", "G4", "A4", "B4"),

@@ -69,7 +69,7 @@ class SegmentPolicyMixin:
     def _latent(self, batch: dict[str, Tensor]) -> Tensor:
         return self._fused(batch, self._encode(batch))
 
-    def _aux_heads(self) -> list[tuple[str, nn.Module, str, float]]:
+    def aux_heads(self) -> list[tuple[str, nn.Module, str, float]]:
         """(name, read-out, batch key, weight) of the auxiliary perception losses this policy has."""
         heads = []
         for name, key, weight in (("aux_pose", AUX_POSE_KEY, "aux_pose_weight"), ("aux_camera", AUX_CAMERA_KEY, "aux_camera_weight")):
@@ -83,7 +83,7 @@ class SegmentPolicyMixin:
         > 0: `aux.rack_pose` (B, 4); `aux_camera_weight` > 0: `aux.camera_pose` (B, 6)) whose target
         the batch carries adds weight x its MSE (validation batches carry none)."""
         mean_weight = getattr(self.config, "mean_weight", 0.0)
-        heads = [h for h in self._aux_heads() if h[2] in batch]
+        heads = [h for h in self.aux_heads() if h[2] in batch]
         if not heads:
             return self.head.loss(self._latent(batch), batch[ACTION].flatten(1), mean_weight)
         h = self._encode(batch)
