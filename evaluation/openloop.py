@@ -98,10 +98,11 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
             demonstrated.append(sample["action"][0].numpy().astype(np.float64))
             if strike or read_outs:
                 row = side[int(sample["episode_index"][0])]
+                scene = json.loads(row["scene_json"])
             if read_outs:
-                read_errors.append(read_out_errors(controller.read_outs(observation), json.loads(row["scene_json"])))
+                read_errors.append(read_out_errors(controller.read_outs(observation), scene))
             if strike:  # where the predicted touch point is, in the sample's recorded scene
-                with ChimeWorld(params.world, Scene.from_dict(json.loads(row["scene_json"]))) as recorded:
+                with ChimeWorld(params.world, Scene.from_dict(scene)) as recorded:
                     recorded.reset(home_pose(params.teleop))
                     touch_mm.append(abs(touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, recorded, int(row["target_tube"]))) * 1000.0)
     result = {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}

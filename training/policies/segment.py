@@ -15,10 +15,10 @@ import torch
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from torch import Tensor, nn
 
-from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY
+from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, AUX_SCALES
 
-AUX_POSE_DIM = 4  # training-only target `aux.rack_pose` (training.data.rack_pose_target)
-AUX_CAMERA_DIM = 6  # training-only target `aux.camera_pose` (training.data.camera_pose_target)
+AUX_POSE_DIM = len(AUX_SCALES[AUX_POSE_KEY])  # 4: training-only target `aux.rack_pose` (training.data.rack_pose_target)
+AUX_CAMERA_DIM = len(AUX_SCALES[AUX_CAMERA_KEY])  # 6: training-only target `aux.camera_pose` (training.data.camera_pose_target)
 
 
 class SegmentPolicyMixin:
