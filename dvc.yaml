@@ -29,6 +29,22 @@ stages:
     outs:
       - datasets/chime
 
+  perception:
+    cmd: copolicy perception --params params.yaml --out datasets/perception --no-progress
+    deps:
+      - pipeline/sim
+      - pipeline/dataset/perception.py
+      - pipeline/record/mcap_io.py
+    params:
+      - profile
+      - profiles
+      - perception
+      - world
+      - teleop
+      - build.vcodec
+    outs:
+      - datasets/perception
+
   anchors:
     cmd: copolicy anchors build --params params.yaml --out datasets/anchors
     deps:
@@ -46,9 +62,10 @@ stages:
     matrix:
       policy: ${train_matrix.policies}
       seed: ${train_matrix.seeds}
-    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --out runs/train/${item.policy}/${item.seed} --no-progress
+    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --perception datasets/perception --out runs/train/${item.policy}/${item.seed} --no-progress
     deps:
       - datasets/chime
+      - datasets/perception
       - training
     params:
       - profile

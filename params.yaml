@@ -7,8 +7,9 @@ profile: default
 profiles:
   smoke:            # CI, a few minutes
     collect: {episodes: 8}
+    perception: {scenes: 8}
     anchors: {count: 160}
-    train: {steps: 2, batch_size: 4, val_every: 2, checkpoint_every: 2, val_batches: 1}
+    train: {steps: 2, batch_size: 4, val_every: 2, checkpoint_every: 2, val_batches: 1, perception_batch: 2}
     evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
     cocreate: {max_sessions_per_kind: 1, bootstrap: 200}
     ladder: {trials: 2, consistency_scenes: 2}
@@ -60,6 +61,10 @@ build:
   split_seed: 0
   vcodec: libsvtav1                                    # AV1 decodes ~15x faster than h264
 
+perception:                 # copolicy perception: pre-action frames of scenes without demonstrations, for the
+  scenes: 0                 # training-only perception losses (train.perception_batch); 0 = none
+  seed: 0                   # scene i depends only on (seed, i), on a stream no collection or suite draws from
+
 anchors:
   seed: 0
   max_tunes_read: 3000      # corpus tunes parsed at most
@@ -77,6 +82,7 @@ train:
   checkpoint_every: 100
   val_batches: 4
   image_shift_px: 0         # random-shift augmentation of training frames, pixels (training.augment)
+  perception_batch: 0       # perception-set frames per step for the auxiliary read-outs (0 = off)
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
 train_matrix:               # DVC stage train@<policy>-<seed>

@@ -1,7 +1,7 @@
 """`params.yaml`: one file, profiles that select sizes only.
 
 Top-level keys: `profile` (the active one), `profiles` (name -> overrides, deep-merged over the
-base sections), and the base sections `world`, `teleop`, `collect`, `build`, `anchors`, `train`,
+base sections), and the base sections `world`, `teleop`, `collect`, `build`, `perception`, `anchors`, `train`,
 `train_matrix`, `evaluate`, `scenario_suites`, `evaluation_rows`, `cocreate`, `ladder`. Pick a profile by editing
 `profile:`, with `dvc exp run -S profile=smoke`, or per command with `--profile`.
 """
@@ -16,7 +16,8 @@ from typing import Any
 from pipeline.config_loading import ConfigError, build_config, read_yaml
 from pipeline.anchors.bank import AnchorConfig
 from pipeline.dataset.build import BuildConfig
-from training.trainer import TrainConfig
+from pipeline.dataset.perception import PerceptionConfig
+from training.config import TrainConfig
 from evaluation.config import CocreateConfig, EvaluateConfig, LadderConfig
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.operator import TeleopConfig
@@ -65,6 +66,7 @@ class ProjectParams:
     teleop: TeleopConfig = field(default_factory=TeleopConfig)
     collect: CollectParams = field(default_factory=CollectParams)
     build: BuildConfig = field(default_factory=BuildConfig)
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
     anchors: AnchorConfig = field(default_factory=AnchorConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     train_matrix: TrainMatrix = field(default_factory=TrainMatrix)

@@ -33,6 +33,29 @@ def camera_pose_target(scene: dict) -> torch.Tensor:
     return torch.tensor([v / k for v, k in zip(values, AUX_SCALES[AUX_CAMERA_KEY])], dtype=torch.float32)
 
 
+class PerceptionSamples:
+    """The perception set (`pipeline.dataset.perception`) as training batches for the auxiliary
+    losses: `image_key` (B, 3, H, W) in [0, 1], `aux.rack_pose` (B, 4), `aux.camera_pose` (B, 6)."""
+
+    def __init__(self, root: Path | str, image_key: str):
+        from pipeline.dataset.perception import read_perception_set
+
+        frames, scenes = read_perception_set(root)
+        if len(frames) == 0:
+            raise EmptySplitError(f"{root}: the perception set has no scenes (params perception.scenes is 0)")
+        self.image_key = image_key
+        self.frames = torch.from_numpy(frames).permute(0, 3, 1, 2).contiguous()  # (N, 3, H, W) uint8
+        self.targets = {AUX_POSE_KEY: torch.stack([rack_pose_target(s) for s in scenes]),
+                        AUX_CAMERA_KEY: torch.stack([camera_pose_target(s) for s in scenes])}
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def batch(self, positions: list[int]) -> dict[str, torch.Tensor]:
+        index = torch.as_tensor(positions)
+        return {self.image_key: self.frames[index].float() / 255.0, **{k: v[index] for k, v in self.targets.items()}}
+
+
 class EmptySplitError(ValueError):
     """The requested split has no episodes."""
 

@@ -17,16 +17,16 @@ import math
 import shutil
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
-from typing import Any
 
 import torch
 from tqdm import tqdm
 
 from pipeline.atomic import atomic_open, atomic_write_json
 from training.augment import random_shift
-from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, SegmentSamples
+from training.config import TrainConfig
+from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
 from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
 
@@ -36,32 +36,6 @@ RUN_INFO = "copolicy_policy.json"  # beside the LeRobot config in every saved mo
 MODES = ("keyframe", "chunk")
 TRAINING_ONLY_KEYS = (AUX_POSE_KEY, AUX_CAMERA_KEY)
 ACTION_BATCH_KEY = "action"
-
-
-@dataclass(frozen=True)
-class TrainConfig:
-    policy: str = "gmp"
-    steps: int = 300
-    batch_size: int = 16
-    seed: int = 0
-    device: str = "cpu"
-    threads: int = 2
-    warmup_steps: int = 30
-    ema_decay: float = 0.0  # 0 = off
-    val_every: int = 100
-    checkpoint_every: int = 100
-    val_batches: int = 4
-    image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
-    overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}
-
-    def __post_init__(self) -> None:
-        for name in ("steps", "batch_size", "val_every", "checkpoint_every", "threads"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"train.{name} must be >= 1, got {getattr(self, name)}")
-        if self.image_shift_px < 0:
-            raise ValueError(f"train.image_shift_px must be >= 0, got {self.image_shift_px}")
-        if not 0.0 <= self.ema_decay < 1.0:
-            raise ValueError(f"train.ema_decay must be in [0, 1), got {self.ema_decay}")
 
 
 def _lr_lambda(warmup: int, total: int, stages: tuple[TrainingStage, ...]):
@@ -140,17 +114,20 @@ def preprocess(pre, raw: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     return batch
 
 
-def _batch_positions(n: int, batch: int, seed: int, step: int) -> list[int]:
-    g = torch.Generator().manual_seed(seed * 1_000_003 + step)
+def _batch_positions(n: int, batch: int, seed: int, step: int, stream: int = 0) -> list[int]:
+    g = torch.Generator().manual_seed(seed * 1_000_003 + step + stream)
     return torch.randint(0, n, (batch,), generator=g).tolist()
 
 
-def augment(batch: dict[str, torch.Tensor], config: TrainConfig, step: int) -> dict[str, torch.Tensor]:
-    """The training batch with its frames randomly shifted (`image_shift_px`); the shifts depend
-    only on (seed, step), so a resumed run sees the same ones."""
+PERCEPTION_STREAM, SHIFT_STREAM = 3_333_333, 7_777_777  # offsets of the perception-batch and shift generators
+
+
+def augment(batch: dict[str, torch.Tensor], config: TrainConfig, step: int, stream: int = SHIFT_STREAM) -> dict[str, torch.Tensor]:
+    """The batch with its frames randomly shifted (`image_shift_px`); the shifts depend only on
+    (seed, step, stream), so a resumed run sees the same ones."""
     if config.image_shift_px == 0:
         return batch
-    g = torch.Generator().manual_seed(config.seed * 1_000_003 + step + 7_777_777)
+    g = torch.Generator().manual_seed(config.seed * 1_000_003 + step + stream)
     return {k: random_shift(v, config.image_shift_px, g) if k.startswith("observation.images") else v for k, v in batch.items()}
 
 
@@ -204,8 +181,22 @@ def _resume(out: Path, policy, optimizer, scheduler, ema: list | None) -> tuple[
     return step, json.loads((last / "curve.json").read_text())
 
 
-def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: bool = True) -> dict:
-    """Train and write `out/model/` (final weights, EMA if enabled), `metrics.json`, `curve.csv`."""
+def _perception_samples(policy, perception: Path | str | None, config: TrainConfig) -> PerceptionSamples | None:
+    """The perception set's batches when `perception_batch` > 0 and the policy has a read-out to train."""
+    if config.perception_batch == 0:
+        return None
+    if not getattr(policy, "aux_heads", lambda: [])():
+        print(f"train: {config.policy} has no auxiliary read-out; train.perception_batch is ignored", file=sys.stderr)
+        return None
+    if perception is None:
+        raise ValueError(f"train.perception_batch is {config.perception_batch}: pass the perception set (--perception DIR, "
+                         "written by `copolicy perception`)")
+    return PerceptionSamples(perception, policy.image_key)
+
+
+def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: bool = True, perception: Path | str | None = None) -> dict:
+    """Train and write `out/model/` (final weights, EMA if enabled), `metrics.json`, `curve.csv`.
+    `perception`: a perception set directory, used when `config.perception_batch` > 0."""
     torch.set_num_threads(config.threads)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -223,6 +214,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     except EmptySplitError as exc:  # tiny datasets (e.g. the smoke profile) may have no val scene
         print(f"train: {exc}; training without validation loss", file=sys.stderr)
         val_samples = None
+    perception_samples = _perception_samples(policy, perception, config)
     optimizer = torch.optim.AdamW(policy.parameters(), lr=policy_config.optimizer_lr, weight_decay=policy_config.optimizer_weight_decay)
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps, stages))
     ema = [p.detach().clone() for p in policy.parameters()] if config.ema_decay > 0 else None
@@ -239,6 +231,10 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
         samples = train_samples[stage.mode]
         batch = augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
         loss, info = policy.forward(batch)
+        if perception_samples is not None:
+            positions = _batch_positions(len(perception_samples), config.perception_batch, config.seed, step, PERCEPTION_STREAM)
+            perception_loss, _ = policy.perception_loss(augment(perception_samples.batch(positions), config, step, SHIFT_STREAM + PERCEPTION_STREAM))
+            loss = loss + perception_loss
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
@@ -274,7 +270,8 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     metrics = {
         "policy": config.policy, "seed": config.seed, "steps": config.steps, "batch_size": config.batch_size, "mode": mode, "stages": [s.name for s in stages],
         "final_train_loss": curve[-1]["train_loss"], "final_val_loss": vals[-1] if vals else None, "best_val_loss": min(vals) if vals else None,
-        "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": {m: len(v) for m, v in train_samples.items()}, "val_samples": len(val_samples) if val_samples is not None else 0,
+        "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": {m: len(v) for m, v in train_samples.items()},
+        "perception_scenes": len(perception_samples) if perception_samples is not None else 0, "val_samples": len(val_samples) if val_samples is not None else 0,
         "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device,
     }
     atomic_write_json(out / "metrics.json", metrics)

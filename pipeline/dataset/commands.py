@@ -26,6 +26,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=run_build)
 
+    s = sub.add_parser(
+        "perception",
+        help="render the perception set: pre-action frames of many scenes with their records",
+        description=(
+            "Draw params perception.scenes scenes from the world's randomisation (seed perception.seed, a stream "
+            "no collection or suite uses), render each one's pre-action ego frame (arms at home) and write "
+            "frames.safetensors + scenes.json + card.json to OUT, for the training-only perception losses "
+            "(train.perception_batch)."
+        ),
+    )
+    s.add_argument("--out", type=Path, required=True, help="directory to write (replaced atomically)")
+    s.add_argument("--params", type=Path, help="params file (default: ./params.yaml if present)")
+    s.add_argument("--profile", help="params profile")
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(handler=run_perception)
+
     d = sub.add_parser("dataset", help="inspect a built dataset")
     dsub = d.add_subparsers(dest="dataset_command", required=True, metavar="ACTION")
     info = dsub.add_parser("info", help="episodes, frames, fps, features with shapes, splits, mode/arm histograms, stats")
@@ -45,6 +61,17 @@ def run_build(args: argparse.Namespace) -> int:
         config = replace(config, repo_id=args.repo_id)
     report = build_dataset(args.raw, args.out, config, progress=not args.no_progress)
     print(report.summary_line())
+    return 0
+
+
+def run_perception(args: argparse.Namespace) -> int:
+    from pipeline.dataset.perception import write_perception_set
+    from pipeline.params import params_from_args
+
+    params = params_from_args(args)
+    card = write_perception_set(args.out, params.world, params.teleop, params.perception, params.build.vcodec,
+                                progress=not args.no_progress)
+    print(f"perception: {card['scenes']} scenes (seed {card['seed']}) -> {args.out} in {card['wall_s']:.1f} s ({card['ms_per_scene']:.1f} ms/scene)")
     return 0
 
 

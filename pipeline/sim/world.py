@@ -16,6 +16,7 @@ from pipeline.sim.config import WorldConfig
 from pipeline.sim.contacts import ContactEvent, ContactMonitor
 from pipeline.sim.distractors import Distractor
 from pipeline.sim.mjcf import ARMS, JOINTS_PER_ARM, build_mjcf
+from pipeline.sim.render import SharedRenderer
 from pipeline.sim.scene import Scene, tube_frequencies_hz, tube_lengths_m
 
 N_JOINTS = len(ARMS) * JOINTS_PER_ARM
@@ -30,9 +31,12 @@ def arm_slice(arm: str) -> slice:
 
 
 class ChimeWorld:
-    """Simulator for one scene. Use as a context manager so the renderer is released."""
+    """Simulator for one scene. Use as a context manager so the renderer is released.
 
-    def __init__(self, config: WorldConfig, scene: Scene, distractors: tuple[Distractor, ...] = ()):
+    `renderer`: a `SharedRenderer` to draw frames with (it outlives the world; many worlds share
+    it); without one the world makes its own on the first `render`."""
+
+    def __init__(self, config: WorldConfig, scene: Scene, distractors: tuple[Distractor, ...] = (), renderer: SharedRenderer | None = None):
         self.config = config
         self.scene = scene
         self.distractors = distractors
@@ -52,6 +56,7 @@ class ChimeWorld:
         self.monitor = ContactMonitor(self.model, config.contacts, self.tube_lengths_m)
         self._command = np.zeros(N_JOINTS)
         self._renderer: mujoco.Renderer | None = None
+        self._shared_renderer = renderer
 
     # ----------------------------------------------------------------- lifecycle
     def __enter__(self) -> "ChimeWorld":
@@ -134,6 +139,8 @@ class ChimeWorld:
     # ----------------------------------------------------------------- rendering
     def render(self, camera: str = "ego") -> np.ndarray:
         """RGB frame from `camera`: (H, W, 3) uint8."""
+        if self._shared_renderer is not None:
+            return self._shared_renderer.render(self.model, self.data, camera)
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.model, self.config.camera.height, self.config.camera.width)
         self._renderer.update_scene(self.data, camera)

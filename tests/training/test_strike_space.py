@@ -96,3 +96,49 @@ def test_the_camera_read_out_trains_with_the_policy_and_only_when_asked(built_da
     assert float(loss) == pytest.approx(float(alone) + info["aux_pose_mse"] + 0.5 * info["aux_camera_mse"], rel=1e-4)
     plain, _, _, _ = build_policy(TrainConfig(overrides={**SMALL, **STRIKE, "aux_pose_weight": 0.0}), LeRobotDatasetMetadata("copolicy/chime", root=root))
     assert plain.aux_camera is None and plain.aux_pose is None
+
+
+@pytest.fixture(scope="module")
+def perception_set(world_config, teleop_config, tmp_path_factory):
+    from pipeline.dataset.perception import PerceptionConfig, write_perception_set
+
+    out = tmp_path_factory.mktemp("perception") / "set"
+    write_perception_set(out, world_config, teleop_config, PerceptionConfig(scenes=6, seed=1), "libsvtav1", progress=False)
+    return out
+
+
+def test_perception_batches_carry_frames_and_the_scenes_own_targets(perception_set):
+    from pipeline.dataset.perception import read_perception_set
+    from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, PerceptionSamples, camera_pose_target, rack_pose_target
+
+    samples = PerceptionSamples(perception_set, IMAGE_KEY)
+    frames, scenes = read_perception_set(perception_set)
+    batch = samples.batch([4, 1])
+    assert len(samples) == 6 and batch[IMAGE_KEY].shape == (2, 3, frames.shape[1], frames.shape[2])
+    assert torch.equal((batch[IMAGE_KEY][0] * 255).round().to(torch.uint8), torch.from_numpy(frames[4]).permute(2, 0, 1))
+    assert torch.equal(batch[AUX_POSE_KEY][1], rack_pose_target(scenes[1])) and torch.equal(batch[AUX_CAMERA_KEY][0], camera_pose_target(scenes[4]))
+
+
+def test_the_perception_loss_trains_the_read_outs_only_when_asked(built_dataset, perception_set, tmp_path):
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    from training.data import PerceptionSamples
+    from training.trainer import build_policy
+
+    root, _ = built_dataset
+    overrides = {**SMALL, **STRIKE, "aux_pose_weight": 2.0, "aux_camera_weight": 0.5}
+    config = TrainConfig(steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1, perception_batch=3, overrides=overrides)
+    with pytest.raises(ValueError, match="--perception DIR"):
+        train(root, tmp_path / "missing", config, progress=False)
+    metrics = train(root, tmp_path / "with", config, progress=False, perception=perception_set)
+    assert metrics["perception_scenes"] == 6
+    without = train(root, tmp_path / "without", TrainConfig(**{**config.__dict__, "perception_batch": 0}), progress=False, perception=perception_set)
+    assert without["perception_scenes"] == 0 and without["final_train_loss"] != metrics["final_train_loss"]
+    policy, _, _, _ = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=root))
+    loss, info = policy.perception_loss(PerceptionSamples(perception_set, IMAGE_KEY).batch([0, 1, 2]))
+    assert loss.item() == pytest.approx(2.0 * info["perception_aux_pose_mse"] + 0.5 * info["perception_aux_camera_mse"], rel=1e-5)
+    plain, _, _, _ = build_policy(TrainConfig(overrides={**SMALL, **STRIKE, "aux_pose_weight": 0.0}), LeRobotDatasetMetadata("copolicy/chime", root=root))
+    with pytest.raises(ValueError, match="needs an auxiliary read-out"):
+        plain.perception_loss(PerceptionSamples(perception_set, IMAGE_KEY).batch([0]))
+    with pytest.raises(ValueError, match="perception_batch must be >= 0"):
+        TrainConfig(perception_batch=-1)

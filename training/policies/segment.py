@@ -88,11 +88,26 @@ class SegmentPolicyMixin:
             return self.head.loss(self._latent(batch), batch[ACTION].flatten(1), mean_weight)
         h = self._encode(batch)
         loss, info = self.head.loss(self._fused(batch, h), batch[ACTION].flatten(1), mean_weight)
+        aux_loss, aux_info = self._aux_loss(h, batch, heads, "")
+        return loss + aux_loss, {**info, **aux_info}
+
+    @staticmethod
+    def _aux_loss(h: Tensor, batch: dict[str, Tensor], heads: list, prefix: str) -> tuple[Tensor, dict]:
+        """sum of weight x MSE(read-out(h), target) over `heads`, and each MSE as `<prefix><name>_mse`."""
+        loss, info = h.new_zeros(()), {}
         for name, module, key, weight in heads:
             term = ((module(h) - batch[key]) ** 2).mean()
             loss = loss + weight * term
-            info = {**info, f"{name}_mse": term.item()}
+            info[f"{prefix}{name}_mse"] = term.item()
         return loss, info
+
+    def perception_loss(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
+        """Weighted auxiliary MSEs on a perception batch (frames with `aux.*` targets, no action):
+        the read-outs' extra supervision of the image encoder from scenes without demonstrations."""
+        heads = [h for h in self.aux_heads() if h[2] in batch]
+        if not heads:
+            raise ValueError(f"{self.name}: a perception batch needs an auxiliary read-out (aux_pose_weight or aux_camera_weight > 0)")
+        return self._aux_loss(self.encoder(self._frame(batch)), batch, heads, "perception_")
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:

@@ -1,0 +1,35 @@
+"""`train` params: what one training run does (no torch import, so reading params stays fast)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    policy: str = "gmp"
+    steps: int = 300
+    batch_size: int = 16
+    seed: int = 0
+    device: str = "cpu"
+    threads: int = 2
+    warmup_steps: int = 30
+    ema_decay: float = 0.0  # 0 = off
+    val_every: int = 100
+    checkpoint_every: int = 100
+    val_batches: int = 4
+    image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
+    perception_batch: int = 0  # > 0: frames per step from the perception set for the auxiliary losses (policies with read-outs)
+    overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}
+
+    def __post_init__(self) -> None:
+        for name in ("steps", "batch_size", "val_every", "checkpoint_every", "threads"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"train.{name} must be >= 1, got {getattr(self, name)}")
+        if self.perception_batch < 0:
+            raise ValueError(f"train.perception_batch must be >= 0, got {self.perception_batch}")
+        if self.image_shift_px < 0:
+            raise ValueError(f"train.image_shift_px must be >= 0, got {self.image_shift_px}")
+        if not 0.0 <= self.ema_decay < 1.0:
+            raise ValueError(f"train.ema_decay must be in [0, 1), got {self.ema_decay}")
