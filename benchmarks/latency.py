@@ -4,6 +4,9 @@ Latency = preprocess (normalise) + one `predict_action_chunk` call (the whole se
 unnormalise, batch 1, warm, in one process, 1 torch thread; median and p90 over --calls calls
 on real dataset frames. Freq = 1 / median. Training samples/s: --train-steps optimiser steps at
 batch 16 (2 threads, as the trainer runs). Diffusion rows sample with 100 DDPM / 10 DDIM steps.
+One-pass policies are also exported to ONNX (`training.export.export_graph`, verified against
+the eager model) and timed through ONNX Runtime (1 intra-op thread) with the same processors:
+the `<policy>[onnxruntime]` rows.
 Run: `.venv/bin/python benchmarks/latency.py [--dataset datasets/chime] [--calls 60]`.
 """
 
@@ -11,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import tempfile
 import time
 from pathlib import Path
 
@@ -21,6 +25,8 @@ import torch
 
 from training.data import SegmentSamples
 from training.registry import POLICIES
+from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+from training.export import EXPORTABLE_HEADS, export_graph, onnx_session, run_session
 from training.trainer import TrainConfig, build_policy
 
 
@@ -33,6 +39,20 @@ def latency(policy, pre, post, samples: SegmentSamples, calls: int) -> tuple[flo
         with torch.no_grad():
             post(policy.predict_action_chunk(pre(batch))[:, 0])
         if i >= 5:  # warm-up calls are not counted
+            times.append(time.perf_counter() - start)
+    return float(np.median(times)), float(np.percentile(times, 90))
+
+
+def onnx_latency(session, pre, post, samples: SegmentSamples, calls: int) -> tuple[float, float]:
+    """As `latency`, with the model call made by an ONNX Runtime session."""
+    times = []
+    for i in range(calls + 5):
+        batch = samples.batch([i % len(samples)])
+        start = time.perf_counter()
+        b = pre(batch)
+        out = run_session(session, *(b[k].numpy() for k in (IMAGE_KEY, STATE_KEY, ENV_KEY)))
+        post(torch.from_numpy(out)[:, 0])
+        if i >= 5:
             times.append(time.perf_counter() - start)
     return float(np.median(times)), float(np.percentile(times, 90))
 
@@ -70,10 +90,19 @@ def main() -> None:
         params = sum(p.numel() for p in policy.parameters())
         rows.append((name, med, p90, params, rate))
         print(f"{name:18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  {params:>10,} params  train {rate:6.1f} samples/s")
+        if type(getattr(policy, "head", None)).__name__ in EXPORTABLE_HEADS and not getattr(config, "privileged_pose", False):
+            with tempfile.TemporaryDirectory() as tmp:
+                policy.eval()
+                error, _ = export_graph(policy, f"{tmp}/{name}.onnx")
+                med, p90 = onnx_latency(onnx_session(f"{tmp}/{name}.onnx", threads=1), pre, post, samples, args.calls)
+            rows.append((f"{name}[onnxruntime]", med, p90, params, rate))
+            print(f"{name + '[onnxruntime]':18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  "
+                  f"max |ort - eager| {error:.1e}")
     median = {r[0]: r[1] for r in rows}
     print(f"({args.calls} calls, batch 1, warm, 1 thread, one H x 12 segment per call; train at 2 threads, batch 16; "
           f"GMP Freq {1 / median['gmp']:.1f} Hz = {median['diffusion'] / median['gmp']:.1f}x Diffusion Policy (DDPM-100), "
-          f"{median['diffusion_ddim10'] / median['gmp']:.1f}x DDIM-10)")
+          f"{median['diffusion_ddim10'] / median['gmp']:.1f}x DDIM-10; GMP through ONNX Runtime {1 / median['gmp[onnxruntime]']:.1f} Hz = "
+          f"{median['diffusion'] / median['gmp[onnxruntime]']:.1f}x DDPM-100, {median['diffusion_ddim10'] / median['gmp[onnxruntime]']:.1f}x DDIM-10)")
 
 
 if __name__ == "__main__":

@@ -21,11 +21,13 @@ import numpy as np
 
 from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partials
 from pipeline.sim.config import WorldConfig
+from pipeline.sim.render import SharedRenderer
+from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.operator import TeleopConfig
 from evaluation.metrics import latency_summary, striking_metrics
 from evaluation.perturbed_expert import ExpertPerturbation, PerturbedExpertController
 from evaluation.config import EvaluateConfig, RolloutConfig
-from evaluation.rollout import run_trial
+from evaluation.rollout import run_trial, scenario_world
 from evaluation.scenarios import Scenario
 
 
@@ -67,7 +69,16 @@ def _init_worker(spec: ControllerSpec, world: WorldConfig, teleop: TeleopConfig,
     import torch
 
     torch.set_num_threads(threads)
-    _WORKER.update(spec=spec, controller=None, world=world, teleop=teleop, rollout=rollout)
+    _WORKER.update(spec=spec, controller=None, renderer=None, world=world, teleop=teleop, rollout=rollout)
+
+
+def _worker_renderer(scenario: Scenario) -> SharedRenderer:
+    """The process's one GL context (made on its first trial; ~0.1 s saved on every later one)."""
+    if _WORKER["renderer"] is None:
+        world = _WORKER["world"]
+        template = ChimeWorld(scenario_world(world, scenario), scenario.scene, scenario.distractors).model
+        _WORKER["renderer"] = SharedRenderer(template, world.camera.height, world.camera.width)
+    return _WORKER["renderer"]
 
 
 def _run_one(scenario: Scenario) -> tuple[dict, np.ndarray]:
@@ -76,7 +87,8 @@ def _run_one(scenario: Scenario) -> tuple[dict, np.ndarray]:
     if _WORKER["controller"] is None:
         _WORKER["controller"] = _WORKER["spec"].build(_WORKER["teleop"])
     torch.manual_seed(scenario.seed % 2**31)  # stochastic samplers (diffusion) are seeded per trial
-    row, audio, _ = run_trial(_WORKER["world"], _WORKER["teleop"], scenario, _WORKER["controller"], _WORKER["rollout"])
+    row, audio, _ = run_trial(_WORKER["world"], _WORKER["teleop"], scenario, _WORKER["controller"], _WORKER["rollout"],
+                              renderer=_worker_renderer(scenario))
     return row, audio
 
 
@@ -114,9 +126,7 @@ def measure_latency(spec: ControllerSpec, scenarios: list[Scenario], world: Worl
     import torch
 
     from evaluation.controllers import Observation
-    from evaluation.rollout import scenario_world
     from pipeline.dataset.layout import environment_state
-    from pipeline.sim.world import ChimeWorld
     from pipeline.teleop.operator import home_pose
 
     torch.set_num_threads(config.threads)
@@ -180,6 +190,9 @@ def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig
             if pool is not None:
                 pool.close()
                 pool.join()
+            elif _WORKER.get("renderer") is not None:  # trials ran in this process: release its GL context
+                _WORKER["renderer"].close()
+                _WORKER["renderer"] = None
     bar.close()
     rows = [done[s.index] for s in scenarios]
     with atomic_open(out / "trials.parquet", "wb") as handle:

@@ -17,6 +17,7 @@ from pipeline.sim.audio import synthesize
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.mjcf import ARMS
 from pipeline.sim.outcome import assess_strike
+from pipeline.sim.render import SharedRenderer
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.clearance import segment_distance
 from pipeline.teleop.operator import TeleopConfig, home_pose
@@ -54,12 +55,13 @@ def scenario_world(world: WorldConfig, scenario: Scenario) -> WorldConfig:
 
 
 def run_trial(world_config: WorldConfig, teleop: TeleopConfig, scenario: Scenario, controller: Controller,
-              config: RolloutConfig = RolloutConfig()) -> tuple[dict, np.ndarray, list]:
-    """(per-trial row, audio (n,) float32 at the configured rate, contact events). Latencies in seconds."""
+              config: RolloutConfig = RolloutConfig(), renderer: SharedRenderer | None = None) -> tuple[dict, np.ndarray, list]:
+    """(per-trial row, audio (n,) float32 at the configured rate, contact events). Latencies in
+    seconds. `renderer`: one GL context shared by the trials of a process (the same pixels)."""
     wc = scenario_world(world_config, scenario)
     H, dt = teleop.horizon_steps, 1.0 / wc.physics.control_hz
     latencies: list[float] = []
-    with ChimeWorld(wc, scenario.scene, scenario.distractors) as world:
+    with ChimeWorld(wc, scenario.scene, scenario.distractors, renderer=renderer) as world:
         world.reset(home_pose(teleop))
         controller.begin(world, scenario)
         tracker = _Tracker(world, scenario.hand)

@@ -37,6 +37,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=run)
 
+    e = sub.add_parser(
+        "export",
+        help="export a trained one-pass policy for deployment (ONNX, run with ONNX Runtime)",
+        description="Write OUT/model.onnx (the policy's predict_action_chunk on normalised inputs image, state, env_state -> "
+        "action), the checkpoint's pre/post-processor files beside it, and OUT/export.json with the shapes and the measured "
+        "max |ONNX Runtime - eager| on verification inputs; refused (nothing written) above --tolerance.",
+    )
+    e.add_argument("--checkpoint", type=Path, required=True, help="a `copolicy train` run or its model/ directory")
+    e.add_argument("--format", choices=["onnx"], default="onnx")
+    e.add_argument("--out", type=Path, required=True, help="export directory (replaced atomically)")
+    e.add_argument("--opset", type=int, default=17)
+    e.add_argument("--tolerance", type=float, default=1e-4, help="max abs difference allowed, normalised units")
+    e.set_defaults(handler=run_export)
+
 
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
@@ -57,4 +71,13 @@ def run(args: argparse.Namespace) -> int:
     val = "n/a (empty val split)" if metrics["final_val_loss"] is None else f"{metrics['final_val_loss']:.4f}"
     print(f"train: {metrics['policy']} seed {metrics['seed']} {metrics['steps']} steps ({metrics['mode']}), train loss {metrics['final_train_loss']:.4f}, "
           f"val loss {val}, {metrics['parameters']:,} parameters, {metrics['samples_per_s']:.1f} samples/s -> {args.out}")
+    return 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    from training.export import ExportConfig, export_onnx
+
+    info = export_onnx(args.checkpoint, args.out, ExportConfig(opset=args.opset, tolerance=args.tolerance))
+    print(f"export: {info['policy']} -> {args.out}/model.onnx (opset {info['opset']}), max |onnxruntime - eager| "
+          f"{info['verified']['max_abs_error']:.2e} over {info['verified']['samples']} inputs")
     return 0

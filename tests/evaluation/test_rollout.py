@@ -109,3 +109,35 @@ def test_checkpoint_controller_runs_a_trial_and_rejects_a_mismatched_variant(wor
         for name in ("config.json", "model.safetensors"):
             (tmp_path / "m" / name).write_text("{}")
         PolicyController(tmp_path / "m")
+
+
+class FrameRecorder(Frozen):
+    """Holds the pose and keeps every frame it was shown."""
+
+    name, mode, n_action_steps = "recorder", "chunk", 8
+
+    def __init__(self):
+        self.frames = []
+
+    def act(self, observation: Observation) -> np.ndarray:
+        self.frames.append(observation.frame)
+        return np.tile(observation.state, (8, 1))
+
+
+def test_a_shared_renderer_gives_the_same_frames_and_trials(world_config, teleop_config, ablation_scenarios):
+    import json
+
+    from pipeline.sim.render import SharedRenderer
+
+    s0 = ablation_scenarios[0]
+    template = ChimeWorld(world_config, s0.scene, s0.distractors).model
+    timing = ("first_call_latency_s", "total_call_latency_s")
+    with SharedRenderer(template, world_config.camera.height, world_config.camera.width) as renderer:
+        for s in ablation_scenarios[:2]:
+            own, shared = FrameRecorder(), FrameRecorder()
+            own_row, own_audio, _ = run_trial(world_config, teleop_config, s, own)
+            shared_row, shared_audio, _ = run_trial(world_config, teleop_config, s, shared, renderer=renderer)
+            assert len(own.frames) == 4 and all(np.array_equal(a, b) for a, b in zip(own.frames, shared.frames))
+            assert json.dumps({k: v for k, v in own_row.items() if k not in timing}, sort_keys=True, default=str) == \
+                json.dumps({k: v for k, v in shared_row.items() if k not in timing}, sort_keys=True, default=str)
+            assert np.array_equal(own_audio, shared_audio)
