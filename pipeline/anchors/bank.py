@@ -2,7 +2,9 @@
 
 On disk (`datasets/anchors/`): `anchors.parquet` (one row per anchor), `embeddings.npy`
 (N, 384) float32 unit vectors of each anchor's retrieval text, `scores/<anchor_id>.png`, and
-`bank.json` (counts, sources, model). Retrieval is cosine similarity plus explicit tempo and
+`bank.json` (counts, sources, model) and `embedder/` (the sentence model as ONNX for ONNX Runtime,
+`pipeline.anchors.embedding.OnnxEmbedder`: the bank's embeddings and its queries both come from
+it, and a query does not import torch). Retrieval is cosine similarity plus explicit tempo and
 metre terms, since sentence embeddings are weak on numbers and metre words.
 """
 
@@ -16,6 +18,7 @@ import unicodedata
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import cv2
 import numpy as np
@@ -24,7 +27,7 @@ import pyarrow.parquet as pq
 from tqdm import tqdm
 
 from pipeline.anchors.corpus import Phrase, iter_tunes, read_phrase
-from pipeline.anchors.embedding import DIM, MODEL_NAME, embed
+from pipeline.anchors.embedding import DIM, MODEL_NAME, OnnxEmbedder, embed, export_embedder
 from pipeline.anchors.fit import names, playability, transpose_onto
 from pipeline.anchors.score_image import render_score
 from pipeline.anchors.styles import HANDMADE_MOTIFS, STYLES, style_for
@@ -183,7 +186,8 @@ def write_bank(anchors: list[Anchor], stats: dict, out: Path | str, instrument: 
         ok, buf = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
         with atomic_open(out / "scores" / f"{a.anchor_id}.png", "wb") as handle:
             handle.write(buf.tobytes())
-    vectors = embed([a.retrieval_text for a in anchors])
+    embedder_error = export_embedder(out / EMBEDDER_DIR)
+    vectors = OnnxEmbedder(out / EMBEDDER_DIR)([a.retrieval_text for a in anchors])
     with atomic_open(out / "embeddings.npy", "wb") as handle:
         np.save(handle, vectors)
     rows = [{
@@ -194,7 +198,11 @@ def write_bank(anchors: list[Anchor], stats: dict, out: Path | str, instrument: 
     } for a in anchors]
     with atomic_open(out / "anchors.parquet", "wb") as handle:
         pq.write_table(pa.Table.from_pylist(rows), handle)
-    atomic_write_json(out / "bank.json", {"format": BANK_FORMAT, "count": len(anchors), "instrument": list(instrument), "embedding_model": MODEL_NAME, "embedding_dim": DIM, **stats})
+    atomic_write_json(out / "bank.json", {"format": BANK_FORMAT, "count": len(anchors), "instrument": list(instrument), "embedding_model": MODEL_NAME, "embedding_dim": DIM,
+                                         "embedder": {"dir": EMBEDDER_DIR, "runtime": "onnxruntime", "max_abs_error_vs_torch": embedder_error}, **stats})
+
+
+EMBEDDER_DIR = "embedder"
 
 
 @dataclass
@@ -202,6 +210,7 @@ class AnchorBank:
     rows: list[dict]
     embeddings: np.ndarray  # (N, 384)
     config: AnchorConfig
+    embedder: Callable[[list[str]], np.ndarray] = embed  # texts -> (n, 384) unit vectors; the bank's own ONNX one when it has it
 
     @classmethod
     def load(cls, root: Path | str, config: AnchorConfig = AnchorConfig()) -> "AnchorBank":
@@ -214,14 +223,14 @@ class AnchorBank:
             raise FileNotFoundError(f"{root}: not an anchor bank ({exc.filename} missing); run `copolicy anchors build`") from None
         if meta.get("format") != BANK_FORMAT or embeddings.shape != (len(rows), DIM):
             raise ValueError(f"{root}: bank.json format {meta.get('format')!r} / embeddings {embeddings.shape} do not match {len(rows)} anchors")
-        return cls(rows, embeddings, config)
+        return cls(rows, embeddings, config, OnnxEmbedder(root / EMBEDDER_DIR) if (root / EMBEDDER_DIR).is_dir() else embed)
 
     def query(self, text: str, k: int = 3, tempo_bpm: float | None = None, meter: str | None = None) -> list[tuple[float, dict]]:
         """Top-k anchors by cosine similarity plus explicit tempo/metre agreement (parsed from
         `text` when not given: numbers with 'bpm', tempo words, 'N/M' or 'waltz')."""
         tempo_bpm = tempo_bpm if tempo_bpm is not None else parse_tempo(text)
         meter = meter if meter is not None else parse_meter(text)
-        scores = self.embeddings @ embed([text])[0]
+        scores = self.embeddings @ self.embedder([text])[0]
         if tempo_bpm is not None:
             tempos = np.array([r["tempo_bpm"] for r in self.rows])
             scores = scores + self.config.tempo_weight * np.exp(-np.abs(np.log(tempos / tempo_bpm)) / 0.15)

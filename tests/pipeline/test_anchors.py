@@ -105,3 +105,23 @@ def test_plan_validation_names_the_bad_field(change, field):
     del missing["key"]
     with pytest.raises(PlanValidationError, match="plan.key"):
         validate_plan(missing)
+
+
+def test_the_bank_ships_an_onnx_embedder_equal_to_the_torch_model(small_bank, tmp_path):
+    import subprocess
+    import sys
+
+    from pipeline.anchors.embedding import OnnxEmbedder, embed
+
+    root, _ = small_bank
+    bank = AnchorBank.load(root)
+    assert isinstance(bank.embedder, OnnxEmbedder)
+    assert json.loads((root / "bank.json").read_text())["embedder"]["max_abs_error_vs_torch"] <= 1e-5
+    texts = ["a sad, slow, mournful lament", "x", "an energetic answer at 150 bpm in 6/8 " * 40]  # the last is truncated to 256 tokens
+    np.testing.assert_allclose(bank.embedder(texts), embed(texts), atol=1e-5)
+    assert bank.embedder([]).shape == (0, 384)
+    # a query in a fresh process does not import torch
+    code = f"import sys; from pipeline.anchors.bank import AnchorBank; AnchorBank.load({str(root)!r}).query('calm'); print('torch' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip() == "False"
+    with pytest.raises(FileNotFoundError, match="no model.onnx"):
+        OnnxEmbedder(tmp_path)
