@@ -62,7 +62,7 @@ build:
   vcodec: libsvtav1                                    # AV1 decodes ~15x faster than h264
 
 perception:                 # copolicy perception: pre-action frames of scenes without demonstrations, for the
-  scenes: 0                 # training-only perception losses (train.perception_batch); 0 = none
+  scenes: 12000             # training-only perception losses (train.perception_batch); 0 = none. 12,000: README row 23
   seed: 0                   # scene i depends only on (seed, i), on a stream no collection or suite draws from
 
 anchors:
@@ -81,8 +81,8 @@ train:
   val_every: 100            # steps between validation losses (val split)
   checkpoint_every: 100
   val_batches: 4
-  image_shift_px: 0         # random-shift augmentation of training frames, pixels (training.augment)
-  perception_batch: 0       # perception-set frames per step for the auxiliary read-outs (0 = off)
+  image_shift_px: 4         # random-shift augmentation of training frames, pixels (training.augment); README rows 20, 22, 23
+  perception_batch: 16      # perception-set frames per step for the auxiliary read-outs (0 = off); README row 23
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
 train_matrix:               # DVC stage train@<policy>-<seed>

@@ -4,6 +4,8 @@ plus f_plan latency, and three example plans.
 Backends measured: anchored and unanchored (MiniLM, CPU), transformers on a tiny random
 Qwen2-VL (a code-path timing, not a real model: real weights are not available offline), and
 openai against a local stub server answering with a fixed valid plan (HTTP round trip only).
+Then the interactive paths: a cold `copolicy plan` (a fresh process: imports, bank, embedder)
+and a warm `copolicy serve` request (POST /plan over local HTTP, the bank loaded once).
 Run: `.venv/bin/python benchmarks/planner.py [--bank datasets/anchors] [--calls 20]`.
 """
 
@@ -14,9 +16,12 @@ import http.server
 import json
 import logging
 import os
+import subprocess
+import sys
 import tempfile
 import threading
 import time
+import urllib.request
 from pathlib import Path
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
@@ -90,6 +95,28 @@ def main() -> None:
     med, p90 = timed(lambda: respond(plan, request.seed_notes, request.seed_durations_beats), args.calls)
     print(f"f_plan: median {med:.1f} ms, p90 {p90:.1f} ms")
     server.shutdown()
+    cold = []
+    for _ in range(3):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pipeline.cli", "plan", "--instruction", request.instruction, "--seed-notes",
+                        ",".join(request.seed_notes), "--bank", str(args.bank)], check=True, capture_output=True)
+        cold.append(time.perf_counter() - start)
+    print(f"cold `copolicy plan` (fresh process): median {np.median(cold):.2f} s over 3 runs")
+    from pipeline.planner.service import PlanService, make_server
+
+    service = make_server(PlanService(anchored, request.instrument), port=0)
+    threading.Thread(target=service.serve_forever, daemon=True).start()
+    body = json.dumps({"instruction": request.instruction, "seed_notes": list(request.seed_notes),
+                       "seed_durations_beats": list(request.seed_durations_beats), "occluded": list(request.occluded)}).encode()
+
+    def post() -> None:
+        req = urllib.request.Request(f"http://127.0.0.1:{service.server_address[1]}/plan", data=body, headers={"Content-Type": "application/json"})
+        with urllib.request.urlopen(req, timeout=10) as reply:
+            reply.read()
+
+    med, p90 = timed(post, args.calls)
+    print(f"serve: POST /plan median {med:.1f} ms, p90 {p90:.1f} ms ({args.calls} warm requests, HTTP round trip included)")
+    service.shutdown()
     for example in EXAMPLES:
         parsed = anchored.parse(example)
         response = respond(parsed.plan, example.seed_notes, example.seed_durations_beats)

@@ -32,7 +32,7 @@ from pipeline.params import load_params
 # (part, (file suffix, function name)) of the functions whose inclusive time is reported
 PARTS = (
     ("world: MJCF + compile", ("pipeline/sim/world.py", "__init__")),
-    ("renderer: GL context", ("mujoco/renderer.py", "__init__")),
+    ("renderer: GL context", ("renderer.py", "__init__")),
     ("render", ("pipeline/sim/world.py", "render")),
     ("physics", ("pipeline/sim/world.py", "step")),
     ("controller.act", (None, "act")),

@@ -36,6 +36,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--profile")
     p.set_defaults(handler=run)
 
+    v = sub.add_parser(
+        "serve",
+        help="serve the planner over local HTTP (POST /plan, GET /health); the bank is loaded once",
+        description="A long-lived planner for interactive use: POST /plan with a JSON object {instruction, seed_notes, "
+        "[seed_durations_beats], [occluded], [vibrating], [unreachable], [tempo_bpm]} answers with the record "
+        "`copolicy plan` prints plus service_ms. Binds 127.0.0.1 by default.",
+    )
+    v.add_argument("--planner", default="anchored", choices=["anchored", "unanchored"])
+    v.add_argument("--bank", type=Path, default=DEFAULT_BANK)
+    v.add_argument("--host", default="127.0.0.1")
+    v.add_argument("--port", type=int, default=8765)
+    v.add_argument("--params", type=Path)
+    v.add_argument("--profile")
+    v.set_defaults(handler=run_serve)
+
 
 def _anchored(args, bank):
     from pipeline.planner.parsers import AnchoredParser
@@ -81,6 +96,7 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.params import params_from_args
     from pipeline.planner.midi import write_midi
     from pipeline.planner.request import PlanRequest
+    from pipeline.planner.service import plan_record
     from pipeline.planner.variation import respond
 
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
@@ -102,6 +118,24 @@ def run(args: argparse.Namespace) -> int:
     response = respond(parsed.plan, seed, durations)
     if args.midi:
         write_midi(args.midi, seed, durations, response.plan)
-    print(json.dumps({"backend": parsed.backend, "fallback_reason": parsed.fallback_reason, "anchors": list(parsed.anchor_ids),
-                      "parse_latency_ms": round(parsed.latency_ms, 1), "plan": parsed.plan.to_dict(), "response": response.to_dict()}, indent=2))
+    print(json.dumps(plan_record(parsed, response), indent=2))
+    return 0
+
+
+def run_serve(args: argparse.Namespace) -> int:
+    from pipeline.anchors.bank import AnchorBank
+    from pipeline.params import params_from_args
+    from pipeline.planner.service import PlanService, make_server
+
+    params = params_from_args(args)
+    parser = PLANNERS[args.planner](args, lambda: AnchorBank.load(args.bank, params.anchors))
+    server = make_server(PlanService(parser, params.world.rack.notes), args.host, args.port)
+    host, port = server.server_address[:2]
+    print(f"serve: {args.planner} planner on http://{host}:{port} (POST /plan, GET /health); Ctrl-C stops", flush=True)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.server_close()
     return 0

@@ -226,3 +226,44 @@ def test_plan_cli_takes_the_seed_from_audio(tmp_path, capsys):
     assert main(["plan", "--instruction", "answer me", "--seed-audio", str(wav), "--tempo", "120", "--planner", "unanchored"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["plan"]["human_seed"] == ["C4", "E4", "G4"] and out["plan"]["tempo_bpm"] == 120.0
+
+
+def test_the_plan_service_answers_like_the_cli_and_rejects_bad_requests(small_bank, capsys):
+    import urllib.error
+    import urllib.request
+
+    from pipeline.anchors.bank import AnchorBank
+    from pipeline.planner.service import PlanService, make_server
+
+    service = PlanService(AnchoredParser(AnchorBank.load(small_bank[0])), DIATONIC7)
+    server = make_server(service, port=0)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    url = f"http://127.0.0.1:{server.server_address[1]}"
+
+    def post(body: bytes):
+        request = urllib.request.Request(f"{url}/plan", data=body, headers={"Content-Type": "application/json"})
+        try:
+            with urllib.request.urlopen(request, timeout=10) as reply:
+                return reply.status, json.loads(reply.read())
+        except urllib.error.HTTPError as exc:
+            return exc.code, json.loads(exc.read())
+
+    try:
+        with urllib.request.urlopen(f"{url}/health", timeout=10) as reply:
+            assert json.loads(reply.read()) == {"ok": True, "planner": "anchored"}
+        body = {"instruction": "make it joyful", "seed_notes": ["C4", "E4", "G4"], "seed_durations_beats": [1, 1, 2], "occluded": ["F4"]}
+        status, record = post(json.dumps(body).encode())
+        assert status == 200 and record["service_ms"] >= 0
+        assert record["response"]["plan"]["notes"] and "F4" not in [n["pitch"] for n in record["response"]["plan"]["notes"]]
+        assert main(["plan", "--instruction", "make it joyful", "--seed-notes", "C4,E4,G4:2", "--occluded", "F4", "--bank", str(small_bank[0])]) == 0
+        cli = json.loads(capsys.readouterr().out)
+        assert {k: record[k] for k in ("plan", "response", "anchors")} == {k: cli[k] for k in ("plan", "response", "anchors")}
+        for bad, field in ((b"{", "not valid JSON"), (json.dumps({"seed_notes": ["C4"]}).encode(), "instruction"),
+                           (json.dumps({**body, "occluded": "F4"}).encode(), "occluded"), (json.dumps({**body, "tempo_bpm": 1000}).encode(), "tempo_bpm"),
+                           (json.dumps({**body, "seed_notes": ["H9"]}).encode(), ""), (json.dumps({**body, "colour": 1}).encode(), "unknown field")):
+            status, reply = post(bad)
+            assert status == 400 and field in reply["error"], (bad, reply)
+    finally:
+        server.shutdown()
+        server.server_close()
