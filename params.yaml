@@ -96,6 +96,8 @@ evaluate:                   # closed-loop striking evaluation (copolicy evaluate
   max_trials_per_group: null
   bootstrap: 2000           # resamples for the 95% CIs
   save_audio: true
+  ray_address: null         # e.g. auto or ray://head:10001: trials run as Ray tasks there (README "Scale-out"); null = local workers
+  ray_chunk: 10             # trials per Ray task
   rollout:
     tail_ticks: 8           # ticks after the segment, holding its last command
     approach_m: 0.06        # E_vis / E_sem threshold (closest approach of the planned mallet to the rack)

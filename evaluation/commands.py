@@ -34,6 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--scenarios-dir", type=Path, default=Path("runs/scenarios"), help="with --row: where <suite>.json files are")
     e.add_argument("--trials", type=int, help="evaluate only the first N trials")
     e.add_argument("--workers", type=int)
+    e.add_argument("--ray", metavar="ADDRESS", help="run the trials as Ray tasks on this cluster (e.g. auto, ray://head:10001); overrides evaluate.ray_address")
     e.add_argument("--out", type=Path, required=True)
     e.add_argument("--params", type=Path)
     e.add_argument("--profile")
@@ -74,6 +75,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     config = params.evaluate if args.workers is None else dataclasses.replace(params.evaluate, workers=args.workers)
+    if args.ray:
+        config = dataclasses.replace(config, ray_address=args.ray)
 
     def scenarios_for(suite_arg: str | None, path: Path | None):
         if path is not None:

@@ -29,8 +29,12 @@ class EvaluateConfig:
     bootstrap: int = 2000
     save_audio: bool = True
     rollout: RolloutConfig = field(default_factory=RolloutConfig)
+    ray_address: str | None = None  # e.g. "auto" or "ray://head:10001": trials run as Ray tasks on that cluster (evaluation.ray_trials)
+    ray_chunk: int = 10  # trials per Ray task
 
     def __post_init__(self) -> None:
+        if self.ray_chunk < 1:
+            raise ValueError(f"evaluate.ray_chunk must be >= 1, got {self.ray_chunk}")
         for name in ("workers", "threads", "latency_calls"):
             if getattr(self, name) < 1:
                 raise ValueError(f"evaluate.{name} must be >= 1, got {getattr(self, name)}")

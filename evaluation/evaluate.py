@@ -174,7 +174,12 @@ def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig
     bar = tqdm(total=len(scenarios), initial=len(done), desc=f"evaluate {name}", unit="trial", disable=not progress)
     sample_rate = world.physics.audio_rate_hz
     if todo:
-        if config.workers == 1:
+        if config.ray_address:
+            from evaluation.ray_trials import ray_results
+
+            results = ray_results(config.ray_address, spec, world, teleop, config.rollout, config.threads, todo, config.ray_chunk)
+            pool = None
+        elif config.workers == 1:
             _init_worker(spec, world, teleop, config.rollout, config.threads)
             results = map(_run_one, todo)
             pool = None
