@@ -8,7 +8,7 @@ KEY := $(shell cat requirements.lock pyproject.toml | sha256sum | cut -c1-12)-$(
 STAMP := $(VENV)/.installed-$(KEY)
 RUN := env PATH="$(CURDIR)/$(BIN):$$PATH" HF_HUB_OFFLINE=1 WANDB_MODE=disabled DVC_NO_ANALYTICS=1 \
 	MUJOCO_GL=$${MUJOCO_GL:-egl} NUMBA_CACHE_DIR="$(CURDIR)/.cache/numba" HF_HOME="$(CURDIR)/.cache/hf"
-PYTEST_ARGS ?= -n 2
+PYTEST_ARGS ?= -n 2 --dist loadgroup
 
 .PHONY: setup repro test test-slow bench clean-venv
 

@@ -83,6 +83,7 @@ train:
   val_batches: 4
   image_shift_px: 4         # random-shift augmentation of training frames, pixels (training.augment); README rows 20, 22, 23
   perception_batch: 16      # perception-set frames per step for the auxiliary read-outs (0 = off); README row 23
+  ray_address: null         # e.g. auto or ray://head:10001: each training run is a Ray task there (README "Scale-out")
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
 train_matrix:               # DVC stage train@<policy>-<seed>

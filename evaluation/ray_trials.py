@@ -6,19 +6,29 @@ The trials of one `evaluate` call are cut into chunks of `ray_chunk`; each chunk
 trial seeds torch from its scenario, so the rows and audio do not depend on where or in which
 order a trial ran (tested against the local run). The driver writes each finished trial as it
 arrives, so an interrupted run resumes like a local one.
+
+Every worker process compiles librosa's numba kernels into a cache directory of its own
+(`<NUMBA_CACHE_DIR or tmp>/ray-<pid>`): two processes writing one cache at once can crash with
+SIGSEGV. The task's arguments therefore travel as one pickled payload that the worker opens
+only after setting that directory (unpickling them imports librosa, and numba reads the
+variable once, on import).
 """
 
 from __future__ import annotations
 
 import os
+import pickle
+import sys
+import tempfile
 from typing import Iterator
 
-import numpy as np
 
-from evaluation.scenarios import Scenario
-
-
-def _run_chunk(spec, world, teleop, rollout, threads: int, chunk: list[Scenario]) -> list[tuple[dict, np.ndarray]]:
+def _run_chunk(payload: bytes) -> list:
+    """[(row, audio)] of the trials in `payload` = pickle of (spec, world, teleop, rollout, threads, scenarios)."""
+    if "numba" not in sys.modules:
+        base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(tempfile.gettempdir(), "copolicy-numba")
+        os.environ["NUMBA_CACHE_DIR"] = os.path.join(base, f"ray-{os.getpid()}")
+    spec, world, teleop, rollout, threads, chunk = pickle.loads(payload)
     from evaluation import evaluate as local
 
     local._init_worker(spec, world, teleop, rollout, threads)
@@ -30,14 +40,14 @@ def _run_chunk(spec, world, teleop, rollout, threads: int, chunk: list[Scenario]
             local._WORKER["renderer"] = None
 
 
-def ray_results(address: str, spec, world, teleop, rollout, threads: int, todo: list[Scenario], chunk: int) -> Iterator[tuple[dict, np.ndarray]]:
-    """(row, audio) of every trial in `todo`, in completion order, computed on the cluster at `address`."""
+def ray_results(address: str, spec, world, teleop, rollout, threads: int, todo: list, chunk: int) -> Iterator[tuple]:
+    """(row, audio) of every trial in `todo` (scenarios), in completion order, computed on the cluster at `address`."""
     import ray
 
     if not ray.is_initialized():  # workers render headless like local ones, whatever the head's environment
         ray.init(address=address, log_to_driver=False, runtime_env={"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}})
     task = ray.remote(num_cpus=1, max_retries=1)(_run_chunk)
-    pending = [task.remote(spec, world, teleop, rollout, threads, todo[i:i + chunk]) for i in range(0, len(todo), chunk)]
+    pending = [task.remote(pickle.dumps((spec, world, teleop, rollout, threads, todo[i:i + chunk]))) for i in range(0, len(todo), chunk)]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)
         yield from ray.get(ready[0])

@@ -86,3 +86,46 @@ def ablation_scenarios(world_config, teleop_config):
     from evaluation.scenarios import expand, load_suite
 
     return expand(load_suite("ablation"), world_config, teleop_config, max_trials=3)
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def ray_head():
+    """The address of a Ray head this test session starts on 127.0.0.1 with two CPUs (`ray start
+    --block` in its own temp dir; terminating it stops exactly the processes it started)."""
+    import subprocess
+    import sys
+    import tempfile
+    import time
+    from pathlib import Path
+
+    import ray
+
+    port = _free_port()
+    temp_dir = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # short: Ray's socket paths must fit 107 characters
+    head = subprocess.Popen([str(Path(sys.executable).parent / "ray"), "start", "--head", "--block", "--node-ip-address", "127.0.0.1",
+                             "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false", "--disable-usage-stats",
+                             "--temp-dir", temp_dir], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    address = f"127.0.0.1:{port}"
+    try:
+        for _ in range(120):  # the head takes a few seconds to come up
+            try:
+                ray.init(address=address, log_to_driver=False)
+                break
+            except ConnectionError:
+                time.sleep(1)
+        else:
+            raise RuntimeError(f"no Ray head at {address} after 120 s")
+        ray.shutdown()  # the code under test connects by itself
+        yield address
+    finally:
+        ray.shutdown()
+        head.terminate()
+        head.wait(timeout=120)

@@ -26,6 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", required=True, choices=sorted(POLICIES))
     p.add_argument("--dataset", type=Path, required=True)
     p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--ray", metavar="ADDRESS", help="run this training as a Ray task on that cluster (overrides train.ray_address)")
     p.add_argument("--perception", type=Path, help="perception set directory (`copolicy perception`), used when train.perception_batch > 0")
     p.add_argument("--seed", type=int)
     p.add_argument("--steps", type=int)
@@ -65,9 +66,15 @@ def run(args: argparse.Namespace) -> int:
         if not sep or not key:
             raise ValueError(f"--set {item!r}: expected KEY=VALUE")
         overrides[key] = _value(value)
-    changes = {k: v for k, v in (("policy", args.policy), ("seed", args.seed), ("steps", args.steps), ("batch_size", args.batch_size), ("device", args.device)) if v is not None}
+    changes = {k: v for k, v in (("policy", args.policy), ("seed", args.seed), ("steps", args.steps), ("batch_size", args.batch_size),
+                                 ("device", args.device), ("ray_address", args.ray)) if v is not None}
     config = replace(config, overrides=overrides, **changes)
-    metrics = train(args.dataset, args.out, config, progress=not args.no_progress, perception=args.perception)
+    if config.ray_address:
+        from training.ray_train import train_on_ray
+
+        metrics = train_on_ray(config.ray_address, args.dataset, args.out, config, args.perception)
+    else:
+        metrics = train(args.dataset, args.out, config, progress=not args.no_progress, perception=args.perception)
     val = "n/a (empty val split)" if metrics["final_val_loss"] is None else f"{metrics['final_val_loss']:.4f}"
     print(f"train: {metrics['policy']} seed {metrics['seed']} {metrics['steps']} steps ({metrics['mode']}), train loss {metrics['final_train_loss']:.4f}, "
           f"val loss {val}, {metrics['parameters']:,} parameters, {metrics['samples_per_s']:.1f} samples/s -> {args.out}")

@@ -21,6 +21,7 @@ class TrainConfig:
     val_batches: int = 4
     image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
     perception_batch: int = 0  # > 0: frames per step from the perception set for the auxiliary losses (policies with read-outs)
+    ray_address: str | None = None  # e.g. auto or ray://head:10001: `copolicy train` runs as a Ray task there (training.ray_train)
     overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}
 
     def __post_init__(self) -> None:

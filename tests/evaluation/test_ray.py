@@ -1,15 +1,12 @@
-"""Trials on a Ray cluster: a local head on 127.0.0.1 with two worker CPUs, the same rows as the local run."""
+"""Trials on a Ray cluster (`ray_head`: a local head on 127.0.0.1 with two CPUs): the same rows as the local run."""
 
 import dataclasses
 import json
-import socket
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
-import pyarrow.parquet as pq
 import pytest
+import pyarrow.parquet as pq
 import soundfile as sf
 
 from evaluation.config import EvaluateConfig
@@ -19,30 +16,12 @@ FAST = EvaluateConfig(workers=1, latency_calls=3, latency_warmup=1, bootstrap=10
 TIMING = ("first_call_latency_s", "total_call_latency_s")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def ray_head():
-    ray_cli = str(Path(sys.executable).parent / "ray")
-    port = _free_port()
-    subprocess.run([ray_cli, "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port), "--num-cpus", "2",
-                    "--include-dashboard", "false", "--disable-usage-stats"], check=True, capture_output=True)
-    yield f"127.0.0.1:{port}"
-    import ray
-
-    ray.shutdown()
-    subprocess.run([ray_cli, "stop", "--force"], capture_output=True)
-
-
 def _rows(out: Path) -> list[str]:
     rows = pq.read_table(out / "trials.parquet").to_pylist()
     return [json.dumps({k: v for k, v in r.items() if k not in TIMING}, sort_keys=True, default=str) for r in rows]
 
 
+@pytest.mark.xdist_group("ray")  # one head per test session: the Ray tests share an xdist worker
 def test_ray_trials_match_the_local_run(ray_head, world_config, teleop_config, ablation_scenarios, tmp_path):
     local = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "local", FAST, progress=False)
     on_ray = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "ray",

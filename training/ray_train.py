@@ -1,0 +1,60 @@
+"""One training run as a Ray task (`copolicy train --ray ADDRESS`, params `train.ray_address`).
+
+The task (`train.threads` CPUs, one GPU when `train.device` is cuda) runs `training.trainer.train`
+into a temporary directory on its worker and returns the run's results — `model/`,
+`metrics.json`, `curve.csv` and the final checkpoint — as one tar archive, which the driver
+unpacks into `out` (a temp directory renamed into place). The dataset and perception set are
+read at the same paths on the worker (the same machine, or storage every node mounts). On CPU
+the weights equal a local run's for the same params and seed (tested on a local head).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import tarfile
+import tempfile
+from pathlib import Path
+
+from training.config import TrainConfig
+
+RESULT_FILES = ("model", "metrics.json", "curve.csv")
+
+
+def _train_task(dataset: str, config: TrainConfig, perception: str | None) -> bytes:
+    from training.trainer import CHECKPOINTS, LAST, train
+
+    with tempfile.TemporaryDirectory() as tmp:
+        run = Path(tmp) / "run"
+        train(dataset, run, config, progress=False, perception=perception)
+        buffer = io.BytesIO()
+        with tarfile.open(fileobj=buffer, mode="w") as archive:
+            for name in RESULT_FILES:
+                archive.add(run / name, arcname=name)
+            last = run / CHECKPOINTS / LAST
+            archive.add(last, arcname=f"{CHECKPOINTS}/{LAST}")
+            newest = max((run / CHECKPOINTS).glob("step_*"), key=lambda p: p.name)
+            archive.add(newest, arcname=f"{CHECKPOINTS}/{newest.name}")
+        return buffer.getvalue()
+
+
+def train_on_ray(address: str, dataset: Path | str, out: Path | str, config: TrainConfig, perception: Path | str | None = None) -> dict:
+    """Train on the Ray cluster at `address` and unpack the results into `out`; returns the metrics."""
+    import json
+
+    import ray
+
+    if not ray.is_initialized():
+        ray.init(address=address, log_to_driver=False, runtime_env={"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}})
+    task = ray.remote(num_cpus=config.threads, num_gpus=1 if config.device == "cuda" else 0)(_train_task)
+    archive = ray.get(task.remote(str(Path(dataset).resolve()), config, None if perception is None else str(Path(perception).resolve())))
+    out = Path(out)
+    tmp = out.with_name(f".{out.name}.ray.partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    with tarfile.open(fileobj=io.BytesIO(archive), mode="r") as tar:
+        tar.extractall(tmp, filter="data")
+    shutil.rmtree(out, ignore_errors=True)
+    tmp.rename(out)
+    return json.loads((out / "metrics.json").read_text())
