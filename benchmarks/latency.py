@@ -1,6 +1,6 @@
 """Post-command latency and Freq per policy variant, parameter counts, training samples/s.
 
-Latency = preprocess (normalise) + one `predict_action_chunk` call (the whole segment) +
+Latency = preprocess (normalise) + one `predict_action_chunk` call (the strike or the whole segment) +
 unnormalise, batch 1, warm, in one process, 1 torch thread; median and p90 over --calls calls
 on real dataset frames. Freq = 1 / median. Training samples/s: --train-steps optimiser steps at
 batch 16 (2 threads, as the trainer runs). Diffusion rows sample with 100 DDPM / 10 DDIM steps.
@@ -27,7 +27,7 @@ from training.data import SegmentSamples
 from training.registry import POLICIES
 from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
 from training.export import EXPORTABLE_HEADS, export_graph, onnx_session, run_session
-from training.trainer import TrainConfig, build_policy
+from training.trainer import TrainConfig, action_key, build_policy
 
 
 def latency(policy, pre, post, samples: SegmentSamples, calls: int) -> tuple[float, float]:
@@ -82,7 +82,9 @@ def main() -> None:
     rows = []
     for name in POLICIES:
         policy, pre, post, config = build_policy(TrainConfig(policy=name), meta)
-        samples = SegmentSamples(args.dataset, "val", config.horizon, "keyframe", config.observation_delta_indices)
+        if getattr(config, "privileged_pose", False):  # the ladder's reference reads the scene, not a frame: not a policy to time
+            continue
+        samples = SegmentSamples(args.dataset, "val", config.horizon, "keyframe", config.observation_delta_indices, action_key=action_key(config))
         torch.set_num_threads(2)
         rate = train_rate(policy, pre, samples, args.train_steps)
         torch.set_num_threads(1)
@@ -90,7 +92,7 @@ def main() -> None:
         params = sum(p.numel() for p in policy.parameters())
         rows.append((name, med, p90, params, rate))
         print(f"{name:18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  {params:>10,} params  train {rate:6.1f} samples/s")
-        if type(getattr(policy, "head", None)).__name__ in EXPORTABLE_HEADS and not getattr(config, "privileged_pose", False):
+        if type(getattr(policy, "head", None)).__name__ in EXPORTABLE_HEADS:
             with tempfile.TemporaryDirectory() as tmp:
                 policy.eval()
                 error, _ = export_graph(policy, f"{tmp}/{name}.onnx")
@@ -99,7 +101,7 @@ def main() -> None:
             print(f"{name + '[onnxruntime]':18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  "
                   f"max |ort - eager| {error:.1e}")
     median = {r[0]: r[1] for r in rows}
-    print(f"({args.calls} calls, batch 1, warm, 1 thread, one H x 12 segment per call; train at 2 threads, batch 16; "
+    print(f"({args.calls} calls, batch 1, warm, 1 thread, one call per observation (a strike, or the H x 12 segment); train at 2 threads, batch 16; "
           f"GMP Freq {1 / median['gmp']:.1f} Hz = {median['diffusion'] / median['gmp']:.1f}x Diffusion Policy (DDPM-100), "
           f"{median['diffusion_ddim10'] / median['gmp']:.1f}x DDIM-10; GMP through ONNX Runtime {1 / median['gmp[onnxruntime]']:.1f} Hz = "
           f"{median['diffusion'] / median['gmp[onnxruntime]']:.1f}x DDPM-100, {median['diffusion_ddim10'] / median['gmp[onnxruntime]']:.1f}x DDIM-10)")

@@ -82,8 +82,13 @@ def export_graph(policy, path: Path | str, config: ExportConfig = ExportConfig()
                          "checkpoints, not diffusion or the privileged reference")
     graph = ChunkGraph(policy).eval()
     inputs = verification_inputs(policy, config.verify_samples, config.seed)
-    torch.onnx.export(graph, tuple(x[:1] for x in inputs), str(path), input_names=list(INPUT_NAMES), output_names=[OUTPUT_NAME],
-                      dynamic_axes={name: {0: "batch"} for name in (*INPUT_NAMES, OUTPUT_NAME)}, opset_version=config.opset, dynamo=False)
+    fastpath = torch.backends.mha.get_fastpath_enabled()
+    torch.backends.mha.set_fastpath_enabled(False)  # the fused transformer-encoder kernel (eval mode) has no ONNX form
+    try:
+        torch.onnx.export(graph, tuple(x[:1] for x in inputs), str(path), input_names=list(INPUT_NAMES), output_names=[OUTPUT_NAME],
+                          dynamic_axes={name: {0: "batch"} for name in (*INPUT_NAMES, OUTPUT_NAME)}, opset_version=config.opset, dynamo=False)
+    finally:
+        torch.backends.mha.set_fastpath_enabled(fastpath)
     with torch.no_grad():
         eager = graph(*inputs).numpy()
     error = float(np.abs(eager - run_session(onnx_session(path), *(x.numpy() for x in inputs))).max())
