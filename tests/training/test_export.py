@@ -40,3 +40,15 @@ def test_export_refuses_what_it_cannot_reproduce(tiny_checkpoint, built_dataset,
     privileged, _, _, _ = build_policy(TrainConfig(policy="gmp_privileged", overrides=small), LeRobotDatasetMetadata("copolicy/chime", root=built_dataset[0]))
     with pytest.raises(ValueError, match="not a one-pass image policy"):
         export_graph(privileged, tmp_path / "p.onnx")
+
+
+def test_a_transformer_token_policy_exports_too(built_dataset, tmp_path):
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    from training.trainer import TrainConfig, build_policy
+
+    policy, _, _, _ = build_policy(TrainConfig(policy="bc_tokens"), LeRobotDatasetMetadata("copolicy/chime", root=built_dataset[0]))
+    policy.eval()  # eval mode is where torch takes the fused encoder kernel that ONNX lacks
+    error, shapes = export_graph(policy, tmp_path / "tokens.onnx")
+    assert error <= 1e-4 and shapes["action"] == ["batch", 1, 8]
+    assert torch.backends.mha.get_fastpath_enabled()  # restored after the export
