@@ -124,11 +124,16 @@ PERCEPTION_STREAM, SHIFT_STREAM = 3_333_333, 7_777_777  # offsets of the percept
 
 def augment(batch: dict[str, torch.Tensor], config: TrainConfig, step: int, stream: int = SHIFT_STREAM) -> dict[str, torch.Tensor]:
     """The batch with its frames randomly shifted (`image_shift_px`); the shifts depend only on
-    (seed, step, stream), so a resumed run sees the same ones."""
+    (seed, step, stream), so a resumed run sees the same ones. Only image tensors (B, [T,] C, H, W)
+    move: LeRobot's `<image key>_is_pad` masks (B, T) stay as they are."""
     if config.image_shift_px == 0:
         return batch
     g = torch.Generator().manual_seed(config.seed * 1_000_003 + step + stream)
-    return {k: random_shift(v, config.image_shift_px, g) if k.startswith("observation.images") else v for k, v in batch.items()}
+    return {k: random_shift(v, config.image_shift_px, g) if _is_frame(k, v) else v for k, v in batch.items()}
+
+
+def _is_frame(key: str, value: torch.Tensor) -> bool:
+    return key.startswith("observation.images") and not key.endswith("_is_pad") and value.ndim in (4, 5)
 
 
 @torch.no_grad()

@@ -81,6 +81,17 @@ def test_training_without_a_val_scene_still_works(built_dataset, tmp_path, capsy
     assert "split 'val' is empty; training without validation loss" in capsys.readouterr().err
 
 
+def test_augment_moves_frames_and_leaves_pad_masks_and_state_alone():
+    from training.trainer import augment
+
+    batch = {"observation.images.ego": torch.rand(2, 1, 3, 16, 16), "observation.images.ego_is_pad": torch.zeros(2, 1, dtype=torch.bool),
+             "observation.state": torch.rand(2, 1, 12)}
+    out = augment(batch, TrainConfig(image_shift_px=2), step=5)
+    assert not torch.equal(out["observation.images.ego"], batch["observation.images.ego"])
+    assert out["observation.images.ego_is_pad"] is batch["observation.images.ego_is_pad"] and out["observation.state"] is batch["observation.state"]
+    assert torch.equal(out["observation.images.ego"], augment(batch, TrainConfig(image_shift_px=2), step=5)["observation.images.ego"])
+
+
 def test_random_shift_translates_each_sample_and_is_reproducible():
     from training.augment import random_shift
 
