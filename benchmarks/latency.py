@@ -26,7 +26,8 @@ import torch
 from training.data import SegmentSamples
 from training.registry import POLICIES
 from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
-from training.export import EXPORTABLE_HEADS, export_graph, onnx_session, run_session
+from pipeline.onnx_runtime import cpu_session
+from training.export import EXPORTABLE_HEADS, export_graph, run_session
 from training.trainer import TrainConfig, action_key, build_policy
 
 
@@ -96,7 +97,7 @@ def main() -> None:
             with tempfile.TemporaryDirectory() as tmp:
                 policy.eval()
                 error, _ = export_graph(policy, f"{tmp}/{name}.onnx")
-                med, p90 = onnx_latency(onnx_session(f"{tmp}/{name}.onnx", threads=1), pre, post, samples, args.calls)
+                med, p90 = onnx_latency(cpu_session(f"{tmp}/{name}.onnx", threads=1), pre, post, samples, args.calls)
             rows.append((f"{name}[onnxruntime]", med, p90, params, rate))
             print(f"{name + '[onnxruntime]':18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  "
                   f"max |ort - eager| {error:.1e}")

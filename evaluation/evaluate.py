@@ -81,6 +81,13 @@ def _worker_renderer(scenario: Scenario) -> SharedRenderer:
     return _WORKER["renderer"]
 
 
+def _release_renderer() -> None:
+    """Close this process's shared GL context, if it made one (a later trial makes a new one)."""
+    if _WORKER.get("renderer") is not None:
+        _WORKER["renderer"].close()
+        _WORKER["renderer"] = None
+
+
 def _run_one(scenario: Scenario) -> tuple[dict, np.ndarray]:
     import torch
 
@@ -195,9 +202,8 @@ def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig
             if pool is not None:
                 pool.close()
                 pool.join()
-            elif _WORKER.get("renderer") is not None:  # trials ran in this process: release its GL context
-                _WORKER["renderer"].close()
-                _WORKER["renderer"] = None
+            else:  # trials ran in this process (or on Ray): release its GL context
+                _release_renderer()
     bar.close()
     rows = [done[s.index] for s in scenarios]
     with atomic_open(out / "trials.parquet", "wb") as handle:

@@ -22,6 +22,8 @@ import sys
 import tempfile
 from typing import Iterator
 
+from pipeline.ray_cluster import connect
+
 
 def _run_chunk(payload: bytes) -> list:
     """[(row, audio)] of the trials in `payload` = pickle of (spec, world, teleop, rollout, threads, scenarios)."""
@@ -35,17 +37,14 @@ def _run_chunk(payload: bytes) -> list:
     try:
         return [local._run_one(s) for s in chunk]
     finally:
-        if local._WORKER.get("renderer") is not None:
-            local._WORKER["renderer"].close()
-            local._WORKER["renderer"] = None
+        local._release_renderer()
 
 
 def ray_results(address: str, spec, world, teleop, rollout, threads: int, todo: list, chunk: int) -> Iterator[tuple]:
     """(row, audio) of every trial in `todo` (scenarios), in completion order, computed on the cluster at `address`."""
     import ray
 
-    if not ray.is_initialized():  # workers render headless like local ones, whatever the head's environment
-        ray.init(address=address, log_to_driver=False, runtime_env={"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}})
+    connect(address)
     task = ray.remote(num_cpus=1, max_retries=1)(_run_chunk)
     pending = [task.remote(pickle.dumps((spec, world, teleop, rollout, threads, todo[i:i + chunk]))) for i in range(0, len(todo), chunk)]
     while pending:

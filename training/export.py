@@ -22,8 +22,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from pipeline.atomic import atomic_write_json
+from pipeline.atomic import atomic_directory, atomic_write_json
 from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+from pipeline.onnx_runtime import cpu_session
 
 ONNX_FILE, EXPORT_INFO = "model.onnx", "export.json"
 INPUT_NAMES, OUTPUT_NAME = ("image", "state", "env_state"), "action"
@@ -59,15 +60,6 @@ def verification_inputs(policy, n: int, seed: int) -> tuple[torch.Tensor, torch.
     return (torch.rand((n, *image_shape), generator=g), torch.randn((n, state_dim), generator=g), torch.randn((n, env_dim), generator=g))
 
 
-def onnx_session(path: Path | str, threads: int = 1):
-    """An ONNX Runtime CPU session with `threads` intra-op threads."""
-    import onnxruntime as ort
-
-    options = ort.SessionOptions()
-    options.intra_op_num_threads, options.inter_op_num_threads = threads, 1
-    return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
-
-
 def run_session(session, image: np.ndarray, state: np.ndarray, env_state: np.ndarray) -> np.ndarray:
     return session.run([OUTPUT_NAME], dict(zip(INPUT_NAMES, (image, state, env_state))))[0]
 
@@ -91,7 +83,7 @@ def export_graph(policy, path: Path | str, config: ExportConfig = ExportConfig()
         torch.backends.mha.set_fastpath_enabled(fastpath)
     with torch.no_grad():
         eager = graph(*inputs).numpy()
-    error = float(np.abs(eager - run_session(onnx_session(path), *(x.numpy() for x in inputs))).max())
+    error = float(np.abs(eager - run_session(cpu_session(path), *(x.numpy() for x in inputs))).max())
     if not error <= config.tolerance:
         Path(path).unlink()
         raise RuntimeError(f"{policy.name}: ONNX Runtime differs from the eager model by {error:.2e} > tolerance {config.tolerance:.0e}")
@@ -105,26 +97,20 @@ def export_onnx(checkpoint: Path | str, out: Path | str, config: ExportConfig = 
     from evaluation.controllers import PolicyController, model_dir_of
 
     controller = PolicyController(checkpoint)
-    out = Path(out)
-    tmp = out.with_name(f".{out.name}.partial")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    try:
-        error, shapes = export_graph(controller.policy, tmp / ONNX_FILE, config)
-    except (ValueError, RuntimeError) as exc:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise type(exc)(f"{checkpoint}: {exc}; nothing written") from None
     model_dir = model_dir_of(checkpoint)
-    for pattern in PROCESSOR_GLOBS:
-        for file in model_dir.glob(pattern):
-            shutil.copy2(file, tmp / file.name)
-    info = {
-        "policy": controller.name, "checkpoint": str(model_dir), "format": "onnx", "opset": config.opset,
-        "inputs": {name: shapes[name] for name in INPUT_NAMES}, "output": {OUTPUT_NAME: shapes[OUTPUT_NAME]},
-        "inputs_are": "normalised by policy_preprocessor (image in [0, 1]); the output is unnormalised by policy_postprocessor",
-        "verified": {"samples": config.verify_samples, "seed": config.seed, "max_abs_error": error, "tolerance": config.tolerance},
-    }
-    atomic_write_json(tmp / EXPORT_INFO, info)
-    shutil.rmtree(out, ignore_errors=True)
-    tmp.rename(out)
+    with atomic_directory(out) as tmp:
+        try:
+            error, shapes = export_graph(controller.policy, tmp / ONNX_FILE, config)
+        except (ValueError, RuntimeError) as exc:
+            raise type(exc)(f"{checkpoint}: {exc}; nothing written") from None
+        for pattern in PROCESSOR_GLOBS:
+            for file in model_dir.glob(pattern):
+                shutil.copy2(file, tmp / file.name)
+        info = {
+            "policy": controller.name, "checkpoint": str(model_dir), "format": "onnx", "opset": config.opset,
+            "inputs": {name: shapes[name] for name in INPUT_NAMES}, "output": {OUTPUT_NAME: shapes[OUTPUT_NAME]},
+            "inputs_are": "normalised by policy_preprocessor (image in [0, 1]); the output is unnormalised by policy_postprocessor",
+            "verified": {"samples": config.verify_samples, "seed": config.seed, "max_abs_error": error, "tolerance": config.tolerance},
+        }
+        atomic_write_json(tmp / EXPORT_INFO, info)
     return info

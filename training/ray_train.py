@@ -11,12 +11,12 @@ the weights equal a local run's for the same params and seed (tested on a local 
 from __future__ import annotations
 
 import io
-import os
-import shutil
 import tarfile
 import tempfile
 from pathlib import Path
 
+from pipeline.atomic import atomic_directory
+from pipeline.ray_cluster import connect
 from training.config import TrainConfig
 
 RESULT_FILES = ("model", "metrics.json", "curve.csv")
@@ -45,16 +45,9 @@ def train_on_ray(address: str, dataset: Path | str, out: Path | str, config: Tra
 
     import ray
 
-    if not ray.is_initialized():
-        ray.init(address=address, log_to_driver=False, runtime_env={"env_vars": {"MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}})
+    connect(address)
     task = ray.remote(num_cpus=config.threads, num_gpus=1 if config.device == "cuda" else 0)(_train_task)
     archive = ray.get(task.remote(str(Path(dataset).resolve()), config, None if perception is None else str(Path(perception).resolve())))
-    out = Path(out)
-    tmp = out.with_name(f".{out.name}.ray.partial")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    with tarfile.open(fileobj=io.BytesIO(archive), mode="r") as tar:
+    with atomic_directory(out) as tmp, tarfile.open(fileobj=io.BytesIO(archive), mode="r") as tar:
         tar.extractall(tmp, filter="data")
-    shutil.rmtree(out, ignore_errors=True)
-    tmp.rename(out)
-    return json.loads((out / "metrics.json").read_text())
+    return json.loads((Path(out) / "metrics.json").read_text())

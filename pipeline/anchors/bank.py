@@ -36,6 +36,7 @@ from pipeline.music.pitch import note_to_midi
 from pipeline.music.structured_plan import StructuredPlan
 
 BANK_FORMAT = "copolicy-anchors/1"
+EMBEDDER_DIR = "embedder"  # the ONNX sentence model inside a bank (pipeline.anchors.embedding.OnnxEmbedder)
 TEMPO_WORDS = {"slow": 66, "adagio": 66, "andante": 76, "calm": 70, "moderate": 100, "medium": 100, "allegro": 124, "fast": 140, "quick": 140, "presto": 156, "lively": 132}
 
 
@@ -200,9 +201,6 @@ def write_bank(anchors: list[Anchor], stats: dict, out: Path | str, instrument: 
         pq.write_table(pa.Table.from_pylist(rows), handle)
     atomic_write_json(out / "bank.json", {"format": BANK_FORMAT, "count": len(anchors), "instrument": list(instrument), "embedding_model": MODEL_NAME, "embedding_dim": DIM,
                                          "embedder": {"dir": EMBEDDER_DIR, "runtime": "onnxruntime", "max_abs_error_vs_torch": embedder_error}, **stats})
-
-
-EMBEDDER_DIR = "embedder"
 
 
 @dataclass

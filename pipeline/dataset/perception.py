@@ -21,7 +21,6 @@ collection (`[seed, episode]`) or evaluation suite draws from. Written as
 from __future__ import annotations
 
 import json
-import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pipeline.atomic import atomic_write_json
+from pipeline.atomic import atomic_directory, atomic_write_json
 from pipeline.record.mcap_io import JPEG_QUALITY, decode_jpeg, encode_jpeg
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.render import SharedRenderer
@@ -110,23 +109,18 @@ def write_perception_set(out: Path | str, world: WorldConfig, teleop: TeleopConf
     write it to `out` (replaced atomically); returns the card."""
     from safetensors.numpy import save_file
 
-    out = Path(out)
     start = time.perf_counter()
     scenes = [perception_scene(world, config.seed, i) for i in range(config.scenes)]
     frames = through_dataset_codecs(render_perception_frames(world, teleop, scenes, progress), vcodec, int(round(world.physics.control_hz)))
     seconds = time.perf_counter() - start
-    tmp = out.with_name(f".{out.name}.partial")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    save_file({"frames": frames}, str(tmp / FRAMES_FILE))
-    atomic_write_json(tmp / SCENES_FILE, [s.to_dict() for s in scenes])
-    card = {"scenes": config.scenes, "seed": config.seed, "stream": PERCEPTION_STREAM, "frame_shape": list(frames.shape[1:]),
-            "content": "pre-action ego frame (arms at the home pose) of each scene, labelled with its record",
-            "codecs": f"JPEG q{JPEG_QUALITY} then {vcodec} {VIDEO_OPTIONS[vcodec]}",
-            "wall_s": round(seconds, 2), "ms_per_scene": round(1000 * seconds / max(1, config.scenes), 2)}
-    atomic_write_json(tmp / CARD_FILE, card)
-    shutil.rmtree(out, ignore_errors=True)
-    tmp.rename(out)
+    with atomic_directory(out) as tmp:
+        save_file({"frames": frames}, str(tmp / FRAMES_FILE))
+        atomic_write_json(tmp / SCENES_FILE, [s.to_dict() for s in scenes])
+        card = {"scenes": config.scenes, "seed": config.seed, "stream": PERCEPTION_STREAM, "frame_shape": list(frames.shape[1:]),
+                "content": "pre-action ego frame (arms at the home pose) of each scene, labelled with its record",
+                "codecs": f"JPEG q{JPEG_QUALITY} then {vcodec} {VIDEO_OPTIONS[vcodec]}",
+                "wall_s": round(seconds, 2), "ms_per_scene": round(1000 * seconds / max(1, config.scenes), 2)}
+        atomic_write_json(tmp / CARD_FILE, card)
     return card
 
 

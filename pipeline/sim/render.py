@@ -49,6 +49,7 @@ class SharedRenderer:
         self._scene = mujoco.MjvScene(template, maxgeom=MAX_GEOMS)
         self._option = mujoco.MjvOption()
         self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._checked: mujoco.MjModel | None = template  # the last model whose signature matched (held, so it is that model)
 
     def __enter__(self) -> "SharedRenderer":
         return self
@@ -66,9 +67,11 @@ class SharedRenderer:
         """RGB frame (H, W, 3) uint8 of `data` seen from the model's named `camera`."""
         if self._gl is None:
             raise RuntimeError("SharedRenderer.render after close")
-        if asset_signature(model) != self.signature:  # ~0.1 ms: the skybox is the only texture
-            raise ValueError("SharedRenderer: this model's textures/meshes/offscreen buffer differ from the template's; "
-                             "render it with its own mujoco.Renderer")
+        if model is not self._checked:  # a world renders its one model many times: compare each model once
+            if asset_signature(model) != self.signature:
+                raise ValueError("SharedRenderer: this model's textures/meshes/offscreen buffer differ from the template's; "
+                                 "render it with its own mujoco.Renderer")
+            self._checked = model
         camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA.value, camera)
         if camera_id < 0:
             raise ValueError(f"SharedRenderer: the model has no camera {camera!r}")

@@ -8,7 +8,8 @@ import torch
 
 from evaluation.controllers import Observation, PolicyController
 from pipeline.cli import main
-from training.export import EXPORT_INFO, ONNX_FILE, ExportConfig, export_graph, export_onnx, onnx_session, run_session
+from pipeline.onnx_runtime import cpu_session
+from training.export import EXPORT_INFO, ONNX_FILE, ExportConfig, export_graph, export_onnx, run_session
 
 
 def test_an_exported_gmp_runs_in_onnx_runtime_like_the_checkpoint(tiny_checkpoint, tmp_path, capsys):
@@ -23,7 +24,7 @@ def test_an_exported_gmp_runs_in_onnx_runtime_like_the_checkpoint(tiny_checkpoin
     rng = np.random.default_rng(0)
     observation = Observation(rng.integers(0, 256, (128, 128, 3), dtype=np.uint8), rng.normal(0, 0.3, 12), np.zeros(53))
     batch = controller._batch(observation)
-    onnx_action = run_session(onnx_session(out / ONNX_FILE), *(batch[k].numpy() for k in ("observation.images.ego", "observation.state", "observation.environment_state")))
+    onnx_action = run_session(cpu_session(out / ONNX_FILE), *(batch[k].numpy() for k in ("observation.images.ego", "observation.state", "observation.environment_state")))
     assert np.allclose(controller.post(torch.from_numpy(onnx_action))[0].numpy(), controller.predict(observation), atol=1e-4)
     assert info["output"]["action"] == ["batch", *onnx_action.shape[1:]]
 

@@ -83,13 +83,16 @@ class SegmentPolicyMixin:
         > 0: `aux.rack_pose` (B, 4); `aux_camera_weight` > 0: `aux.camera_pose` (B, 6)) whose target
         the batch carries adds weight x its MSE (validation batches carry none)."""
         mean_weight = getattr(self.config, "mean_weight", 0.0)
-        heads = [h for h in self.aux_heads() if h[2] in batch]
+        heads = self._heads_with_targets(batch)
         if not heads:
             return self.head.loss(self._latent(batch), batch[ACTION].flatten(1), mean_weight)
         h = self._encode(batch)
         loss, info = self.head.loss(self._fused(batch, h), batch[ACTION].flatten(1), mean_weight)
         aux_loss, aux_info = self._aux_loss(h, batch, heads, "")
         return loss + aux_loss, {**info, **aux_info}
+
+    def _heads_with_targets(self, batch: dict[str, Tensor]) -> list[tuple[str, nn.Module, str, float]]:
+        return [h for h in self.aux_heads() if h[2] in batch]
 
     @staticmethod
     def _aux_loss(h: Tensor, batch: dict[str, Tensor], heads: list, prefix: str) -> tuple[Tensor, dict]:
@@ -104,7 +107,7 @@ class SegmentPolicyMixin:
     def perception_loss(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
         """Weighted auxiliary MSEs on a perception batch (frames with `aux.*` targets, no action):
         the read-outs' extra supervision of the image encoder from scenes without demonstrations."""
-        heads = [h for h in self.aux_heads() if h[2] in batch]
+        heads = self._heads_with_targets(batch)
         if not heads:
             raise ValueError(f"{self.name}: a perception batch needs an auxiliary read-out (aux_pose_weight or aux_camera_weight > 0)")
         return self._aux_loss(self.encoder(self._frame(batch)), batch, heads, "perception_")
