@@ -2,7 +2,8 @@
 
 `Controller.act(observation)` returns joint targets (T, 12) rad: the whole segment (T = H) for
 `mode == "keyframe"` (executed open loop), or the next `n_action_steps` for `mode == "chunk"`
-(executed receding-horizon: the rollout calls again after them). To evaluate your own policy,
+and `"refine"` (executed receding-horizon: the rollout calls again after them; a refine
+controller re-predicts its strike on each frame of the approach and returns the rest of it). To evaluate your own policy,
 implement `begin` and `act` and pass the object to `evaluation.rollout.run_trial`.
 """
 
@@ -24,6 +25,7 @@ from pipeline.teleop.ik import ArmIK
 from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, TeleopConfig, home_pose, strike_timing
 from pipeline.teleop.strike import StrikeRenderer, StrikeTarget
 from training.data import AUX_POSE_KEY, AUX_SCALES, rack_pose_target
+from training.policies.segment_config import REFINE_LEAD_S
 from training.registry import policy_spec
 from training.trainer import RUN_INFO
 
@@ -37,7 +39,7 @@ class Observation:
 
 class Controller(Protocol):
     name: str
-    mode: str  # "keyframe" | "chunk"
+    mode: str  # "keyframe" | "chunk" | "refine"
     n_action_steps: int
 
     def begin(self, world: ChimeWorld, scenario) -> None: ...
@@ -77,7 +79,10 @@ class PolicyController:
     A strike-space policy (config `action_space: strike`) predicts a `StrikeTarget`; `act` renders
     it into the (H, 12) segment with the robot's own kinematics and the demonstrations' timing
     (`StrikeRenderer`, built in `begin` from the world's arm model; the scene is never read), with
-    contact at the observation's planned onset."""
+    contact at the observation's planned onset. Mode "refine": every call until `REFINE_LEAD_S`
+    before the planned contact predicts the strike again from the new frame and re-renders it on
+    the trial's clock (the same onset; the arm's path bends toward the new estimate); later calls
+    return the rest of the last rendering without a forward pass."""
 
     def __init__(self, checkpoint: Path | str, policy: str | None = None, device: str = "cpu", teleop: TeleopConfig | None = None):
         from lerobot.configs.policies import PreTrainedConfig
@@ -105,9 +110,14 @@ class PolicyController:
         self.privileged = bool(getattr(config, "privileged_pose", False))
         self._renderer: StrikeRenderer | None = None
         self._pose: torch.Tensor | None = None
+        self._dt = 1.0 / 20.0
+        self._first_onset_s: float | None = None
+        self._plan: np.ndarray | None = None
 
     def begin(self, world: ChimeWorld, scenario) -> None:
         self.policy.reset()
+        self._dt = 1.0 / world.config.physics.control_hz
+        self._first_onset_s, self._plan = None, None
         if self.privileged:  # the ladder's privileged learner reads the scene's rack pose: a reference, not a policy
             if scenario is None:
                 raise ValueError(f"{self.name}: a privileged_pose checkpoint needs the scenario's scene")
@@ -153,18 +163,29 @@ class PolicyController:
         return {key: module(h)[0].cpu().numpy().astype(np.float64) * np.asarray(AUX_SCALES[key]) for _, module, key, _ in heads}
 
     def act(self, observation: Observation) -> np.ndarray:
-        return self.render(self.predict(observation), observation)
+        if self.mode != "refine":
+            return self.render(self.predict(observation), observation)
+        onset = float(observation.env_state[ONSET_INDEX])
+        if self._first_onset_s is None:
+            self._first_onset_s = onset
+        tick = int(round((self._first_onset_s - onset) / self._dt))
+        if self._plan is None or onset >= REFINE_LEAD_S:
+            self._plan = self._render_strike(self.predict(observation), self._first_onset_s)
+        return self._plan[min(tick, len(self._plan) - 1):]
 
     def render(self, output: np.ndarray, observation: Observation) -> np.ndarray:
         """The (T, 12) joint targets of a `predict` output: joints as they are, a strike rendered
         with the arm model and contact at the observation's planned onset."""
         if self.action_space == "joints":
             return output
+        return self._render_strike(output, float(observation.env_state[ONSET_INDEX]))
+
+    def _render_strike(self, output: np.ndarray, onset_s: float) -> np.ndarray:
+        """(H, 12) rad: the strike vector `output` (1, 8) from the home pose, contact `onset_s` after its first tick."""
         if self._renderer is None:
             raise RuntimeError(f"{self.name}: a strike-space policy needs begin(world, scenario) before act() (it renders with the arm model)")
         target = StrikeTarget.from_vector(output[0])
-        onset = float(observation.env_state[ONSET_INDEX])
-        return self._renderer.segment(target, onset, sum(self.teleop.approach_s) / 2.0, self.teleop.horizon_steps)
+        return self._renderer.segment(target, onset_s, sum(self.teleop.approach_s) / 2.0, self.teleop.horizon_steps)
 
 
 class ExpertController:

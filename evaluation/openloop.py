@@ -16,6 +16,11 @@ path as a closed-loop trial, and is compared with the demonstrated segment tau: 
                      point from the target tube's surface in the sample's recorded scene (a
                      diagnostic read from the dataset's scene record; 0 = touching it); the
                      strike mode itself is free, so this is what a strike must get right
+  touch_error_by_lead_mm  with `approach=True` (strike space): the same error for the
+                     prediction from every frame of the approach (the `refine` samples, which a
+                     refine controller re-calls on), median and n per bin of the frame's lead
+                     time before the planned contact (s): does a later frame, with the mallet
+                     near the rack, place the strike better?
 """
 
 from __future__ import annotations
@@ -57,8 +62,11 @@ def touch_error_m(tip_touch_m: np.ndarray, world, tube: int) -> float:
     return segment_distance(tip_touch_m, world.tube_axis_point(tube, 0.0), world.tube_axis_point(tube, 1.0)) - reach
 
 
+LEAD_BINS_S = (0.3, 0.4, 0.5, 0.6, 0.7, 1.0)
+
+
 def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", max_samples: int | None = None, policy: str | None = None,
-             params=None) -> dict:
+             params=None, approach: bool = False) -> dict:
     """Predict every keyframe sample of `split` with the checkpoint; returns `compare_segments` + provenance.
     A strike-space checkpoint renders its strikes with the arms of `params.world` (default params),
     in a world at the nominal scene (the renderer reads only the arm model)."""
@@ -111,7 +119,46 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
         result["touch_error_mm"] = {"median": float(np.median(errors)), "p90": float(np.percentile(errors, 90)), "per_sample": errors.round(3).tolist()}
     if read_errors:
         result["perception"] = {name: float(np.median([e[name] for e in read_errors])) for name in read_errors[0]}
+    if approach:
+        if not strike:
+            raise ValueError(f"{checkpoint}: the approach diagnostic needs a strike-space checkpoint, got action space {controller.action_space!r}")
+        result["touch_error_by_lead_mm"] = approach_touch_errors(controller, dataset, split, max_samples, params, side)
     return result
+
+
+def approach_touch_errors(controller, dataset: Path | str, split: str, max_episodes: int | None, params, side: dict) -> dict:
+    """{"<lo>-<hi>s": {"median": mm, "n": frames}} over `LEAD_BINS_S`: the touch error of the
+    strike predicted from each approach frame of the split's first `max_episodes` episodes."""
+    import json
+
+    import torch
+
+    from evaluation.controllers import Observation
+    from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, ONSET_INDEX, STATE_KEY
+    from pipeline.sim.scene import Scene
+    from pipeline.sim.world import ChimeWorld
+    from pipeline.teleop.operator import home_pose
+    from pipeline.teleop.strike import StrikeTarget
+    from training.data import SegmentSamples
+
+    samples = SegmentSamples(dataset, split, 1, "refine")
+    batch = samples.batch(list(range(len(samples))))
+    episodes = list(dict.fromkeys(int(e) for e in batch["episode_index"]))[:max_episodes]
+    errors: dict[str, list[float]] = {f"{lo:.1f}-{hi:.1f}s": [] for lo, hi in zip(LEAD_BINS_S[:-1], LEAD_BINS_S[1:])}
+    for episode in episodes:
+        row = side[episode]
+        with ChimeWorld(params.world, Scene.from_dict(json.loads(row["scene_json"]))) as recorded:
+            recorded.reset(home_pose(params.teleop))
+            for i in np.flatnonzero((batch["episode_index"] == episode).numpy()):
+                frame = (batch[IMAGE_KEY][i].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
+                env = batch[ENV_KEY][i].numpy()
+                lead = float(env[ONSET_INDEX])
+                key = next((k for k, lo, hi in zip(errors, LEAD_BINS_S[:-1], LEAD_BINS_S[1:]) if lo <= lead < hi), None)
+                if key is None:
+                    continue
+                output = controller.predict(Observation(frame, batch[STATE_KEY][i].numpy(), env))
+                errors[key].append(abs(touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, recorded, int(row["target_tube"]))) * 1000.0)
+    return {k: {"median": float(np.median(v)) if v else float("nan"), "n": len(v)} for k, v in errors.items()}
 
 
 def read_out_errors(read_outs: dict[str, np.ndarray], scene: dict) -> dict[str, float]:
@@ -139,6 +186,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     o.add_argument("--split", default="val")
     o.add_argument("--samples", type=int, help="only the first N samples of the split")
     o.add_argument("--threads", type=int, default=1, help="torch threads")
+    o.add_argument("--approach", action="store_true", help="strike space: also the touch error of predictions from every approach frame, by lead time")
     o.add_argument("--out", type=Path, help="write the metrics JSON here")
     o.set_defaults(handler=run_openloop)
 
@@ -151,12 +199,14 @@ def run_openloop(args: argparse.Namespace) -> int:
     torch.set_num_threads(args.threads)
     from pipeline.params import params_from_args
 
-    result = openloop(args.checkpoint, args.dataset, args.split, args.samples, args.policy, params_from_args(args))
+    result = openloop(args.checkpoint, args.dataset, args.split, args.samples, args.policy, params_from_args(args), args.approach)
     if args.out:
         atomic_write_json(args.out, result)
     print(f"openloop: {result['policy']} on {args.split} (n={result['n']}): joint RMSE median {result['rmse_rad']['median']:.3f} rad, "
           f"input sensitivity {result['input_sensitivity']:.2f}, striking arm agrees {result['arm_agreement']:.0%}"
           + (f", touch point {result['touch_error_mm']['median']:.1f} mm from the tube (median)" if "touch_error_mm" in result else "")
           + (", read-out " + ", ".join(f"{k} {v:.2f}" for k, v in result["perception"].items()) if "perception" in result else "")
+          + ("; touch point by lead time " + ", ".join(f"{k} {v['median']:.1f} mm (n={v['n']})" for k, v in result["touch_error_by_lead_mm"].items())
+             if "touch_error_by_lead_mm" in result else "")
           + (f" -> {args.out}" if args.out else ""))
     return 0

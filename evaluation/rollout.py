@@ -109,6 +109,7 @@ def run_trial(world_config: WorldConfig, teleop: TeleopConfig, scenario: Scenari
         "acc_a": float(outcome.success), "acc_t": float(acc_t), "acc_product": float(outcome.success) * float(acc_t),
         "label": error_label(outcome, scenario.target_tube, scenario.hand, tracker.min_rack_distance_m, config.approach_m),
         "min_rack_distance_m": tracker.min_rack_distance_m, "realised_mode": mode,
+        "first_contact_s": first.t_end_s - first.t_start_s if first is not None else float("nan"),  # > max_dwell_s: a push
         "calls": len(latencies), "first_call_latency_s": latencies[0], "total_call_latency_s": float(sum(latencies)),
         "n_events": len(events),
     }

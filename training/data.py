@@ -1,4 +1,4 @@
-"""Training samples from the LeRobot dataset: splits from meta/splits.json, keyframe or chunk mode."""
+"""Training samples from the LeRobot dataset: splits from meta/splits.json, keyframe, chunk or refine mode."""
 
 from __future__ import annotations
 
@@ -6,6 +6,9 @@ import json
 from pathlib import Path
 
 import torch
+
+from pipeline.dataset.layout import ENV_KEY, ONSET_INDEX
+from training.policies.segment_config import MODES, REFINE_LEAD_S
 
 AUX_POSE_KEY = "aux.rack_pose"
 AUX_CAMERA_KEY = "aux.camera_pose"
@@ -64,7 +67,9 @@ class SegmentSamples:
     """Indexable samples (frame, state, env state, action segment (H, 12)) of one split.
 
     keyframe: one sample per episode, its pre-action frame 0 with the whole segment;
-    chunk: every frame with the next H actions. Decoded samples are cached (images as uint8).
+    chunk: every frame with the next H actions; refine: every frame at least `refine_lead_s`
+    before the planned contact (`target.onset_in_s`), for strike-space policies whose label is the
+    same on each frame. Decoded samples are cached (images as uint8).
     `observation_indices` (a policy config's `observation_delta_indices`, e.g. [0] or [-1, 0])
     gives observations a time axis (B, T, ...); None keeps them (B, ...). `action_key` names the
     learned feature, served as `action` (e.g. `action.strike` (8,) for strike-space policies; the
@@ -74,7 +79,7 @@ class SegmentSamples:
     """
 
     def __init__(self, root: Path | str, split: str, horizon: int, mode: str, observation_indices: list[int] | None = None,
-                 video_backend: str = "pyav", action_key: str = "action", aux_pose: bool = False):
+                 video_backend: str = "pyav", action_key: str = "action", aux_pose: bool = False, refine_lead_s: float = REFINE_LEAD_S):
         from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
 
         root = Path(root)
@@ -112,8 +117,11 @@ class SegmentSamples:
             self.indices = [starts[e] for e in episodes]
         elif mode == "chunk":
             self.indices = [i for e in episodes for i in range(starts[e], ends[e])]
+        elif mode == "refine":
+            onset = torch.stack(list(self.dataset.hf_dataset.with_format("torch")[ENV_KEY]))[:, ONSET_INDEX]
+            self.indices = [i for e in episodes for i in range(starts[e], ends[e]) if onset[i] >= refine_lead_s]
         else:
-            raise ValueError(f"mode must be 'keyframe' or 'chunk', got {mode!r}")
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
         self._cache: dict[int, dict] = {}
 
     def __len__(self) -> int:

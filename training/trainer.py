@@ -27,13 +27,12 @@ from pipeline.atomic import atomic_open, atomic_write_json
 from training.augment import random_shift
 from training.config import TrainConfig
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
-from training.policies.segment_config import TrainingStage
+from training.policies.segment_config import MODES, TrainingStage
 from training.registry import policy_spec
 
 CHECKPOINTS = "checkpoints"
 LAST = "last.json"
 RUN_INFO = "copolicy_policy.json"  # beside the LeRobot config in every saved model: registry name, mode, stages
-MODES = ("keyframe", "chunk")
 TRAINING_ONLY_KEYS = (AUX_POSE_KEY, AUX_CAMERA_KEY)
 ACTION_BATCH_KEY = "action"
 
@@ -73,6 +72,8 @@ def build_policy(config: TrainConfig, meta):
     if key not in features:
         raise ValueError(f"{meta.root}: the dataset has no {key!r} feature for {config.policy} (action_space "
                          f"{getattr(policy_config, 'action_space', 'joints')!r}); rebuild it with `copolicy build`")
+    if training_mode(policy_config, config) == "refine" and getattr(policy_config, "action_space", "joints") != "strike":
+        raise ValueError(f"{config.policy}: mode 'refine' re-renders a strike; it needs a strike-space policy")
     policy_config.output_features = {"action": features[key]}  # the learned target is fed to the policy as `action`
     torch.manual_seed(config.seed)
     policy = policy_cls(policy_config).to(config.device)

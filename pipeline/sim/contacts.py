@@ -4,8 +4,8 @@ Each physics step the monitor reads `data.contact`, sums the normal force over t
 impulse (N·s) per touching pair, and merges touches of one pair separated by less than the
 debounce window into one event. A mallet–tube event is a *strike* when the mallet approaches
 the tube faster than `strike_speed_min_mps` at first touch, otherwise a *mute* (a swinging tube
-running into a resting mallet); a strike that rests on the tube longer than `max_dwell_s`
-also mutes it.
+running into a resting mallet); a strike that stays on the tube longer than `max_dwell_s`
+(15 ms: a push, not a strike that rebounds) also mutes it.
 """
 
 from __future__ import annotations

@@ -38,14 +38,18 @@ def test_openloop_cli_checks_a_real_checkpoint_on_its_dataset(tiny_checkpoint, b
     from pipeline.cli import main
 
     out = tmp_path / "openloop.json"
-    assert main(["openloop", "--checkpoint", str(tiny_checkpoint), "--dataset", str(built_dataset[0]), "--split", "train", "--out", str(out)]) == 0
+    assert main(["openloop", "--checkpoint", str(tiny_checkpoint), "--dataset", str(built_dataset[0]), "--split", "train", "--approach", "--out", str(out)]) == 0
     result = json.loads(out.read_text())
     assert result["policy"] == "gmp" and result["n"] >= 1 and result["steps"] == 32
     assert np.isfinite(result["rmse_rad"]["median"]) and 0.0 <= result["arm_agreement"] <= 1.0
     assert len(result["touch_error_mm"]["per_sample"]) == result["n"] and result["touch_error_mm"]["median"] >= 0.0  # a strike-space checkpoint
     assert set(result["perception"]) == {"rack_horizontal_mm", "rack_height_mm", "rack_yaw_deg"}  # its rack-pose read-out, no camera one
     assert all(v >= 0.0 for v in result["perception"].values())
-    assert "openloop: gmp on train" in capsys.readouterr().out
+    by_lead = result["touch_error_by_lead_mm"]  # every approach frame of the split, binned by its lead time before contact
+    assert list(by_lead)[0] == "0.3-0.4s" and sum(b["n"] for b in by_lead.values()) > result["n"]
+    assert all(b["median"] >= 0.0 for b in by_lead.values() if b["n"])
+    printed = capsys.readouterr().out
+    assert "openloop: gmp on train" in printed and "touch point by lead time 0.3-0.4s" in printed
 
 
 def test_read_out_errors_are_measured_against_the_recorded_scene_in_physical_units():

@@ -29,6 +29,7 @@ def test_expert_strikes_are_clean_and_heard_in_tune(world_config, teleop_config,
         row, audio, events = run_trial(world_config, teleop_config, s, ExpertController(teleop_config))
         assert row["success"] and row["label"] == "none" and row["acc_t"] > 0.95, row
         assert row["heard_notes"][0] == s.target_note and abs(row["timing_error_s"]) < 0.1
+        assert row["first_contact_s"] <= 0.006  # a strike that rebounds, far below a push (max_dwell_s)
         assert audio.dtype == np.float32 and any(e.kind == "strike" for e in events)
 
 

@@ -115,6 +115,8 @@ def test_bad_gp2e_configs_are_rejected(bad, message):
 def test_a_bad_mode_is_rejected_for_any_policy(chunk_batch):
     with pytest.raises(ValueError, match="--set mode"):
         build_policy(TrainConfig(policy="diffusion", overrides={"mode": "sometimes"}), chunk_batch[0])
+    with pytest.raises(ValueError, match="mode 'refine' re-renders a strike"):  # Diffusion Policy predicts joint segments
+        build_policy(TrainConfig(policy="diffusion", overrides={"mode": "refine"}), chunk_batch[0])
 
 
 def test_diffusion_learns_four_real_samples(chunk_batch):

@@ -8,10 +8,11 @@ import torch
 
 from evaluation.controllers import Observation, PolicyController
 from evaluation.rollout import run_trial
-from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
+from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, ONSET_INDEX, STATE_KEY
 from pipeline.sim.scene import Scene
 from pipeline.sim.world import ChimeWorld
 from training.data import SegmentSamples
+from training.policies.segment_config import REFINE_LEAD_S
 from training.trainer import TrainConfig, train
 
 SMALL = {"image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64}
@@ -142,3 +143,38 @@ def test_the_perception_loss_trains_the_read_outs_only_when_asked(built_dataset,
         plain.perception_loss(PerceptionSamples(perception_set, IMAGE_KEY).batch([0]))
     with pytest.raises(ValueError, match="perception_batch must be >= 0"):
         TrainConfig(perception_batch=-1)
+
+
+def test_refine_samples_are_every_frame_of_the_approach_with_the_episodes_strike(built_dataset):
+    root, _ = built_dataset
+    keyframes = SegmentSamples(root, "train", 1, "keyframe", action_key="action.strike")
+    refine = SegmentSamples(root, "train", 1, "refine", action_key="action.strike", refine_lead_s=0.3)
+    assert len(refine) > 3 * len(keyframes)
+    batch = refine.batch(list(range(len(refine))))
+    assert (batch[ENV_KEY][:, ONSET_INDEX] >= 0.3).all()
+    for episode in batch["episode_index"].unique():
+        labels = batch["action"][batch["episode_index"] == episode]
+        assert torch.equal(labels, labels[:1].expand_as(labels))  # one strike label per episode
+    later = SegmentSamples(root, "train", 1, "refine", action_key="action.strike", refine_lead_s=0.6)
+    assert 0 < len(later) < len(refine)
+
+
+def test_refine_needs_the_strike_action_space(built_dataset, tmp_path):
+    with pytest.raises(ValueError, match="mode 'refine' re-renders a strike"):
+        train(built_dataset[0], tmp_path / "x", TrainConfig(steps=1, overrides={**SMALL, "action_space": "joints", "horizon": 32, "n_action_steps": 32, "mode": "refine"}), progress=False)
+
+
+def test_a_refine_policy_re_predicts_on_each_approach_frame_then_holds_its_last_strike(built_dataset, tmp_path, world_config, teleop_config, ablation_scenarios):
+    config = TrainConfig(steps=2, batch_size=2, val_every=2, checkpoint_every=2, threads=2, overrides={**SMALL, **STRIKE, "mode": "refine"})
+    train(built_dataset[0], tmp_path / "refine", config, progress=False)
+    controller = PolicyController(tmp_path / "refine", teleop=teleop_config)
+    assert controller.mode == "refine" and controller.n_action_steps == 1
+    forward = []
+    predict = controller.predict
+    controller.predict = lambda observation: forward.append(float(observation.env_state[ONSET_INDEX])) or predict(observation)
+    scenario = ablation_scenarios[0]
+    row, _, _ = run_trial(world_config, teleop_config, scenario, controller)
+    dt = 1.0 / world_config.physics.control_hz
+    expected = [scenario.onset_s - k * dt for k in range(teleop_config.horizon_steps) if k == 0 or scenario.onset_s - k * dt >= REFINE_LEAD_S]
+    assert row["calls"] == teleop_config.horizon_steps  # one act() a tick; forward passes only on the approach
+    assert np.allclose(forward, expected, atol=1e-5) and len(forward) > 1

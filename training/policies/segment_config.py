@@ -24,18 +24,31 @@ class TrainingStage:
 
 
 ACTION_SPACES = ("joints", "strike")
+MODES = ("keyframe", "chunk", "refine")
+STRIKE_MODES = ("keyframe", "refine")
+REFINE_LEAD_S = 0.3  # refine: training frames and re-calls up to this long (s) before the planned contact
+
+
+def check_mode(policy: str, mode: str) -> None:
+    if mode not in MODES:
+        raise ValueError(f"{policy}.mode: expected one of {MODES}, got {mode!r}")
 
 
 class SegmentConfigMixin:
     """`action_space` "joints": the segment tau (horizon, 12) rad; "strike": the task-space strike
     (1, 8) (`pipeline.teleop.strike.StrikeTarget`), rendered to joints by the robot's own IK at
-    execution, so it needs horizon = n_action_steps = 1 and one call per segment (keyframe)."""
+    execution, so it needs horizon = n_action_steps = 1, and mode "keyframe" (one call on the
+    pre-action frame) or "refine" (trained on every frame until `REFINE_LEAD_S` before contact,
+    all labelled with the episode's strike; executed by re-calling on each new frame of the
+    approach and re-rendering the rest of the strike)."""
 
     def validate_action_space(self, policy: str) -> None:
         if self.action_space not in ACTION_SPACES:
             raise ValueError(f"{policy}.action_space: expected one of {ACTION_SPACES}, got {self.action_space!r}")
-        if self.action_space == "strike" and (self.horizon != 1 or self.n_action_steps != 1 or self.mode != "keyframe"):
-            raise ValueError(f"{policy}.action_space 'strike' needs horizon = n_action_steps = 1 and mode 'keyframe', "
+        if self.action_space == "joints" and self.mode == "refine":
+            raise ValueError(f"{policy}.mode 'refine' re-renders a strike: it needs action_space 'strike'")
+        if self.action_space == "strike" and (self.horizon != 1 or self.n_action_steps != 1 or self.mode not in STRIKE_MODES):
+            raise ValueError(f"{policy}.action_space 'strike' needs horizon = n_action_steps = 1 and mode in {STRIKE_MODES}, "
                              f"got horizon={self.horizon}, n_action_steps={self.n_action_steps}, mode={self.mode!r}")
 
     @property

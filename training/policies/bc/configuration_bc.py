@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
 
-from training.policies.segment_config import SegmentConfigMixin
+from training.policies.segment_config import SegmentConfigMixin, check_mode
 
 ENCODERS = ("resnet", "tokens")
 
@@ -43,11 +43,10 @@ class BCConfig(SegmentConfigMixin, PreTrainedConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check_mode("bc", self.mode)
         self.validate_action_space("bc")
         if self.encoder not in ENCODERS:
             raise ValueError(f"bc.encoder: expected one of {ENCODERS}, got {self.encoder!r}")
-        if self.mode not in ("keyframe", "chunk"):
-            raise ValueError(f"bc.mode: expected 'keyframe' or 'chunk', got {self.mode!r}")
         if self.image_size % self.patch_size:
             raise ValueError(f"bc.image_size ({self.image_size}) must be a multiple of patch_size ({self.patch_size})")
         if not 1 <= self.n_action_steps <= self.horizon:

@@ -7,11 +7,10 @@ from dataclasses import dataclass, field
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
 
-from training.policies.segment_config import SegmentConfigMixin
+from training.policies.segment_config import MODES, SegmentConfigMixin
 
 from training.policies.gsa import GSAConfig
 
-MODES = ("keyframe", "chunk")
 HEADS = ("mdn", "mse")
 INFERENCE = ("mode", "mean")
 
@@ -23,7 +22,9 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     `observation.state`; output: the action segment tau (horizon, action_dim) in one call.
 
     mode: "keyframe" trains on pre-action frames -> whole segment (executed open loop);
-    "chunk" on any frame -> next `horizon` actions (executed receding-horizon).
+    "chunk" on any frame -> next `horizon` actions (executed receding-horizon); "refine" (strike
+    action space only, see SegmentConfigMixin) on every frame of the approach -> the strike,
+    re-called on each new frame.
     """
 
     n_obs_steps: int = 1

@@ -7,9 +7,7 @@ from dataclasses import dataclass, field
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
 
-from training.policies.segment_config import SegmentConfigMixin, TrainingStage
-
-MODES = ("keyframe", "chunk")
+from training.policies.segment_config import MODES, SegmentConfigMixin, TrainingStage
 
 
 @PreTrainedConfig.register_subclass("gp2e")
