@@ -15,7 +15,9 @@ path as a closed-loop trial, and is compared with the demonstrated segment tau: 
   touch_error_mm     strike-space checkpoints only: distance (mm) of the predicted tip touch
                      point from the target tube's surface in the sample's recorded scene (a
                      diagnostic read from the dataset's scene record; 0 = touching it); the
-                     strike mode itself is free, so this is what a strike must get right
+                     strike mode itself is free, so this is what a strike must get right;
+                     `inside_share` and `signed_p10_p50_p90` keep the sign (< 0: the point lies
+                     inside the tube, a strike aimed too deep that pushes; > 0: short or beside it)
   touch_error_by_lead_mm  with `approach=True` (strike space): the same error for the
                      prediction from every frame of the approach (the `refine` samples, which a
                      refine controller re-calls on), median and n per bin of the frame's lead
@@ -112,11 +114,13 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
             if strike:  # where the predicted touch point is, in the sample's recorded scene
                 with ChimeWorld(params.world, Scene.from_dict(scene)) as recorded:
                     recorded.reset(home_pose(params.teleop))
-                    touch_mm.append(abs(touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, recorded, int(row["target_tube"]))) * 1000.0)
+                    touch_mm.append(touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, recorded, int(row["target_tube"])) * 1000.0)
     result = {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}
     if strike:
-        errors = np.array(touch_mm)
-        result["touch_error_mm"] = {"median": float(np.median(errors)), "p90": float(np.percentile(errors, 90)), "per_sample": errors.round(3).tolist()}
+        signed = np.array(touch_mm)
+        errors = np.abs(signed)
+        result["touch_error_mm"] = {"median": float(np.median(errors)), "p90": float(np.percentile(errors, 90)), "per_sample": errors.round(3).tolist(),
+                                    "inside_share": float(np.mean(signed < 0.0)), "signed_p10_p50_p90": np.percentile(signed, [10, 50, 90]).round(3).tolist()}
     if read_errors:
         result["perception"] = {name: float(np.median([e[name] for e in read_errors])) for name in read_errors[0]}
     if approach:

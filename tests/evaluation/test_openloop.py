@@ -43,6 +43,8 @@ def test_openloop_cli_checks_a_real_checkpoint_on_its_dataset(tiny_checkpoint, b
     assert result["policy"] == "gmp" and result["n"] >= 1 and result["steps"] == 32
     assert np.isfinite(result["rmse_rad"]["median"]) and 0.0 <= result["arm_agreement"] <= 1.0
     assert len(result["touch_error_mm"]["per_sample"]) == result["n"] and result["touch_error_mm"]["median"] >= 0.0  # a strike-space checkpoint
+    p10, p50, p90 = result["touch_error_mm"]["signed_p10_p50_p90"]
+    assert p10 <= p50 <= p90 and 0.0 <= result["touch_error_mm"]["inside_share"] <= 1.0 and abs(p50) <= result["touch_error_mm"]["p90"]
     assert set(result["perception"]) == {"rack_horizontal_mm", "rack_height_mm", "rack_yaw_deg"}  # its rack-pose read-out, no camera one
     assert all(v >= 0.0 for v in result["perception"].values())
     by_lead = result["touch_error_by_lead_mm"]  # every approach frame of the split, binned by its lead time before contact
