@@ -110,7 +110,7 @@ class PolicyController:
         self.privileged = bool(getattr(config, "privileged_pose", False))
         self._renderer: StrikeRenderer | None = None
         self._pose: torch.Tensor | None = None
-        self._dt = 1.0 / 20.0
+        self._dt: float | None = None  # control period (s) of the world in `begin`
         self._first_onset_s: float | None = None
         self._plan: np.ndarray | None = None
 
@@ -168,9 +168,9 @@ class PolicyController:
         onset = float(observation.env_state[ONSET_INDEX])
         if self._first_onset_s is None:
             self._first_onset_s = onset
-        tick = int(round((self._first_onset_s - onset) / self._dt))
         if self._plan is None or onset >= REFINE_LEAD_S:
             self._plan = self._render_strike(self.predict(observation), self._first_onset_s)
+        tick = int(round((self._first_onset_s - onset) / self._dt))
         return self._plan[min(tick, len(self._plan) - 1):]
 
     def render(self, output: np.ndarray, observation: Observation) -> np.ndarray:

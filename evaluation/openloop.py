@@ -64,6 +64,13 @@ def touch_error_m(tip_touch_m: np.ndarray, world, tube: int) -> float:
     return segment_distance(tip_touch_m, world.tube_axis_point(tube, 0.0), world.tube_axis_point(tube, 1.0)) - reach
 
 
+def predicted_touch_mm(output: np.ndarray, world, tube: int) -> float:
+    """Signed distance (mm; < 0 inside) of a predicted strike's touch point (output (1, 8)) from tube `tube` in `world`."""
+    from pipeline.teleop.strike import StrikeTarget
+
+    return touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, world, tube) * 1000.0
+
+
 LEAD_BINS_S = (0.3, 0.4, 0.5, 0.6, 0.7, 1.0)
 
 
@@ -85,7 +92,6 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
     from pipeline.sim.scene import Scene
     from pipeline.sim.world import ChimeWorld
     from pipeline.teleop.operator import home_pose
-    from pipeline.teleop.strike import StrikeTarget
     from training.data import SegmentSamples
 
     params = params or load_params(None)
@@ -114,7 +120,7 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
             if strike:  # where the predicted touch point is, in the sample's recorded scene
                 with ChimeWorld(params.world, Scene.from_dict(scene)) as recorded:
                     recorded.reset(home_pose(params.teleop))
-                    touch_mm.append(touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, recorded, int(row["target_tube"])) * 1000.0)
+                    touch_mm.append(predicted_touch_mm(output, recorded, int(row["target_tube"])))
     result = {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}
     if strike:
         signed = np.array(touch_mm)
@@ -142,12 +148,13 @@ def approach_touch_errors(controller, dataset: Path | str, split: str, max_episo
     from pipeline.sim.scene import Scene
     from pipeline.sim.world import ChimeWorld
     from pipeline.teleop.operator import home_pose
-    from pipeline.teleop.strike import StrikeTarget
     from training.data import SegmentSamples
 
     samples = SegmentSamples(dataset, split, 1, "refine")
-    batch = samples.batch(list(range(len(samples))))
-    episodes = list(dict.fromkeys(int(e) for e in batch["episode_index"]))[:max_episodes]
+    episode_of = samples.dataset.hf_dataset.with_format(None)["episode_index"]
+    episodes = list(dict.fromkeys(int(episode_of[i]) for i in samples.indices))[:max_episodes]
+    wanted = set(episodes)
+    batch = samples.batch([k for k, i in enumerate(samples.indices) if int(episode_of[i]) in wanted])  # decodes only those episodes
     errors: dict[str, list[float]] = {f"{lo:.1f}-{hi:.1f}s": [] for lo, hi in zip(LEAD_BINS_S[:-1], LEAD_BINS_S[1:])}
     for episode in episodes:
         row = side[episode]
@@ -161,7 +168,7 @@ def approach_touch_errors(controller, dataset: Path | str, split: str, max_episo
                 if key is None:
                     continue
                 output = controller.predict(Observation(frame, batch[STATE_KEY][i].numpy(), env))
-                errors[key].append(abs(touch_error_m(StrikeTarget.from_vector(output[0]).tip_touch_m, recorded, int(row["target_tube"]))) * 1000.0)
+                errors[key].append(abs(predicted_touch_mm(output, recorded, int(row["target_tube"]))))
     return {k: {"median": float(np.median(v)) if v else float("nan"), "n": len(v)} for k, v in errors.items()}
 
 
