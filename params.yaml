@@ -36,6 +36,12 @@ world:
   camera:
     width: 128
     height: 128
+  arms:
+    recoil:                               # the arm controller's strike reflex (pipeline/sim/recoil.py; README row 32):
+      enabled: true                       # a touch of the moving mallet head clamps the command behind the touch pose
+      trigger_n: 0.2                      # touch-sensor force that triggers it, N
+      back_off_s: 0.04                    # the clamp stands this much of the arm's own motion behind the touch
+      min_speed_rad_s: 0.05               # a resting mallet (a swinging tube runs into it) does not recoil
   physics:
     timestep_s: 0.002
     control_hz: 20.0
@@ -54,6 +60,7 @@ world:
 teleop:
   horizon_steps: 32                       # H: ticks per demonstration segment (1.6 s at 20 Hz)
   modes: [front, swing_left, swing_right, high, low, tap]
+  overshoot_m: 0.025                      # drive planned past the contact point; the reflex makes it forgiving (row 32)
 
 build:
   repo_id: copolicy/chime

@@ -46,7 +46,9 @@ class _Tracker:
             self.min_rack_distance_m = min(self.min_rack_distance_m, d)
 
     def travel(self, arm: str, t_s: float, dt: float) -> np.ndarray:
-        k = int(np.clip(round(t_s / dt), 1, len(self.positions) - 1))
+        """Mallet displacement (3,) m over the last tick that ended at or before `t_s` (before the
+        touch: in the tick that holds it the arm's strike reflex already reverses the motion)."""
+        k = int(np.clip(np.floor(t_s / dt + 1e-9), 1, len(self.positions) - 1))
         return self.positions[k][arm] - self.positions[k - 1][arm]
 
 

@@ -3,9 +3,9 @@ travel yaw in the rack frame, contact height along the tube and approach speed.
 
 Rules, in order: height < 0.41 -> high, height > 0.61 -> low (the modes aim at 0.32 / 0.5 /
 0.72 of the length); yaw > 15 deg -> swing_left, yaw < -15 deg -> swing_right (aims +-28 deg);
-approach speed < 0.43 m/s -> tap, else front. The speed threshold is the midpoint of the
-measured expert approach speeds of tap (0.35 m/s) and front (0.52 m/s) strikes; the sprung
-mallet head meets the tube slower than the commanded 0.32 / 0.75 m/s.
+approach speed < 0.55 m/s -> tap, else front. The speed threshold lies between the measured
+expert approach speeds of tap (0.26-0.43 m/s) and front (0.73-0.80 m/s) strikes at velocities
+0.3-0.8, driven through the arms' strike reflex (session 9; before it, 0.35 and 0.52 m/s).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-HIGH_BELOW, LOW_ABOVE, SWING_YAW_DEG, TAP_BELOW_MPS = 0.41, 0.61, 15.0, 0.43
+HIGH_BELOW, LOW_ABOVE, SWING_YAW_DEG, TAP_BELOW_MPS = 0.41, 0.61, 15.0, 0.55
 
 
 def travel_yaw_deg(travel_world: np.ndarray, rack_rotation: np.ndarray) -> float:

@@ -81,7 +81,16 @@ By scene (collection seed, episode index), fractions {config.split_fractions}, s
 - Operator: damped-least-squares IK, strike modes drawn at random among the feasible ones
   ({hist(modes)}); arms {hist(arms)}. Per-strike jitter scale `strike_jitter` =
   {meta["teleop_config"].get("strike_jitter", 1.0)}, approach time {meta["teleop_config"].get("approach_s")} s, overshoot
-  {meta["teleop_config"].get("overshoot_m")} m.
+  {meta["teleop_config"].get("overshoot_m")} m; the arms' strike reflex `world.arms.recoil`:
+  {meta.get("world_config", {}).get("arms", {}).get("recoil", "absent (recorded before it existed)")}.
+- Why the drive is planned past the contact with a reflex (session 9): a position-servoed strike
+  aimed a few mm too deep stayed on the tube (a push that chokes the note) and one a few mm short
+  missed it, so the expert itself lost most strikes with the rack mis-located by 10 mm. With the
+  reflex (a touch of the moving mallet head clamps the arm's command behind the pose of the touch
+  until the command comes back; proprioception only) the drive runs past the planned contact and
+  the strike rebounds within a few ms wherever it meets the tube (README, *Learning to strike*,
+  row 32, for the measured ladder).
+  The strike vectors (`action.strike`) are unchanged by it; the joint segments `action` are not.
 - Why the demonstrations are consistent (format 2): with the earlier jitter (yaw ±5°, height
   ±4 %, aim ±3 mm, speed ±15 %, timing ±15 ms, approach 0.35–0.55 s) one tube, arm and mode's
   joint waypoints differed by a median 0.10 rad for racks 1 mm apart (`copolicy diagnose ladder`;

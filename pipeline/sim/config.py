@@ -48,6 +48,28 @@ class RackConfig:
 
 
 @dataclass(frozen=True)
+class RecoilConfig:
+    """The arm controller's strike reflex (below the action interface: the expert and every policy
+    execute through it). When the mallet head's touch sensor reads more than `trigger_n` while the
+    arm moves faster than `min_speed_rad_s` (joint-space norm), the arm stops following its command
+    and backs off to q_c - back_off_s * qdot_c (where its own motion had it `back_off_s` before the
+    touch), and holds there until the command itself has moved at least that far back along the
+    direction of that motion; then it follows the command again. Proprioception only (touch sensor,
+    joint state), never the scene. It is what lets a strike forgive depth error: the drive can be
+    planned well past the contact point (`teleop.overshoot_m`) because the arm rebounds wherever it
+    meets the tube. `enabled: false` gives the bare position servo."""
+
+    enabled: bool = True
+    trigger_n: float = 0.2
+    back_off_s: float = 0.04
+    min_speed_rad_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.trigger_n <= 0 or self.back_off_s <= 0 or self.min_speed_rad_s < 0:
+            raise ValueError(f"recoil: trigger_n and back_off_s must be > 0 and min_speed_rad_s >= 0, got {self}")
+
+
+@dataclass(frozen=True)
 class ArmConfig:
     """Two identical 6-DoF arms on a pedestal, left at +y, right at -y."""
 
@@ -64,6 +86,7 @@ class ArmConfig:
     tip_damping_ns_m: float = 0.4
     tip_travel_m: float = 0.015  # ± slide range of the head
     tip_solref: tuple[float, float] = (0.004, 1.0)  # soft contact of the felt head (time constant s, damping ratio)
+    recoil: RecoilConfig = field(default_factory=RecoilConfig)
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ JOINTS_PER_ARM = 6
 # wrist pitch, wrist yaw. At q = 0 the arm points straight up.
 JOINT_AXES = ("0 0 1", "0 1 0", "0 1 0", "0 0 1", "0 1 0", "1 0 0")
 JOINT_RANGES_DEG = ((-150, 150), (-90, 135), (-150, 150), (-180, 180), (-125, 125), (-90, 90))
+TOUCH_SITE_SCALE = 1.1  # the head's touch sensor zone, a sphere this much larger than the head
 OCCLUDER_STANDOFF_M = 0.045  # panel distance in front of the tube axis
 OCCLUDER_HALF_SIZE_M = (0.004, 0.026, 0.16)
 
@@ -89,6 +90,7 @@ def _arm_xml(config: WorldConfig, arm: str) -> str:
         f'<joint name="{arm}_tip_slide" type="slide" axis="0 0 1" stiffness="{a.tip_stiffness_n_m:.6g}" '
         f'damping="{a.tip_damping_ns_m:.6g}" range="{-a.tip_travel_m:.6g} {a.tip_travel_m:.6g}" armature="0"/>'
         f'<geom name="{arm}_mallet" class="mallet" type="sphere" size="{a.tip_radius_m:.6g}" mass="{a.tip_mass_kg:.6g}"/>'
+        f'<site name="{arm}_head_touch" type="sphere" size="{a.tip_radius_m * TOUCH_SITE_SCALE:.6g}"/>'
         "</body></body>"
     )
     xml.append("</body>" * (len(links) + 1))
@@ -168,5 +170,6 @@ def build_mjcf(config: WorldConfig, scene: Scene, distractors: tuple[Distractor,
     {_arm_xml(config, 'right')}{''.join(d.mjcf(i) for i, d in enumerate(distractors))}
   </worldbody>
   <actuator>{actuators}</actuator>
+  <sensor>{''.join(f'<touch name="{arm}_touch" site="{arm}_head_touch"/>' for arm in ARMS)}</sensor>
 </mujoco>
 """

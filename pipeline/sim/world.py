@@ -2,7 +2,8 @@
 
 Commands are joint-position targets for both arms, q: (12,) rad, ordered left j1..j6 then
 right j1..j6. Between two control ticks the target is linearly interpolated over the physics
-sub-steps (first-order hold), as a real joint-trajectory controller does.
+sub-steps (first-order hold), as a real joint-trajectory controller does, and passes through the
+arms' strike reflex (`StrikeRecoil`) on its way to the position actuators.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pipeline.sim.config import WorldConfig
 from pipeline.sim.contacts import ContactEvent, ContactMonitor
 from pipeline.sim.distractors import Distractor
 from pipeline.sim.mjcf import ARMS, JOINTS_PER_ARM, build_mjcf
+from pipeline.sim.recoil import StrikeRecoil
 from pipeline.sim.render import SharedRenderer
 from pipeline.sim.scene import Scene, tube_frequencies_hz, tube_lengths_m
 
@@ -54,6 +56,7 @@ class ChimeWorld:
         self._tube_geom = [self.model.geom(f"tube{i}").id for i in range(self.n_tubes)]
         self._tube_body = [self.model.body(f"tube{i}").id for i in range(self.n_tubes)]
         self.monitor = ContactMonitor(self.model, config.contacts, self.tube_lengths_m)
+        self.recoil = StrikeRecoil(self.model, config.arms.recoil)
         self._command = np.zeros(N_JOINTS)
         self._renderer: mujoco.Renderer | None = None
         self._shared_renderer = renderer
@@ -80,6 +83,7 @@ class ChimeWorld:
             self._start_swing(vib.tube, vib.amplitude_deg, vib.azimuth_deg, vib.phase_rad)
         mujoco.mj_forward(self.model, self.data)
         self.monitor = ContactMonitor(self.model, self.config.contacts, self.tube_lengths_m)
+        self.recoil = StrikeRecoil(self.model, self.config.arms.recoil)
 
     def _start_swing(self, tube: int, amplitude_deg: float, azimuth_deg: float, phase_rad: float) -> None:
         """Pendulum state of a rod pivoting at its top: theta = A sin(w t + phase), w = sqrt(3 g / 2 L)."""
@@ -100,7 +104,8 @@ class ChimeWorld:
         start = self._command
         n = self.config.physics.substeps
         for k in range(1, n + 1):
-            self.data.ctrl[:] = start + (q_target - start) * (k / n)
+            command = start + (q_target - start) * (k / n)
+            self.data.ctrl[:] = self.recoil.control(command, self.data, self.data.qpos[self._qpos_adr], self.data.qvel[self._qvel_adr])
             mujoco.mj_step(self.model, self.data)
             self.monitor.step(self.data)
         self._command = q_target

@@ -34,7 +34,8 @@ class TeleopConfig:
     approach_s: tuple[float, float] = (0.45, 0.45)  # approach duration drawn uniformly in this range
     min_approach_s: float = 0.2
     standoff_m: float = 0.07  # pre-strike distance of the tip from the contact point
-    overshoot_m: float = 0.004  # commanded drive past the contact point (more turns the strike into a push: README)
+    overshoot_m: float = 0.025  # commanded drive past the planned contact point: a tube up to this much farther is still
+    # struck at full speed; a nearer one is met early and the arms' strike reflex (world.arms.recoil) rebounds from it (README)
     retreat_s: float = 0.15
     return_s: float = 0.45
     strike_jitter: float = 0.0  # scale of the per-strike jitter below and of each mode's yaw/height/speed jitter
