@@ -22,13 +22,19 @@ def test_builtin_sessions_cover_both_kinds_and_bad_files_name_the_field(tmp_path
         load_sessions(bad)
 
 
-def test_the_held_out_sessions_share_no_session_seed_or_wording_with_the_default_set():
-    default, heldout = load_sessions("default"), load_sessions("heldout")
-    assert heldout.name == "heldout" and heldout.seed != default.seed and len(heldout.sessions) == 8
-    assert {s.intended_style for s in heldout.sessions} == {s.intended_style for s in default.sessions}  # the same styles, new material
-    assert not {s.id for s in heldout.sessions} & {s.id for s in default.sessions}
-    assert not {s.instruction for s in heldout.sessions} & {s.instruction for s in default.sessions}
-    assert not {(s.seed_notes, s.seed_beats) for s in heldout.sessions} & {(s.seed_notes, s.seed_beats) for s in default.sessions}
+@pytest.mark.parametrize("name", ["heldout", "check"])
+def test_the_held_out_and_confirmation_sessions_share_no_session_seed_or_wording_with_the_other_sets(name):
+    sets = {n: load_sessions(n) for n in ("default", "heldout", "check")}
+    new = sets[name]
+    assert new.name == name and len(new.sessions) == 8
+    for other_name, other in sets.items():
+        if other_name == name:
+            continue
+        assert new.seed != other.seed
+        assert {s.intended_style for s in new.sessions} == {s.intended_style for s in other.sessions}  # the same styles, new material
+        assert not {s.id for s in new.sessions} & {s.id for s in other.sessions}
+        assert not {s.instruction for s in new.sessions} & {s.instruction for s in other.sessions}
+        assert not {(s.seed_notes, s.seed_beats) for s in new.sessions} & {(s.seed_notes, s.seed_beats) for s in other.sessions}
 
 
 def _brief(**kw):
