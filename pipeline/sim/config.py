@@ -50,12 +50,13 @@ class RackConfig:
 @dataclass(frozen=True)
 class RecoilConfig:
     """The arm controller's strike reflex (below the action interface: the expert and every policy
-    execute through it). When the mallet head's touch sensor reads more than `trigger_n` while the
-    arm moves faster than `min_speed_rad_s` (joint-space norm), the arm stops following its command
-    and backs off to q_c - back_off_s * qdot_c (where its own motion had it `back_off_s` before the
-    touch), and holds there until the command itself has moved at least that far back along the
-    direction of that motion; then it follows the command again. Proprioception only (touch sensor,
-    joint state), never the scene. It is what lets a strike forgive depth error: the drive can be
+    execute through it; `pipeline.sim.recoil`). When the mallet head's touch sensor reads more
+    than `trigger_n` (N) while the arm moves faster than `min_speed_rad_s` (joint-space norm), a
+    wall goes up in joint space `back_off_s` (s) of the arm's own motion behind the pose of the
+    touch, perpendicular to that motion: the actuators get the command with any part beyond the
+    wall removed (the arm recoils at once and still follows the command along the wall), and the
+    wall vanishes once the command itself is behind it. Proprioception only (touch sensor, joint
+    state), never the scene. It is what lets a strike forgive depth error: the drive can be
     planned well past the contact point (`teleop.overshoot_m`) because the arm rebounds wherever it
     meets the tube. `enabled: false` gives the bare position servo."""
 

@@ -36,33 +36,39 @@ class _Wall:
 
 class StrikeRecoil:
     """Per-arm reflex state for one episode. `control` maps a (12,) rad command to the (12,) rad
-    actuator targets; `reflexes` counts the touches it answered (per arm)."""
+    actuator targets; `reflexes` counts the touches it answered (per arm). `qpos_adr`, `qvel_adr`
+    (12,): the arm joints' addresses in `data.qpos` / `data.qvel`."""
 
-    def __init__(self, model: mujoco.MjModel, config: RecoilConfig):
+    def __init__(self, model: mujoco.MjModel, config: RecoilConfig, qpos_adr: np.ndarray, qvel_adr: np.ndarray):
         self.config = config
         self._touch_adr = {arm: int(model.sensor_adr[model.sensor(f"{arm}_touch").id]) for arm in ARMS}
+        self._cols = {arm: slice(i * JOINTS_PER_ARM, (i + 1) * JOINTS_PER_ARM) for i, arm in enumerate(ARMS)}
+        self._qpos_adr, self._qvel_adr = qpos_adr, qvel_adr
         self._walls: dict[str, _Wall] = {}
         self.reflexes = {arm: 0 for arm in ARMS}
 
-    def control(self, command: np.ndarray, data: mujoco.MjData, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
-        """Actuator targets (12,) rad for joint command `command` (12,) rad, given the measured joint
-        positions `q` and velocities `qdot` (12,) and the touch sensors in `data.sensordata`."""
+    def control(self, command: np.ndarray, data: mujoco.MjData) -> np.ndarray:
+        """Actuator targets (12,) rad for joint command `command` (12,) rad, from the touch sensors
+        in `data.sensordata` and the measured joint state. Returns `command` itself while no wall
+        stands (the hot path: one sensor read per arm and physics sub-step)."""
         if not self.config.enabled:
             return command
+        for arm, adr in self._touch_adr.items():
+            if arm not in self._walls and data.sensordata[adr] > self.config.trigger_n:
+                qdot = data.qvel[self._qvel_adr[self._cols[arm]]]
+                speed = float(np.linalg.norm(qdot))
+                if speed > self.config.min_speed_rad_s:
+                    q = data.qpos[self._qpos_adr[self._cols[arm]]]
+                    self._walls[arm] = _Wall(q, qdot / speed, self.config.back_off_s * speed)
+                    self.reflexes[arm] += 1
+        if not self._walls:
+            return command
         ctrl = np.array(command, dtype=np.float64)
-        for index, arm in enumerate(ARMS):
-            cols = slice(index * JOINTS_PER_ARM, (index + 1) * JOINTS_PER_ARM)
-            wall = self._walls.get(arm)
-            if wall is None:
-                speed = float(np.linalg.norm(qdot[cols]))
-                if data.sensordata[self._touch_adr[arm]] <= self.config.trigger_n or speed <= self.config.min_speed_rad_s:
-                    continue
-                wall = _Wall(q[cols].copy(), qdot[cols] / speed, self.config.back_off_s * speed)
-                self._walls[arm] = wall
-                self.reflexes[arm] += 1
+        for arm, wall in list(self._walls.items()):
+            cols = self._cols[arm]
             ahead = float((command[cols] - wall.q_touch) @ wall.direction) + wall.depth
             if ahead <= 0.0:
                 del self._walls[arm]  # the command is back behind the wall: it vanishes
-                continue
-            ctrl[cols] = command[cols] - ahead * wall.direction
+            else:
+                ctrl[cols] = command[cols] - ahead * wall.direction
         return ctrl

@@ -56,7 +56,7 @@ class ChimeWorld:
         self._tube_geom = [self.model.geom(f"tube{i}").id for i in range(self.n_tubes)]
         self._tube_body = [self.model.body(f"tube{i}").id for i in range(self.n_tubes)]
         self.monitor = ContactMonitor(self.model, config.contacts, self.tube_lengths_m)
-        self.recoil = StrikeRecoil(self.model, config.arms.recoil)
+        self.recoil = StrikeRecoil(self.model, config.arms.recoil, self._qpos_adr, self._qvel_adr)
         self._command = np.zeros(N_JOINTS)
         self._renderer: mujoco.Renderer | None = None
         self._shared_renderer = renderer
@@ -83,7 +83,7 @@ class ChimeWorld:
             self._start_swing(vib.tube, vib.amplitude_deg, vib.azimuth_deg, vib.phase_rad)
         mujoco.mj_forward(self.model, self.data)
         self.monitor = ContactMonitor(self.model, self.config.contacts, self.tube_lengths_m)
-        self.recoil = StrikeRecoil(self.model, self.config.arms.recoil)
+        self.recoil = StrikeRecoil(self.model, self.config.arms.recoil, self._qpos_adr, self._qvel_adr)
 
     def _start_swing(self, tube: int, amplitude_deg: float, azimuth_deg: float, phase_rad: float) -> None:
         """Pendulum state of a rod pivoting at its top: theta = A sin(w t + phase), w = sqrt(3 g / 2 L)."""
@@ -105,7 +105,7 @@ class ChimeWorld:
         n = self.config.physics.substeps
         for k in range(1, n + 1):
             command = start + (q_target - start) * (k / n)
-            self.data.ctrl[:] = self.recoil.control(command, self.data, self.data.qpos[self._qpos_adr], self.data.qvel[self._qvel_adr])
+            self.data.ctrl[:] = self.recoil.control(command, self.data)
             mujoco.mj_step(self.model, self.data)
             self.monitor.step(self.data)
         self._command = q_target

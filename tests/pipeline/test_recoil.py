@@ -50,6 +50,13 @@ def test_without_the_reflex_a_strike_aimed_through_the_tube_is_a_push_that_mutes
     assert outcome.reason == "muted" and reflexes == {"left": 0, "right": 0}
 
 
+def _joint_addresses(model):
+    from pipeline.sim.world import JOINT_NAMES
+
+    ids = [model.joint(name).id for name in JOINT_NAMES]
+    return np.array([model.jnt_qposadr[j] for j in ids]), np.array([model.jnt_dofadr[j] for j in ids])
+
+
 @pytest.fixture()
 def recoil_setup(world_config):
     from pipeline.sim.mjcf import build_mjcf
@@ -58,33 +65,35 @@ def recoil_setup(world_config):
     model = mujoco.MjModel.from_xml_string(build_mjcf(world_config, Scene.nominal(len(world_config.rack.notes))))
     data = mujoco.MjData(model)
     touch = int(model.sensor_adr[model.sensor("left_touch").id])
-    return StrikeRecoil(model, RecoilConfig(trigger_n=0.2, back_off_s=0.04)), data, touch, model
+    qpos_adr, qvel_adr = _joint_addresses(model)
+    data.qpos[qpos_adr] = 0.0
+    data.qvel[qvel_adr] = 0.0
+    return StrikeRecoil(model, RecoilConfig(trigger_n=0.2, back_off_s=0.04), qpos_adr, qvel_adr), data, touch, model, qvel_adr
 
 
 def test_the_wall_clamps_the_command_behind_the_touch_and_vanishes_when_the_command_comes_back(recoil_setup):
-    recoil, data, touch, _ = recoil_setup
-    q, qdot = np.zeros(12), np.zeros(12)
-    qdot[:6] = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # left arm moving along j1 at 1 rad/s
+    recoil, data, touch, _, qvel_adr = recoil_setup
+    data.qvel[qvel_adr[0]] = 1.0  # left arm at q = 0, moving along j1 at 1 rad/s
     command = np.full(12, 0.1)
-    assert np.array_equal(recoil.control(command, data, q, qdot), command)  # no touch: the command passes
+    assert np.array_equal(recoil.control(command, data), command)  # no touch: the command passes
     data.sensordata[touch] = 1.0
-    ctrl = recoil.control(command, data, q, qdot)
+    ctrl = recoil.control(command, data)
     assert ctrl[0] == pytest.approx(-0.04) and np.allclose(ctrl[1:], 0.1)  # j1 clamped 0.04 s of motion behind the touch
     data.sensordata[touch] = 0.0
-    assert recoil.control(np.full(12, -0.03), data, q, qdot)[0] == pytest.approx(-0.04)  # still ahead of the wall
+    assert recoil.control(np.full(12, -0.03), data)[0] == pytest.approx(-0.04)  # still ahead of the wall
     back = np.full(12, -0.05)
-    assert np.array_equal(recoil.control(back, data, q, qdot), back)  # behind the wall: it vanishes
-    assert np.array_equal(recoil.control(command, data, q, qdot), command)
+    assert np.array_equal(recoil.control(back, data), back)  # behind the wall: it vanishes
+    assert np.array_equal(recoil.control(command, data), command)
     assert recoil.reflexes == {"left": 1, "right": 0}
 
 
 def test_a_resting_mallet_does_not_recoil_and_a_disabled_reflex_never_acts(recoil_setup):
-    recoil, data, touch, model = recoil_setup
+    recoil, data, touch, model, qvel_adr = recoil_setup
     data.sensordata[touch] = 5.0  # a swinging tube runs into a mallet at rest: a mute, not a strike
     command = np.full(12, 0.1)
-    assert np.array_equal(recoil.control(command, data, np.zeros(12), np.zeros(12)), command)
-    off = StrikeRecoil(model, RecoilConfig(enabled=False))
-    moving = np.r_[np.ones(6), np.zeros(6)]
-    assert np.array_equal(off.control(command, data, np.zeros(12), moving), command) and off.reflexes == {"left": 0, "right": 0}
+    assert np.array_equal(recoil.control(command, data), command)
+    off = StrikeRecoil(model, RecoilConfig(enabled=False), *_joint_addresses(model))
+    data.qvel[qvel_adr[:6]] = 1.0  # moving
+    assert np.array_equal(off.control(command, data), command) and off.reflexes == {"left": 0, "right": 0}
     with pytest.raises(ValueError, match="recoil"):
         RecoilConfig(back_off_s=0.0)
