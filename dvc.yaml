@@ -60,8 +60,24 @@ stages:
 
   train:
     matrix:
-      policy: ${train_matrix.policies}
-      seed: ${train_matrix.seeds}
+      policy: ${train_matrix.replicated.policies}
+      seed: ${train_matrix.replicated.seeds}
+    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --perception datasets/perception --out runs/train/${item.policy}/${item.seed} --no-progress
+    deps:
+      - datasets/chime
+      - datasets/perception
+      - training
+    params:
+      - profile
+      - profiles
+      - train
+    outs:
+      - runs/train/${item.policy}/${item.seed}
+
+  train_single:
+    matrix:
+      policy: ${train_matrix.single.policies}
+      seed: ${train_matrix.single.seeds}
     cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --perception datasets/perception --out runs/train/${item.policy}/${item.seed} --no-progress
     deps:
       - datasets/chime
@@ -118,7 +134,7 @@ stages:
         - evaluate
         - world
         - teleop
-        - train_matrix.seeds
+        - train_matrix
       outs:
         - runs/eval/${key}
 
@@ -183,7 +199,7 @@ stages:
     deps:
       - runs/train/gmp/0
       - runs/train/gmp_privileged/0
-      - runs/train/bc_resnet/0
+      - runs/train/bc_tokens/0
       - evaluation/ladder.py
       - evaluation/ladder_command.py
       - evaluation/perturbed_expert.py

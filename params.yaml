@@ -13,10 +13,10 @@ profiles:
     evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
     cocreate: {max_sessions_per_kind: 1, bootstrap: 200}
     ladder: {trials: 2, consistency_scenes: 2}
-  default:          # a 2-core laptop; 1,000 demonstrations from the measured data-scaling curve (README)
+  default:          # a 2-core laptop, <= 2 h: 1,000 demonstrations; 1,000 steps a run (README row 34: 300 steps gave GMP 0.18)
     collect: {episodes: 1000}
     anchors: {count: 240}
-    train: {steps: 300}
+    train: {steps: 1000}
   paper:            # the paper's 350 demonstrations; train on a GPU (--device cuda)
     collect: {episodes: 350}
     anchors: {count: 400}
@@ -93,9 +93,13 @@ train:
   ray_address: null         # e.g. auto or ray://head:10001: each training run is a Ray task there (README "Scale-out")
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
-train_matrix:               # DVC stage train@<policy>-<seed>
-  policies: [gmp, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_joints, gmp_privileged, bc_resnet, bc_tokens, diffusion, gp2e]
-  seeds: [0, 1, 2]
+train_matrix:               # which policies train with which seeds (fixed lists: DVC reads them before profiles apply)
+  replicated:               # DVC stage train@<policy>-<seed>: the headline comparison, every seed (README "Default profile")
+    policies: [gmp, bc_tokens]
+    seeds: [0, 1, 2]
+  single:                   # DVC stage train_single@<policy>-<seed>: ablations, the other baselines, the ladder's reference
+    policies: [gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_privileged, bc_resnet, diffusion, gp2e]
+    seeds: [0]              # the full 3-seed matrix: move these into replicated (or add gmp_joints) — a GPU-sized run
 
 evaluate:                   # closed-loop striking evaluation (copolicy evaluate)
   workers: 2                # trial processes
@@ -113,7 +117,7 @@ evaluate:                   # closed-loop striking evaluation (copolicy evaluate
 
 scenario_suites: [default, ablation, generalisation]   # DVC stage scenarios@<suite> (evaluation/suites/<suite>.yaml)
 
-evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, every seed of train_matrix.seeds
+evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, every seed its checkpoints trained with (train_matrix)
   gmp:              {policy: gmp, checkpoints: runs/train/gmp, suites: [default, ablation, generalisation]}
   diffusion:        {policy: diffusion, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
   diffusion_ddim10: {policy: diffusion_ddim10, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
@@ -124,7 +128,6 @@ evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, ever
   gmp_no_densenet:  {policy: gmp_no_densenet, checkpoints: runs/train/gmp_no_densenet, suites: [ablation]}
   gmp_no_gsa:       {policy: gmp_no_gsa, checkpoints: runs/train/gmp_no_gsa, suites: [ablation]}
   gmp_mse:          {policy: gmp_mse, checkpoints: runs/train/gmp_mse, suites: [ablation]}
-  gmp_joints:       {policy: gmp_joints, checkpoints: runs/train/gmp_joints, suites: [ablation]}
 
 ladder:                     # copolicy diagnose ladder (DVC stage ladder): how precise a policy must be
   suite: validation         # selection data, never an evaluation suite
@@ -139,7 +142,7 @@ ladder:                     # copolicy diagnose ladder (DVC stage ladder): how p
   policies:                 # rung name -> checkpoint (seed 0)
     gmp_privileged: runs/train/gmp_privileged/0
     gmp: runs/train/gmp/0
-    bc_resnet: runs/train/bc_resnet/0
+    bc_tokens: runs/train/bc_tokens/0
 
 cocreate:                   # co-creation study (copolicy cocreate); DVC stage cocreate
   sessions: default         # evaluation/sessions/default.yaml

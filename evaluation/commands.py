@@ -72,6 +72,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from pipeline.params import params_from_args
     from evaluation.evaluate import ControllerSpec, evaluate
     from evaluation.scenarios import read_scenarios
+    from training.registry import policy_spec
 
     params = params_from_args(args)
     config = params.evaluate if args.workers is None else dataclasses.replace(params.evaluate, workers=args.workers)
@@ -98,7 +99,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     elif args.row in params.evaluation_rows:
         row = params.evaluation_rows[args.row]
         jobs = [(ControllerSpec("policy", str(Path(row.checkpoints) / str(seed)), row.policy), suite, args.out / suite / f"seed-{seed}", {"seed": seed})
-                for suite in row.suites for seed in params.train_matrix.seeds]
+                for suite in row.suites for seed in params.train_matrix.seeds_of(policy_spec(row.policy).trained_as)]
     else:
         raise ValueError(f"--row {args.row!r}: not in evaluation_rows {sorted(params.evaluation_rows)} (or 'expert')")
     for spec, suite, out, extra in jobs:

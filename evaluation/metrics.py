@@ -52,6 +52,19 @@ def striking_metrics(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> dic
     }
 
 
+def paired_acc_difference(rows_a: list[dict], rows_b: list[dict], n_boot: int = 2000, seed: int = 0) -> dict:
+    """Acc(a) - Acc(b) (product of means, as `striking_metrics`) over the trials both ran, paired by
+    (`seed`, `trial`): the same scene under the same training seed. The 95% CI resamples the pairs."""
+    key = lambda r: (r.get("seed"), r["trial"])  # noqa: E731
+    b_by_key = {key(r): r for r in rows_b}
+    pairs = [(r, b_by_key[key(r)]) for r in rows_a if key(r) in b_by_key]
+    if not pairs:
+        raise ValueError("no paired trials: the two runs share no (seed, trial)")
+    cols = [np.array([p[i][k] for p in pairs], dtype=np.float64) for i in (0, 1) for k in ("acc_a", "acc_t")]
+    value = _ci(lambda aa, at, ba, bt: aa.mean() * at.mean() - ba.mean() * bt.mean(), cols, n_boot, seed)
+    return {"n_pairs": len(pairs), **_cell(value)}
+
+
 def latency_summary(latencies_s: list[float], threads: int) -> dict:
     x = np.asarray(latencies_s, dtype=np.float64)
     median = float(np.median(x))

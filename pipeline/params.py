@@ -42,17 +42,47 @@ class CollectParams:
 
 
 @dataclass(frozen=True)
-class TrainMatrix:
-    """The DVC `train` stage's policy x seed matrix (fixed lists: DVC reads them before profiles apply)."""
+class TrainGroup:
+    """A policy x seed block of training runs (`runs/train/<policy>/<seed>`)."""
 
-    policies: tuple[str, ...] = ("gmp",)
-    seeds: tuple[int, ...] = (0, 1, 2)
+    policies: tuple[str, ...] = ()
+    seeds: tuple[int, ...] = (0,)
+
+    def __post_init__(self) -> None:
+        if not self.seeds:
+            raise ValueError("seeds: expected at least one seed")
+        for name, values in (("policies", self.policies), ("seeds", self.seeds)):
+            if len(set(values)) != len(values):
+                raise ValueError(f"{name}: duplicates in {list(values)}")
+
+
+@dataclass(frozen=True)
+class TrainMatrix:
+    """Which policies train with which seeds: DVC stages `train@<policy>-<seed>` (`replicated`, the
+    headline comparison, every seed) and `train_single@<policy>-<seed>` (`single`: ablations,
+    further baselines and the ladder's reference). Fixed lists: DVC reads them before profiles apply."""
+
+    replicated: TrainGroup = field(default_factory=lambda: TrainGroup(("gmp",), (0, 1, 2)))
+    single: TrainGroup = field(default_factory=TrainGroup)
+
+    def __post_init__(self) -> None:
+        both = sorted(set(self.replicated.policies) & set(self.single.policies))
+        if both:
+            raise ValueError(f"policies {both} are in both replicated and single (each policy trains in one group)")
+
+    def seeds_of(self, policy: str) -> tuple[int, ...]:
+        """The seeds `policy` is trained with; ValueError naming the matrix when it is not trained."""
+        for group in (self.replicated, self.single):
+            if policy in group.policies:
+                return group.seeds
+        raise ValueError(f"train_matrix: policy {policy!r} is not trained (replicated {list(self.replicated.policies)}, "
+                         f"single {list(self.single.policies)})")
 
 
 @dataclass(frozen=True)
 class EvaluationRow:
     """One row of the striking tables (DVC stage evaluate@<row>): a registry policy evaluated on
-    `suites` for every seed of `train_matrix.seeds`, from `<checkpoints>/<seed>`."""
+    `suites` for every seed its checkpoints were trained with (`train_matrix`), from `<checkpoints>/<seed>`."""
 
     policy: str
     checkpoints: str  # e.g. runs/train/gmp

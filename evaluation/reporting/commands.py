@@ -48,7 +48,8 @@ def headline_metrics(data, n_boot: int) -> dict:
                                       "acc": round(r.metrics["acc"]["mean"], 4), "freq_hz": round(r.freq_hz, 2), "n": r.metrics["n"]}
     for flags, r, delta in ablation_table(data, n_boot):
         if r is not None:
-            out["ablation"][r.row] = {"acc": round(r.metrics["acc"]["mean"], 4), "delta_acc": round(delta, 4) if delta is not None else None}
+            out["ablation"][r.row] = {"acc": round(r.metrics["acc"]["mean"], 4), "n": r.metrics["n"],
+                                      **({"delta_acc": round(delta["mean"], 4), "delta_acc_ci95": [round(v, 4) for v in delta["ci95"]]} if delta is not None else {})}
     for a in (data.cocreate or {}).get("averages", []):
         out["cocreate"][f"{a['policy']}.{a['planner']}.{a['kind']}_avg_proxy"] = round(a["mean"], 2)
     checks = ((data.cocreate or {}).get("validity") or {}).get("checks", [])

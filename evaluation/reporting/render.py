@@ -33,10 +33,11 @@ class Section:
     figures: list[tuple[str, Path]] = field(default_factory=list)  # (caption, png)
 
 
-def _ci(cell: dict | None, digits: int = 2) -> str:
+def _ci(cell: dict | None, digits: int = 2, signed: bool = False) -> str:
     if cell is None:
         return "–"
-    return f"{cell['mean']:.{digits}f} [{cell['ci95'][0]:.{digits}f}, {cell['ci95'][1]:.{digits}f}]"
+    f = f"+.{digits}f" if signed else f".{digits}f"
+    return f"{cell['mean']:{f}} [{cell['ci95'][0]:{f}}, {cell['ci95'][1]:{f}}]"
 
 
 def _score(cell: dict | None) -> str:
@@ -136,9 +137,11 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
         mark = {True: "✓", False: "–"}
         sections.append(Section(
             "Ablation study of GMP modules (suite `ablation`)",
-            ["Randomly positioned racks (suite seed 2002; 30 per seed in the default profile, as in the paper's protocol), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant)."],
-            Table(["ST", "DN", "GSA", "GMP head", "strike action", "Acc_a", "Acc_t", "Acc", "ΔAcc", "n", "seeds"],
-                  [[*(mark[f] for f in flags), *((_ci(r.metrics["acc_a"]), _ci(r.metrics["acc_t"]), _ci(r.metrics["acc"], 3), f"{delta:+.3f}" if delta is not None else "–", str(r.metrics["n"]), _seeds(r.seeds))
+            ["Randomly positioned racks (suite seed 2002; 30 per group), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant), "
+             "paired on the same scenes and training seeds (n pairs), with its bootstrap 95% CI; a variant not in the profile's train matrix reads \"not run\"."],
+            Table(["ST", "DN", "GSA", "GMP head", "strike action", "Acc_a", "Acc_t", "Acc", "ΔAcc [95% CI] (n pairs)", "n", "seeds"],
+                  [[*(mark[f] for f in flags), *((_ci(r.metrics["acc_a"]), _ci(r.metrics["acc_t"]), _ci(r.metrics["acc"], 3),
+                                                  f"{_ci(delta, 3, signed=True)} ({delta['n_pairs']})" if delta is not None else "–", str(r.metrics["n"]), _seeds(r.seeds))
                                                if r is not None else ("not run",) * 6)] for flags, r, delta in abl]),
         ))
     # --- generalisation

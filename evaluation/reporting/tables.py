@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from evaluation.errors import LABELS
-from evaluation.metrics import striking_metrics
+from evaluation.metrics import paired_acc_difference, striking_metrics
 from evaluation.reporting.collect import RunData
 
 NOT_RUN = {
@@ -58,12 +58,20 @@ def striking_table(data: RunData, suite: str, n_boot: int) -> list[StrikeRow]:
     return rows
 
 
-def ablation_table(data: RunData, n_boot: int) -> list[tuple[tuple[bool, ...], StrikeRow | None, float | None]]:
-    full = pooled(data, "gmp", "ablation", n_boot)
+def _seeded_trials(data: RunData, row: str, suite: str) -> list[dict]:
+    return [{**t, "seed": r.seed} for r in data.runs(row, suite) for t in r.trials]
+
+
+def ablation_table(data: RunData, n_boot: int) -> list[tuple[tuple[bool, ...], StrikeRow | None, dict | None]]:
+    """(component flags, the variant's pooled row, ΔAcc = Acc(full GMP) − Acc(variant) paired on the
+    trials both ran — same scenes, same training seeds — with its 95% CI and n_pairs; None = not run)."""
+    full_trials = _seeded_trials(data, "gmp", "ablation")
     out = []
     for key, flags in ABLATION_ROWS:
         r = pooled(data, key, "ablation", n_boot)
-        delta = full.metrics["acc"]["mean"] - r.metrics["acc"]["mean"] if r is not None and full is not None else None
+        delta = None
+        if r is not None and full_trials and key != "gmp":
+            delta = paired_acc_difference(full_trials, _seeded_trials(data, key, "ablation"), n_boot)
         out.append((flags, r, delta))
     return out
 

@@ -13,6 +13,8 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
     evaluate(ControllerSpec("expert"), ablation_scenarios[:2], world_config, teleop_config, runs / "expert" / "default", fast, progress=False)
     for suite in ("default", "ablation"):
         evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "gmp" / suite / "seed-0", fast, progress=False)
+    # the same checkpoint as an ablation variant: paired on the same scenes and seed, ΔAcc is exactly 0
+    evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "gmp_mse" / "ablation" / "seed-0", fast, progress=False)
     train = tmp_path / "train" / "gmp"
     train.mkdir(parents=True)
     (train / "0").symlink_to(tiny_checkpoint)
@@ -24,13 +26,14 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
     assert code == 0 and "report:" in capsys.readouterr().out
     md = (out / "report.md").read_text()
     for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 | {0} |", "Training (default profile)",
-                 "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |"):
+                 "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |", "| +0.000 [+0.000, +0.000] (2) | 2 | {0} |"):
         assert text in md, text
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and 'src="figures/' not in html  # self-contained
     assert {p.name for p in (out / "figures").glob("*.png")} >= {"latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png", "ladder.png"}
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert metrics["striking"]["expert"]["acc_a"] == 1.0 and metrics["striking"]["gmp"]["n"] == 2
+    assert metrics["ablation"]["gmp_mse"]["delta_acc"] == 0.0 and metrics["ablation"]["gmp_mse"]["delta_acc_ci95"] == [0.0, 0.0]
     assert (tmp_path / "plots" / "striking.csv").read_text().startswith("policy,")
     assert (tmp_path / "plots" / "training_curves.csv").read_text().startswith("policy,seed,step,train_loss,val_loss")
 

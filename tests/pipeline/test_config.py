@@ -15,6 +15,25 @@ def test_repo_params_load_for_every_profile():
     assert load_params("params.yaml", "smoke").world == load_params("params.yaml", "paper").world
 
 
+def test_repo_train_matrix_trains_every_checkpoint_the_pipeline_reads():
+    from training.registry import POLICIES, policy_spec
+
+    params = load_params("params.yaml")
+    m = params.train_matrix
+    assert set(m.replicated.policies) | set(m.single.policies) <= set(POLICIES)
+    assert len(m.seeds_of("gmp")) >= 3  # the headline comparison: n >= 300 on the default suite over 3 seeds
+    for name, row in params.evaluation_rows.items():
+        assert row.checkpoints == f"runs/train/{policy_spec(row.policy).trained_as}", name
+        m.seeds_of(policy_spec(row.policy).trained_as)  # raises when untrained
+    for path in params.ladder.policies.values():
+        policy, seed = path.split("/")[-2:]
+        assert int(seed) in m.seeds_of(policy), path
+    for policy in set(params.cocreate.policies) - {"expert"}:
+        assert params.cocreate.checkpoint_seed in m.seeds_of(policy), policy
+    with pytest.raises(ValueError, match="'gmp_joints' is not trained"):
+        m.seeds_of("gmp_joints")
+
+
 @pytest.mark.parametrize(
     "raw, message",
     [
@@ -27,6 +46,8 @@ def test_repo_params_load_for_every_profile():
         ({"world": {"camera": {"position_m": [0, 0]}}}, r"camera\.position_m: expected 3 values"),
         ({"teleop": {"modes": ["front", "kick"]}}, r"unknown strike mode"),
         ({"surprise": 1}, r"unknown key\(s\) \['surprise'\]"),
+        ({"train_matrix": {"single": {"policies": ["gmp"]}}}, r"\['gmp'\] are in both replicated and single"),
+        ({"train_matrix": {"replicated": {"seeds": []}}}, r"train_matrix\.replicated: seeds: expected at least one seed"),
     ],
 )
 def test_bad_params_name_the_field(raw, message):
