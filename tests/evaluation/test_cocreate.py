@@ -22,9 +22,9 @@ def test_builtin_sessions_cover_both_kinds_and_bad_files_name_the_field(tmp_path
         load_sessions(bad)
 
 
-@pytest.mark.parametrize("name", ["heldout", "check"])
+@pytest.mark.parametrize("name", ["heldout", "check", "check2"])
 def test_the_held_out_and_confirmation_sessions_share_no_session_seed_or_wording_with_the_other_sets(name):
-    sets = {n: load_sessions(n) for n in ("default", "heldout", "check")}
+    sets = {n: load_sessions(n) for n in ("default", "heldout", "check", "check2")}
     new = sets[name]
     assert new.name == name and len(new.sessions) == 8
     for other_name, other in sets.items():
