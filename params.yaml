@@ -157,3 +157,4 @@ cocreate:                   # co-creation study (copolicy cocreate); DVC stage c
   max_sessions_per_kind: null
   bootstrap: 2000
   controls: [planned_clean, off_beat, wrong_key, flail, monotone, echo, silence]   # validity controls (evaluation/cocreate/controls.py), rated blind with the policies
+  validity_sessions: [heldout]   # their controls too (a calibration study rated by the same panel): the checks pool 16 sessions (README, Listener validity)

@@ -57,12 +57,15 @@ class CocreateConfig:
     max_sessions_per_kind: int | None = None  # smoke runs
     bootstrap: int = 2000
     controls: tuple[str, ...] = CONTROLS  # validity controls rendered for every planned session (evaluation.cocreate.controls)
+    validity_sessions: tuple[str, ...] = ()  # more session sets whose sessions get the controls only (a calibration study); the checks pool them
 
     def __post_init__(self) -> None:
         if self.raters < 1 or self.workers < 1:
             raise ValueError(f"cocreate.raters and cocreate.workers must be >= 1, got {self.raters}, {self.workers}")
         if set(self.controls) - set(CONTROLS):
             raise ValueError(f"cocreate.controls: unknown {sorted(set(self.controls) - set(CONTROLS))}; expected any of {list(CONTROLS)}")
+        if self.sessions in self.validity_sessions:
+            raise ValueError(f"cocreate.validity_sessions: {self.sessions!r} is the study's own session set (its controls are always in the checks)")
         unknown = set(self.planners) - {"anchored", "unanchored"}
         if unknown:
             raise ValueError(f"cocreate.planners: unknown {sorted(unknown)}; expected anchored, unanchored")

@@ -9,7 +9,12 @@ this seed under this brief, not only whether its notes are pleasant:
                intended style's targets (`pipeline.planner.variation.STYLE_TARGETS`, which the planner
                also optimises: a known bias of this proxy)
   novelty      peaked at a normalised edit distance of 0.5 between the seed and the response's
-               first len(seed) notes (a copy and an unrelated line both score low)
+               first len(seed) notes (a copy and an unrelated line both score low), times
+               min(1, (1 - copy) / COPY_MARGIN): a part whose heard notes are all the seed's notes in
+               the seed's order (a playback, even one the listener half missed) is no new material
+  copy         share of the heard notes that replay the seed in order: LCS(seed, part) / len(part)
+  overlap      the part's pitch material shared with the seed's: histogram intersection of the
+               two pitch-class distributions
   motif        the seed's interval pattern heard in the response: the best share of the seed's step
                intervals found exactly, in one contiguous window, under identity / inversion /
                retrograde / retrograde inversion, at any transposition
@@ -39,13 +44,14 @@ from pipeline.music.pitch import note_to_midi
 from pipeline.planner.parsers import estimate_key
 from pipeline.planner.variation import FEATURE_SCALES, MELODIC_WEIGHT, STYLE_TARGETS, _edit_distance
 
-FEATURES = ("style_match", "novelty", "motif", "rhythm", "timing", "variety", "cadence", "tonal", "key_fit", "smoothness", "fullness",
-            "interleave", "consonance")
+FEATURES = ("style_match", "novelty", "copy", "overlap", "motif", "rhythm", "timing", "variety", "cadence", "tonal", "key_fit", "smoothness",
+            "fullness", "interleave", "consonance")
 HUMAN_MATCH_S = 0.08
 CONSONANT = {0, 3, 4, 7, 8, 9}  # semitones mod 12
 RHYTHM_TOLERANCE_S = 0.06
 TIMING_SCALE_S = 0.05
 ON_BEAT = 0.1  # beats: a note this close to a beat line is on the beat
+COPY_MARGIN = 0.3  # novelty is full once this share of the heard notes is not a replay of the seed
 
 
 def seed_key(seed_notes: tuple[str, ...]) -> tuple[int, bool, set[int]]:
@@ -69,6 +75,23 @@ def motif_relation(seed_steps: list[int], steps: list[int]) -> float:
             window = resp[o : o + len(v)]
             best = max(best, float(np.sum(window == v[: len(window)])) / len(v))
     return best
+
+
+def _lcs_length(a: list[int], b: list[int]) -> int:
+    table = np.zeros((len(a) + 1, len(b) + 1), dtype=int)
+    for i, x in enumerate(a, 1):
+        for j, y in enumerate(b, 1):
+            table[i, j] = table[i - 1, j - 1] + 1 if x == y else max(table[i - 1, j], table[i, j - 1])
+    return int(table[-1, -1])
+
+
+def _pitch_class_overlap(names: list[str], seed_notes: tuple[str, ...]) -> float:
+    def hist(ns):
+        pcs = [note_to_midi(n) % 12 for n in ns]
+        return {pc: pcs.count(pc) / len(pcs) for pc in set(pcs)}
+
+    part, seed = hist(names), hist(list(seed_notes))
+    return float(sum(min(p, seed.get(pc, 0.0)) for pc, p in part.items()))
 
 
 def _entropy(names: list[str]) -> float:
@@ -124,9 +147,12 @@ def features(robot: list[tuple[float, str]], brief) -> dict[str, float]:
     pairs = [(a, b) for a, b in pairs if b is not None]
     consonance = float(np.mean([abs(note_to_midi(a) - note_to_midi(b)) % 12 in CONSONANT for a, b in pairs])) if pairs else 0.5
     d = _edit_distance(tuple(seed_steps), tuple(steps[: len(seed_steps)]))
+    copy = _lcs_length(seed_steps, steps) / len(steps)
     return {
         "style_match": style_match,
-        "novelty": float(max(0.0, 1.0 - abs(d - 0.5) / 0.5)),
+        "novelty": float(max(0.0, 1.0 - abs(d - 0.5) / 0.5)) * min(1.0, (1.0 - copy) / COPY_MARGIN),
+        "copy": float(copy),
+        "overlap": _pitch_class_overlap(names, brief.seed_notes) if brief.seed_notes else 0.0,
         "motif": motif_relation(seed_steps, steps),
         "rhythm": rhythm,
         "timing": float(timing_each.mean()),

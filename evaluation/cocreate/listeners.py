@@ -8,13 +8,19 @@ features of `evaluation.cocreate.features` (each in [0, 1]).
 
 Axis score = p * bias + 100 * g * sum_i w_i f_i + noise, clipped to [0, 100], where p = fullness
 (a listener who hears no robot note has nothing to be lenient or harsh about) and g is the answer
-gate: GATE_FLOOR + (1 - GATE_FLOOR) * min(1, variety / 0.5) * min(1, motif / 0.8). A listener
-first asks whether it hears an answer at all (varied pitches carrying the seed's motif); a drone
-or a scatter of random notes is not rescued by being in key, steady or full. Each listener draws
+gate: GATE_FLOOR + (1 - GATE_FLOOR) * min(1, variety / 0.5) * min(1, novelty / 0.6) *
+min(1, overlap / 0.45). A listener first asks whether it hears an answer at all: varied pitches
+(not a drone) built from the seed's pitch material (overlap: a random scatter over the rack shares
+less of it), related to the seed but not a replay of it (novelty). A drone, a scatter or a
+playback is not rescued by being in key, steady or full. Known limit: relation is judged at pitch
+level, so the seed restated a step higher (a sequence: new pitches, the seed's intervals) passes
+the gate only through the pitches it shares; a restatement term was tried and dropped (README,
+*Listener validity*: on the diatonic rack the `wrong_key` control is often such a restatement). Each listener draws
 its own weights (Dirichlet around AXIS_WEIGHTS, concentration 20), bias ~ N(0, 6) points and
 noise sd ~ U(4, 10) points from the panel seed; every draw is written to the study's panel.json.
-AXIS_WEIGHTS and the gate were chosen on the default sessions' validity controls
-(`evaluation.cocreate.controls`) and are checked on every study (`evaluation.cocreate.validity`).
+AXIS_WEIGHTS and the gate were chosen on the validity controls (`evaluation.cocreate.controls`) of
+the default and held-out sessions (session 10; README, *Listener validity*), confirmed on the
+untouched check and check2 sessions, and are checked on every study (`evaluation.cocreate.validity`).
 """
 
 from __future__ import annotations
@@ -29,12 +35,13 @@ from evaluation.cocreate.features import HUMAN_MATCH_S
 
 AXES_BY_KIND = {"semantic": ("intent", "novelty", "coherence"), "concerto": ("complementarity", "novelty", "coherence")}
 AXIS_WEIGHTS = {
-    "intent": {"style_match": 0.1, "novelty": 0.2, "motif": 0.3, "timing": 0.2, "rhythm": 0.15, "tonal": 0.05},
+    "intent": {"style_match": 0.1, "novelty": 0.2, "motif": 0.1, "timing": 0.3, "rhythm": 0.2, "tonal": 0.1},
     "novelty": {"novelty": 0.85, "variety": 0.15},
-    "coherence": {"novelty": 0.25, "tonal": 0.2, "cadence": 0.2, "motif": 0.1, "key_fit": 0.1, "timing": 0.1, "rhythm": 0.05},
-    "complementarity": {"motif": 0.3, "consonance": 0.25, "novelty": 0.15, "timing": 0.15, "interleave": 0.1, "rhythm": 0.05},
+    "coherence": {"novelty": 0.25, "tonal": 0.2, "cadence": 0.2, "timing": 0.2, "rhythm": 0.1, "key_fit": 0.05},
+    "complementarity": {"consonance": 0.25, "novelty": 0.15, "motif": 0.1, "timing": 0.25, "rhythm": 0.15, "interleave": 0.1},
 }
-GATE_FLOOR = 0.35
+GATE_FLOOR = 0.25
+GATE_VARIETY, GATE_NOVELTY, GATE_OVERLAP = 0.5, 0.6, 0.45  # the gate's factors are full at these feature values
 HEARING = TranscriberConfig(max_notes_per_onset=2, chord_ratio=0.15)  # a listener hears the robot's note under a simultaneous human note
 EARLY_S = 0.2  # a robot note this much before the announced response start is still heard as the response
 
@@ -72,7 +79,8 @@ def robot_part(audio: np.ndarray, sample_rate: int, brief: Brief) -> list[tuple[
 
 def answer_gate(feats: dict[str, float]) -> float:
     """g in [GATE_FLOOR, 1]: is an answer heard at all (see the module doc)."""
-    return GATE_FLOOR + (1.0 - GATE_FLOOR) * min(1.0, feats["variety"] / 0.5) * min(1.0, feats["motif"] / 0.8)
+    factors = (feats["variety"] / GATE_VARIETY, feats["novelty"] / GATE_NOVELTY, feats["overlap"] / GATE_OVERLAP)
+    return GATE_FLOOR + (1.0 - GATE_FLOOR) * float(np.prod([min(1.0, f) for f in factors]))
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,9 @@ x axis mean, bootstrap 95% CI, n, and the panel's validity checks). Conditions a
 "<policy>|<planner>|<kind>"; every condition has the same clips (one per session of its kind).
 The validity controls (`evaluation.cocreate.controls`) are clips of the same study under the
 policy "control:<name>" (`clips/control/<name>/...`), rated blind with everything else. Human ratings imported into `study/` with
-`copolicy ratings import` enter the same summary (source "human").
+`copolicy ratings import` enter the same summary (source "human"). The controls of the
+`validity_sessions` sets (no policy performs those) form a second blinded study,
+`validity_study/`, rated by the same panel; the validity checks pool both studies' proxy ratings.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from evaluation.cocreate.validity import validity_summary
 from evaluation.config import CONTROLS, CocreateConfig, RolloutConfig
 
 PROXY_SOURCE = "proxy:computational-listeners-v1"
+CALIBRATION_STUDY = "validity_study"
 POLICY_LABELS = {"gmp": "GMP (ours)", "diffusion": "Diffusion Policy", "bc_resnet": "BC (RH20T-style)", "bc_tokens": "DROID-adapted BC",
                  "gp2e": "ManiSkill2-1st (GP2E)", "expert": "scripted expert (reference)",
                  **{f"{CONTROL_PREFIX}{c}": f"control: {c}" for c in CONTROLS}}
@@ -230,8 +233,20 @@ def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
     return [l.to_dict() for l in panel]
 
 
-def summarize_study(study: Path, n_boot: int, seed: int) -> dict:
-    """Condition x axis cells and, per (policy, planner, kind), AVG over all its ratings."""
+def _proxy_ratings(study: Path) -> tuple[list[dict], dict[str, str]]:
+    """(proxy rating rows with study-qualified clip ids, clip id -> condition) of one study."""
+    import pyarrow.parquet as pq
+
+    from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
+
+    condition_of = {f"{study.name}/{r['clip_id']}": r["condition"] for r in pq.read_table(study / KEY_FILE).to_pylist()}
+    rows = [{**r, "clip_id": f"{study.name}/{r['clip_id']}"} for r in pq.read_table(study / RATINGS_FILE).to_pylist() if r["source"] == PROXY_SOURCE]
+    return rows, condition_of
+
+
+def summarize_study(study: Path, n_boot: int, seed: int, calibration: Path | None = None) -> dict:
+    """Condition x axis cells and, per (policy, planner, kind), AVG over all its ratings; the
+    validity checks over the controls of `study` and, when given, of the `calibration` study."""
     import pyarrow.parquet as pq
 
     from pipeline.ratings.aggregate import agreement_per_axis, bootstrap_mean_ci, summarize
@@ -252,7 +267,11 @@ def summarize_study(study: Path, n_boot: int, seed: int) -> dict:
     for c in cells:
         c["policy"], c["planner"], c["kind"] = c["condition"].split("|")
     sources = sorted({r["source"] for r in ratings})
-    validity = validity_summary([r for r in ratings if r["source"] == PROXY_SOURCE], condition_of, n_boot, seed)
+    proxy, proxy_condition = _proxy_ratings(study)
+    if calibration is not None:
+        more, more_condition = _proxy_ratings(calibration)
+        proxy, proxy_condition = proxy + more, {**proxy_condition, **more_condition}
+    validity = validity_summary(proxy, proxy_condition, n_boot, seed)
     return {"cells": cells, "averages": averages, "sources": sources, "agreement_alpha": agreement_per_axis(study), "validity": validity}
 
 
@@ -270,9 +289,37 @@ def _human_ratings(study: Path) -> list[dict]:
 def resummarize(out: Path, bootstrap: int, panel_seed: int) -> dict:
     """Recompute summary.json after `copolicy ratings import` added human ratings to out/study."""
     summary = json.loads((Path(out) / "summary.json").read_text())
-    summary.update(summarize_study(Path(out) / "study", bootstrap, panel_seed))
+    calibration = Path(out) / CALIBRATION_STUDY
+    summary.update(summarize_study(Path(out) / "study", bootstrap, panel_seed, calibration if calibration.exists() else None))
     atomic_write_json(Path(out) / "summary.json", summary)
     return summary
+
+
+def _calibration_study(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfig, bank_dir: Path, anchors_config, study_ids: set[str],
+                       out: Path) -> Path | None:
+    """The controls of every `config.validity_sessions` session (planned like the study's), as their
+    own blinded study rated by the same panel; None when there are no such sets."""
+    import shutil
+
+    from pipeline.ratings.study import ClipSpec, create_study
+
+    if not config.validity_sessions:
+        return None
+    planned = [p for name in config.validity_sessions
+               for p in plan_sessions(load_sessions(name).limited(config.max_sessions_per_kind), world, teleop, config.planners, bank_dir, anchors_config)]
+    shared = sorted({p.session.id for p in planned} & study_ids)
+    if shared:
+        raise ValueError(f"cocreate.validity_sessions: sessions {shared} are also in the study's set {config.sessions!r}")
+    render_controls(planned, config.controls, world, out)
+    study = out / CALIBRATION_STUDY
+    if study.exists():
+        shutil.rmtree(study)
+    clips = [ClipSpec(str(stem.with_suffix(".flac")), json.loads(stem.with_suffix(".json").read_text())["duration_s"], f"{CONTROL_PREFIX}{c}|{p.planner}|{p.session.kind}",
+                      json.dumps({**asdict(brief_of(p, world)), "session": p.session.id}))
+             for c in config.controls for p in planned for stem in (_clip_stem(out, f"{CONTROL_PREFIX}{c}", p),)]
+    create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)], config.panel_seed)
+    rate_study(study, config.raters, config.panel_seed)
+    return study
 
 
 def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, bank_dir: Path, anchors_config,
@@ -320,7 +367,8 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
     atomic_write_json(out / "panel.json", {"source": PROXY_SOURCE, "listeners": rate_study(study, config.raters, config.panel_seed)})
     if kept:
         append_ratings(study, kept, where="human ratings kept from the previous study")
-    summary = summarize_study(study, config.bootstrap, config.panel_seed)
+    calibration = _calibration_study(config, world, teleop, bank_dir, anchors_config, {p.session.id for p in planned}, out)
+    summary = summarize_study(study, config.bootstrap, config.panel_seed, calibration)
     executions = []
     for job in jobs:
         for p in planned:
@@ -328,7 +376,7 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
             executions.append({"policy": job.policy, "planner": p.planner, "kind": p.session.kind, "session": p.session.id,
                                "notes": len(info["notes"]), "struck_ok": sum(n["success"] for n in info["notes"])})
     summary.update({"proxy": True, "raters": config.raters, "panel_seed": config.panel_seed, "checkpoint_seed": config.checkpoint_seed,
-                    "sessions": [s.id for s in sessions.sessions], "axes_by_kind": AXES_BY_KIND, "executions": executions,
+                    "sessions": [s.id for s in sessions.sessions], "validity_sessions": list(config.validity_sessions), "axes_by_kind": AXES_BY_KIND, "executions": executions,
                     "policy_labels": POLICY_LABELS, "controls": list(config.controls)})
     atomic_write_json(out / "summary.json", summary)
     return summary

@@ -46,11 +46,11 @@ def _brief(**kw):
 
 def test_listener_features_reward_a_performed_response_over_silence():
     brief = _brief()
-    played = [(2.5 + 0.5 * k, n) for k, n in enumerate(["D4", "F4", "A4", "F4", "E4", "D4", "E4", "C4"])]  # the seed sequenced up a step, then a cadence
+    played = [(2.5 + 0.5 * k, n) for k, n in enumerate(["C4", "E4", "A4", "G4", "F4", "E4", "D4", "C4"])]  # the seed's opening varied, then a stepwise cadence
     good, silent = features(played, brief), features([], brief)
     assert all(v == 0.0 for v in silent.values())
     assert good["fullness"] == 1.0 and good["key_fit"] == 1.0 and good["timing"] > 0.9 and good["style_match"] > 0.5
-    assert good["motif"] > 0.5 and good["variety"] > 0.5
+    assert good["novelty"] == 1.0 and good["overlap"] > 0.5 and good["variety"] > 0.5
     late = features([(t + 0.15 * (-1) ** k, n) for k, (t, n) in enumerate(played)], brief)
     drone = features([(2.5 + 0.5 * k, "C4") for k in range(8)], brief)
     assert late["timing"] < 0.3 and late["rhythm"] < good["rhythm"] and drone["variety"] == 0.0 and drone["motif"] == 0.0
@@ -61,6 +61,22 @@ def test_listener_features_reward_a_performed_response_over_silence():
         scores, zero = listener.rate(good, "semantic", rng), listener.rate(silent, "semantic", rng)
         assert set(scores) == set(AXES_BY_KIND["semantic"]) and all(0 <= v <= 100 for v in scores.values())
         assert np.mean(list(scores.values())) > np.mean(list(zero.values())) + 30
+
+
+def test_a_replay_of_the_seed_is_no_new_material_even_half_heard_and_a_scatter_shares_less_of_its_pitches():
+    from evaluation.cocreate.listeners import GATE_FLOOR, answer_gate
+
+    brief = _brief()
+    echo = [(2.5 + 0.5 * k, n) for k, n in enumerate(brief.seed_notes)]
+    half_heard = echo[1:3]  # the listener missed the first and the last note of the playback
+    answer = [(2.5 + 0.5 * k, n) for k, n in enumerate(["C4", "E4", "A4", "G4", "F4", "E4", "D4", "C4"])]  # varied: half the seed, then new notes
+    scatter = [(2.5 + 0.5 * k, n) for k, n in enumerate(["B4", "D4", "A4", "F4", "B4", "A4", "D4", "F4"])]
+    f = {name: features(part, brief) for name, part in (("echo", echo), ("half", half_heard), ("answer", answer), ("scatter", scatter))}
+    assert f["echo"]["copy"] == 1.0 and f["half"]["copy"] == 1.0 and f["echo"]["novelty"] == 0.0 and f["half"]["novelty"] == 0.0
+    assert f["answer"]["copy"] < 0.7 and f["answer"]["novelty"] > 0.0
+    assert f["echo"]["overlap"] == 1.0 and f["scatter"]["overlap"] == 0.0 and 0.3 < f["answer"]["overlap"] < 1.0
+    gate = {name: answer_gate(v) for name, v in f.items()}
+    assert gate["answer"] == 1.0 and gate["scatter"] == GATE_FLOOR and gate["echo"] == gate["half"] < 0.5
 
 
 def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(world_config, teleop_config, small_bank, tiny_checkpoint, tmp_path):

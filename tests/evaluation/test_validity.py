@@ -11,8 +11,6 @@ from evaluation.config import CONTROLS, CocreateConfig, RolloutConfig
 from pipeline.music.plan import Note, NotePlan
 
 RACK = ("C4", "D4", "E4", "F4", "G4", "A4", "B4")
-# Orderings whose means are right but whose 95% CIs still overlap on the default sessions (issue #14 stays open on them).
-KNOWN_OPEN = {"answer: planned_clean > off_beat", "coherence: planned_clean > off_beat", "answer: off_beat > wrong_key", "coherence: off_beat > wrong_key"}
 
 
 def _response():
@@ -56,21 +54,28 @@ def test_checks_fail_when_the_order_breaks():
     assert "answer: off_beat > flail" in failed and "answer: flail <= 30" in failed
 
 
-def test_the_panel_ranks_the_controls_on_the_default_sessions(world_config, teleop_config, small_bank, tmp_path):
+def test_the_panel_ranks_the_controls_on_the_default_and_held_out_sessions(world_config, teleop_config, small_bank, tmp_path):
+    """The pipeline's configuration (params `cocreate.validity_sessions: [heldout]`): every check passes."""
     from pipeline.anchors.bank import AnchorConfig
     from evaluation.cocreate.study import run_cocreate
 
-    config = dataclasses.replace(CocreateConfig(), policies=(), workers=1, bootstrap=500)
+    config = dataclasses.replace(CocreateConfig(), policies=(), workers=1, bootstrap=500, validity_sessions=("heldout",))
     summary = run_cocreate(config, world_config, teleop_config, RolloutConfig(), small_bank[0], AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5),
                            tmp_path / "cc", progress=False)
     validity = summary["validity"]
     results = [Check(**c) for c in validity["checks"]]
     assert len(results) == 2 * 7 + 5 + 3 * len(BANDS)
-    assert [c.name for c in results if not c.passed and c.name not in KNOWN_OPEN] == []
+    assert [f"{c.name} ({c.detail})" for c in results if not c.passed] == []
     mean = {(c["control"], c["group"]): c["mean"] for c in validity["cells"]}
-    for group in ("answer", "coherence"):  # the full order holds in the means, even where CIs still overlap
+    for group in ("answer", "coherence"):
         assert mean[("planned_clean", group)] > mean[("off_beat", group)] > max(mean[(m, group)] for m in MIDDLE)
-    assert all(c["n_ratings"] == 8 * 2 * 10 for c in validity["cells"])
+    assert all(c["n_ratings"] == 16 * 2 * 10 for c in validity["cells"])  # 8 study + 8 calibration sessions, both planners, 10 raters
+    assert (tmp_path / "cc" / "validity_study" / "ratings.parquet").exists() and summary["validity_sessions"] == ["heldout"]
+
+
+def test_calibration_sessions_must_not_repeat_the_study_sessions():
+    with pytest.raises(ValueError, match="study's own session set"):
+        CocreateConfig(sessions="heldout", validity_sessions=("heldout",))
 
 
 def test_listeners_score_rates_any_clip_and_names_bad_input(world_config, tmp_path, capsys):
@@ -85,7 +90,7 @@ def test_listeners_score_rates_any_clip_and_names_bad_input(world_config, tmp_pa
 
     rack = world_config.rack.notes
     seed = [ControlNote(0.5 + 0.5 * k, n, 0.5) for k, n in enumerate(("C4", "E4", "G4", "E4"))]
-    answer = [ControlNote(2.5 + 0.5 * k, n, 0.5) for k, n in enumerate(("D4", "F4", "A4", "F4", "E4", "D4", "E4", "C4"))]
+    answer = [ControlNote(2.5 + 0.5 * k, n, 0.5) for k, n in enumerate(("C4", "D4", "G4", "A4", "F4", "E4", "D4", "C4"))]  # the seed varied (two of its notes kept), then a cadence
     freqs = tube_frequencies_hz(world_config.rack, Scene.nominal(len(rack)))
     sr = world_config.physics.audio_rate_hz
     clips = {}
@@ -101,7 +106,7 @@ def test_listeners_score_rates_any_clip_and_names_bad_input(world_config, tmp_pa
         assert out["proxy"] is True and len(out["raters"]) == 10 and set(out["axes"]) == {"intent", "novelty", "coherence"}
         scores[name] = out
     heard = [h["note"] for h in scores["answer"]["heard"]]
-    assert heard[:6] == ["D4", "F4", "A4", "F4", "E4", "D4"] and len(heard) >= 7  # the seed is removed as the human part (a re-struck ringing tube may go unheard)
+    assert heard[:6] == ["C4", "D4", "G4", "A4", "F4", "E4"] and len(heard) >= 7  # the seed is removed as the human part (a re-struck ringing tube may go unheard)
     assert scores["silent"]["heard"] == [] and all(v <= 5 for v in scores["silent"]["axes"].values())
     assert all(scores["answer"]["axes"][a] > 40 + scores["silent"]["axes"][a] for a in ("intent", "coherence"))
     (tmp_path / "bad.wav").write_bytes(b"not audio")
