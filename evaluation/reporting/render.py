@@ -86,7 +86,9 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
                 "Listener validity: reference performances of known quality — computational raters (proxy)",
                 [PROXY_NOTE,
                  "Each control (`evaluation/cocreate/controls.py`) is rendered for every planned session through the same synthesis and rated blind "
-                 "in the same study. Cells pool planners and sessions: mean [bootstrap 95% CI] (n ratings); answer = intent (semantic) and "
+                 "in the same study" + (f", and for every session of the calibration set(s) {', '.join(c['validity_sessions'])} (a second blinded study rated by "
+                                        "the same panel; no policy performs those)" if c.get("validity_sessions") else "")
+                 + ". Cells pool planners and sessions: mean [bootstrap 95% CI] (n ratings); answer = intent (semantic) and "
                  "complementarity (concerto). Required: planned_clean > off_beat > {flail, monotone, wrong_key} > silence on answer and "
                  "coherence with non-overlapping CIs, echo lowest on novelty, silence ≤ 5, flail ≤ 30, monotone ≤ 35.",
                  f"Checks passed: {len(validity['checks']) - len(failed)} of {len(validity['checks'])}."
