@@ -42,7 +42,7 @@ import numpy as np
 
 from pipeline.music.pitch import note_to_midi
 from pipeline.planner.parsers import estimate_key
-from pipeline.planner.variation import FEATURE_SCALES, MELODIC_WEIGHT, STYLE_TARGETS, _edit_distance
+from pipeline.planner.variation import FEATURE_SCALES, MELODIC_WEIGHT, STYLE_TARGETS, _edit_distance, _lcs
 
 FEATURES = ("style_match", "novelty", "copy", "overlap", "motif", "rhythm", "timing", "variety", "cadence", "tonal", "key_fit", "smoothness",
             "fullness", "interleave", "consonance")
@@ -75,14 +75,6 @@ def motif_relation(seed_steps: list[int], steps: list[int]) -> float:
             window = resp[o : o + len(v)]
             best = max(best, float(np.sum(window == v[: len(window)])) / len(v))
     return best
-
-
-def _lcs_length(a: list[int], b: list[int]) -> int:
-    table = np.zeros((len(a) + 1, len(b) + 1), dtype=int)
-    for i, x in enumerate(a, 1):
-        for j, y in enumerate(b, 1):
-            table[i, j] = table[i - 1, j - 1] + 1 if x == y else max(table[i - 1, j], table[i, j - 1])
-    return int(table[-1, -1])
 
 
 def _pitch_class_overlap(names: list[str], seed_notes: tuple[str, ...]) -> float:
@@ -147,7 +139,7 @@ def features(robot: list[tuple[float, str]], brief) -> dict[str, float]:
     pairs = [(a, b) for a, b in pairs if b is not None]
     consonance = float(np.mean([abs(note_to_midi(a) - note_to_midi(b)) % 12 in CONSONANT for a, b in pairs])) if pairs else 0.5
     d = _edit_distance(tuple(seed_steps), tuple(steps[: len(seed_steps)]))
-    copy = _lcs_length(seed_steps, steps) / len(steps)
+    copy = _lcs(seed_steps, steps) / len(steps)
     return {
         "style_match": style_match,
         "novelty": float(max(0.0, 1.0 - abs(d - 0.5) / 0.5)) * min(1.0, (1.0 - copy) / COPY_MARGIN),

@@ -233,8 +233,9 @@ def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
     return [l.to_dict() for l in panel]
 
 
-def _proxy_ratings(study: Path) -> tuple[list[dict], dict[str, str]]:
-    """(proxy rating rows with study-qualified clip ids, clip id -> condition) of one study."""
+def _calibration_ratings(study: Path) -> tuple[list[dict], dict[str, str]]:
+    """(proxy rating rows, clip id -> condition) of the calibration study, its clip ids qualified by
+    the study's folder name so they cannot meet the main study's."""
     import pyarrow.parquet as pq
 
     from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
@@ -267,10 +268,10 @@ def summarize_study(study: Path, n_boot: int, seed: int, calibration: Path | Non
     for c in cells:
         c["policy"], c["planner"], c["kind"] = c["condition"].split("|")
     sources = sorted({r["source"] for r in ratings})
-    proxy, proxy_condition = _proxy_ratings(study)
+    proxy, proxy_condition = [r for r in ratings if r["source"] == PROXY_SOURCE], condition_of
     if calibration is not None:
-        more, more_condition = _proxy_ratings(calibration)
-        proxy, proxy_condition = proxy + more, {**proxy_condition, **more_condition}
+        more, more_condition = _calibration_ratings(calibration)
+        proxy, proxy_condition = proxy + more, {**condition_of, **more_condition}
     validity = validity_summary(proxy, proxy_condition, n_boot, seed)
     return {"cells": cells, "averages": averages, "sources": sources, "agreement_alpha": agreement_per_axis(study), "validity": validity}
 
@@ -295,13 +296,24 @@ def resummarize(out: Path, bootstrap: int, panel_seed: int) -> dict:
     return summary
 
 
+def _clip_spec(out: Path, policy: str, planned: PlannedSession, world: WorldConfig):
+    """The rating study's entry for one written clip: its audio, duration, condition
+    "<policy>|<planner>|<kind>" and the listener's brief."""
+    from pipeline.ratings.study import ClipSpec
+
+    stem = _clip_stem(out, policy, planned)
+    info = json.loads(stem.with_suffix(".json").read_text())
+    brief = {**asdict(brief_of(planned, world)), "session": planned.session.id}
+    return ClipSpec(str(stem.with_suffix(".flac")), info["duration_s"], f"{policy}|{planned.planner}|{planned.session.kind}", json.dumps(brief))
+
+
 def _calibration_study(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfig, bank_dir: Path, anchors_config, study_ids: set[str],
                        out: Path) -> Path | None:
     """The controls of every `config.validity_sessions` session (planned like the study's), as their
     own blinded study rated by the same panel; None when there are no such sets."""
     import shutil
 
-    from pipeline.ratings.study import ClipSpec, create_study
+    from pipeline.ratings.study import create_study
 
     if not config.validity_sessions:
         return None
@@ -314,9 +326,7 @@ def _calibration_study(config: CocreateConfig, world: WorldConfig, teleop: Teleo
     study = out / CALIBRATION_STUDY
     if study.exists():
         shutil.rmtree(study)
-    clips = [ClipSpec(str(stem.with_suffix(".flac")), json.loads(stem.with_suffix(".json").read_text())["duration_s"], f"{CONTROL_PREFIX}{c}|{p.planner}|{p.session.kind}",
-                      json.dumps({**asdict(brief_of(p, world)), "session": p.session.id}))
-             for c in config.controls for p in planned for stem in (_clip_stem(out, f"{CONTROL_PREFIX}{c}", p),)]
+    clips = [_clip_spec(out, f"{CONTROL_PREFIX}{c}", p, world) for c in config.controls for p in planned]
     create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)], config.panel_seed)
     rate_study(study, config.raters, config.panel_seed)
     return study
@@ -326,7 +336,7 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
                  out: Path, progress: bool = True) -> dict:
     from tqdm import tqdm
 
-    from pipeline.ratings.study import ClipSpec, append_ratings, create_study
+    from pipeline.ratings.study import append_ratings, create_study
     from training.registry import policy_spec
 
     out = Path(out)
@@ -356,13 +366,7 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
         import shutil
 
         shutil.rmtree(study)
-    clips = []
-    for policy in [job.policy for job in jobs] + [f"{CONTROL_PREFIX}{c}" for c in config.controls]:
-        for p in planned:
-            stem = _clip_stem(out, policy, p)
-            info = json.loads(stem.with_suffix(".json").read_text())
-            brief = {**asdict(brief_of(p, world)), "session": p.session.id}
-            clips.append(ClipSpec(str(stem.with_suffix(".flac")), info["duration_s"], f"{policy}|{p.planner}|{p.session.kind}", json.dumps(brief)))
+    clips = [_clip_spec(out, policy, p, world) for policy in [job.policy for job in jobs] + [f"{CONTROL_PREFIX}{c}" for c in config.controls] for p in planned]
     create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)] + list(config.human_raters), config.panel_seed)
     atomic_write_json(out / "panel.json", {"source": PROXY_SOURCE, "listeners": rate_study(study, config.raters, config.panel_seed)})
     if kept:

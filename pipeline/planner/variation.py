@@ -22,6 +22,7 @@ Scores, each in [0, 1]:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,7 +89,8 @@ def _directions(steps: tuple[int, ...]) -> str:
     return "".join("u" if b > a else "d" if b < a else "s" for a, b in zip(steps, steps[1:]))
 
 
-def _lcs(a: str, b: str) -> int:
+def _lcs(a: Sequence, b: Sequence) -> int:
+    """Length of the longest common subsequence of two sequences (strings, step lists)."""
     table = np.zeros((len(a) + 1, len(b) + 1), dtype=int)
     for i, x in enumerate(a):
         for j, y in enumerate(b):
