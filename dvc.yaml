@@ -90,6 +90,22 @@ stages:
     outs:
       - runs/train/${item.policy}/${item.seed}
 
+  train_scaling:
+    matrix:
+      policy: ${data_scaling.policies}
+      percent: ${data_scaling.train_percent}
+    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${data_scaling.seed} --train-percent ${item.percent} --dataset datasets/chime --perception datasets/perception --out runs/scaling/${item.policy}-${item.percent} --no-progress
+    deps:
+      - datasets/chime
+      - datasets/perception
+      - training
+    params:
+      - profile
+      - profiles
+      - train
+    outs:
+      - runs/scaling/${item.policy}-${item.percent}
+
   scenarios:
     foreach: ${scenario_suites}
     do:
@@ -137,6 +153,34 @@ stages:
         - train_matrix
       outs:
         - runs/eval/${key}
+
+  evaluate_scaling:
+    matrix:
+      policy: ${data_scaling.policies}
+      percent: ${data_scaling.train_percent}
+    cmd: copolicy evaluate --params params.yaml --checkpoint runs/scaling/${item.policy}-${item.percent} --scenarios runs/scenarios/${data_scaling.suite}.json --out runs/eval_scaling/${item.policy}-${item.percent} --no-progress
+    deps:
+      - runs/scaling/${item.policy}-${item.percent}
+      - runs/scenarios/${data_scaling.suite}.json
+      - evaluation/config.py
+      - evaluation/controllers.py
+      - evaluation/rollout.py
+      - evaluation/errors.py
+      - evaluation/strike_mode.py
+      - evaluation/metrics.py
+      - evaluation/evaluate.py
+      - evaluation/commands.py
+      - pipeline/sim
+      - pipeline/music
+      - training
+    params:
+      - profile
+      - profiles
+      - evaluate
+      - world
+      - teleop
+    outs:
+      - runs/eval_scaling/${item.policy}-${item.percent}
 
   evaluate_expert:
     cmd: copolicy evaluate --params params.yaml --row expert --out runs/eval/expert --no-progress
@@ -199,7 +243,7 @@ stages:
     deps:
       - runs/train/gmp/0
       - runs/train/gmp_privileged/0
-      - runs/train/bc_tokens/0
+      - runs/train/bc_resnet/0
       - evaluation/ladder.py
       - evaluation/ladder_command.py
       - evaluation/perturbed_expert.py
@@ -222,9 +266,11 @@ stages:
       - runs/ladder
 
   report:
-    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --ladder runs/ladder --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
+    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --ladder runs/ladder --scaling runs/eval_scaling --dataset datasets/chime --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
     deps:
       - runs/eval
+      - runs/eval_scaling
+      - datasets/chime/meta/splits.json
       - runs/cocreate
       - runs/train
       - runs/ladder
@@ -233,6 +279,7 @@ stages:
     params:
       - profile
       - evaluate.bootstrap
+      - data_scaling
     outs:
       - evaluation/reports
     metrics:

@@ -95,10 +95,10 @@ train:
 
 train_matrix:               # which policies train with which seeds (fixed lists: DVC reads them before profiles apply)
   replicated:               # DVC stage train@<policy>-<seed>: the headline comparison, every seed (README "Default profile")
-    policies: [gmp, bc_tokens]
+    policies: [gmp, bc_resnet, bc_tokens]   # GMP, the best baseline on the validation suite (BC-ResNet, README row 38) and DROID-BC
     seeds: [0, 1, 2]
   single:                   # DVC stage train_single@<policy>-<seed>: ablations, the other baselines, the ladder's reference
-    policies: [gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_privileged, bc_resnet, diffusion, gp2e]
+    policies: [gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_privileged, diffusion, gp2e]
     seeds: [0]              # the full 3-seed matrix: move these into replicated (or add gmp_joints) — a GPU-sized run
 
 evaluate:                   # closed-loop striking evaluation (copolicy evaluate)
@@ -129,6 +129,12 @@ evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, ever
   gmp_no_gsa:       {policy: gmp_no_gsa, checkpoints: runs/train/gmp_no_gsa, suites: [ablation]}
   gmp_mse:          {policy: gmp_mse, checkpoints: runs/train/gmp_mse, suites: [ablation]}
 
+data_scaling:               # DVC stages train_scaling@<policy>-<percent>, evaluate_scaling@<policy>-<percent>: the report's data-scaling curve
+  policies: [gmp, bc_resnet]   # GMP and the best baseline on the validation suite (README row 38)
+  train_percent: [25, 50]      # the first 25 / 50 % of the train split's demonstrations; 100 % is the train_matrix run of `seed`
+  seed: 0
+  suite: default
+
 ladder:                     # copolicy diagnose ladder (DVC stage ladder): how precise a policy must be
   suite: validation         # selection data, never an evaluation suite
   trials: null              # all 60
@@ -142,7 +148,7 @@ ladder:                     # copolicy diagnose ladder (DVC stage ladder): how p
   policies:                 # rung name -> checkpoint (seed 0)
     gmp_privileged: runs/train/gmp_privileged/0
     gmp: runs/train/gmp/0
-    bc_tokens: runs/train/bc_tokens/0
+    bc_resnet: runs/train/bc_resnet/0
 
 cocreate:                   # co-creation study (copolicy cocreate); DVC stage cocreate
   sessions: default         # evaluation/sessions/default.yaml

@@ -2,7 +2,7 @@
 
 Top-level keys: `profile` (the active one), `profiles` (name -> overrides, deep-merged over the
 base sections), and the base sections `world`, `teleop`, `collect`, `build`, `perception`, `anchors`, `train`,
-`train_matrix`, `evaluate`, `scenario_suites`, `evaluation_rows`, `cocreate`, `ladder`. Pick a profile by editing
+`train_matrix`, `evaluate`, `scenario_suites`, `evaluation_rows`, `cocreate`, `ladder`, `data_scaling`. Pick a profile by editing
 `profile:`, with `dvc exp run -S profile=smoke`, or per command with `--profile`.
 """
 
@@ -90,6 +90,32 @@ class EvaluationRow:
 
 
 @dataclass(frozen=True)
+class DataScaling:
+    """The data-scaling curve (DVC stages `train_scaling@<policy>-<percent>` ->
+    `runs/scaling/<policy>-<percent>`, `evaluate_scaling@<policy>-<percent>` ->
+    `runs/eval_scaling/<policy>-<percent>`): each policy retrained with `seed` on the first
+    `train_percent` % of the train split's demonstrations and evaluated on `suite`; its 100 % point
+    is the `train_matrix` run of that seed (evaluation row `<policy>`). Fixed lists: DVC reads them
+    before profiles apply."""
+
+    policies: tuple[str, ...] = ()
+    train_percent: tuple[int, ...] = (25, 50)
+    seed: int = 0
+    suite: str = "default"
+
+    def __post_init__(self) -> None:
+        if len(set(self.policies)) != len(self.policies):
+            raise ValueError(f"policies: duplicates in {list(self.policies)}")
+        if not self.train_percent or any(not 1 <= p <= 99 for p in self.train_percent) or len(set(self.train_percent)) != len(self.train_percent):
+            raise ValueError(f"train_percent: expected distinct shares in [1, 99] (100 % is the train_matrix run), got {list(self.train_percent)}")
+
+
+def scaling_run_name(policy: str, percent: int) -> str:
+    """Directory name of one data-scaling point under runs/scaling and runs/eval_scaling (dvc.yaml's pattern)."""
+    return f"{policy}-{percent}"
+
+
+@dataclass(frozen=True)
 class ProjectParams:
     profile: str = "default"
     world: WorldConfig = field(default_factory=WorldConfig)
@@ -105,6 +131,18 @@ class ProjectParams:
     evaluation_rows: dict[str, EvaluationRow] = field(default_factory=dict)
     cocreate: CocreateConfig = field(default_factory=CocreateConfig)
     ladder: LadderConfig = field(default_factory=LadderConfig)
+    data_scaling: DataScaling = field(default_factory=DataScaling)
+
+    def __post_init__(self) -> None:
+        scaling = self.data_scaling
+        if scaling.policies and scaling.suite not in self.scenario_suites:
+            raise ValueError(f"data_scaling.suite {scaling.suite!r} is not in scenario_suites {list(self.scenario_suites)}")
+        for policy in scaling.policies:
+            if scaling.seed not in self.train_matrix.seeds_of(policy):
+                raise ValueError(f"data_scaling: policy {policy!r} is not trained with seed {scaling.seed} in train_matrix (its 100 % point)")
+            row = self.evaluation_rows.get(policy)
+            if row is None or row.policy != policy or scaling.suite not in row.suites:
+                raise ValueError(f"data_scaling: expected an evaluation row {policy!r} (policy {policy!r}) on suite {scaling.suite!r} for the 100 % point")
 
 
 def _deep_merge(base: dict, override: dict) -> dict:

@@ -21,6 +21,7 @@ class TrainConfig:
     val_batches: int = 4
     image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
     perception_batch: int = 0  # > 0: frames per step from the perception set for the auxiliary losses (policies with read-outs)
+    train_percent: int = 100  # share of the train split's demonstrations used (its first episodes by index): the data-scaling curve
     ray_address: str | None = None  # e.g. auto or ray://head:10001: `copolicy train` runs as a Ray task there (training.ray_train)
     overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}
 
@@ -30,6 +31,8 @@ class TrainConfig:
                 raise ValueError(f"train.{name} must be >= 1, got {getattr(self, name)}")
         if self.perception_batch < 0:
             raise ValueError(f"train.perception_batch must be >= 0, got {self.perception_batch}")
+        if not 1 <= self.train_percent <= 100:
+            raise ValueError(f"train.train_percent must be in [1, 100], got {self.train_percent}")
         if self.image_shift_px < 0:
             raise ValueError(f"train.image_shift_px must be >= 0, got {self.image_shift_px}")
         if not 0.0 <= self.ema_decay < 1.0:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import torch
@@ -59,6 +60,13 @@ class PerceptionSamples:
         return {self.image_key: self.frames[index].float() / 255.0, **{k: v[index] for k, v in self.targets.items()}}
 
 
+def subset_size(n: int, percent: int) -> int:
+    """Episodes in the first `percent` % of a split of `n`: ceil(percent / 100 x n), at least one."""
+    if not 1 <= percent <= 100:
+        raise ValueError(f"percent must be in [1, 100], got {percent}")
+    return max(1, math.ceil(percent * n / 100))
+
+
 class EmptySplitError(ValueError):
     """The requested split has no episodes."""
 
@@ -75,11 +83,14 @@ class SegmentSamples:
     learned feature, served as `action` (e.g. `action.strike` (8,) for strike-space policies; the
     joint segment then stays available as `action.joints`). `aux_pose` adds `aux.rack_pose` (4,)
     and `aux.camera_pose` (6,) from `meta/copolicy_episodes.parquet` (training targets only;
-    never a policy input).
+    never a policy input). `percent` < 100 keeps the first ceil(percent / 100 x n) episodes of the split
+    in its order (ascending episode index, as `copolicy build` writes it; at least one): nested
+    subsets, for the data-scaling curve.
     """
 
     def __init__(self, root: Path | str, split: str, horizon: int, mode: str, observation_indices: list[int] | None = None,
-                 video_backend: str = "pyav", action_key: str = "action", aux_pose: bool = False, refine_lead_s: float = REFINE_LEAD_S):
+                 video_backend: str = "pyav", action_key: str = "action", aux_pose: bool = False, refine_lead_s: float = REFINE_LEAD_S,
+                 percent: int = 100):
         from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
 
         root = Path(root)
@@ -93,6 +104,7 @@ class SegmentSamples:
         episodes = splits[split]
         if not episodes:
             raise EmptySplitError(f"{root}: split {split!r} is empty")
+        episodes = episodes[: subset_size(len(episodes), percent)]
         self.meta = LeRobotDatasetMetadata("copolicy/chime", root=root)
         if action_key not in self.meta.features:
             raise ValueError(f"{root}: no feature {action_key!r}; rebuild the dataset with `copolicy build`")

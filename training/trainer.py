@@ -214,7 +214,8 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     key = action_key(policy_config)
     privileged = getattr(policy_config, "privileged_pose", False)
     aux = privileged or getattr(policy_config, "aux_pose_weight", 0.0) > 0 or getattr(policy_config, "aux_camera_weight", 0.0) > 0
-    train_samples = {m: SegmentSamples(dataset, "train", policy_config.horizon, m, obs_indices, action_key=key, aux_pose=aux) for m in dict.fromkeys(s.mode for s in stages)}
+    train_samples = {m: SegmentSamples(dataset, "train", policy_config.horizon, m, obs_indices, action_key=key, aux_pose=aux, percent=config.train_percent)
+                     for m in dict.fromkeys(s.mode for s in stages)}
     try:  # the val loss is the policy's loss alone (no auxiliary term) unless the pose is its input
         val_samples = SegmentSamples(dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices, action_key=key, aux_pose=privileged)
     except EmptySplitError as exc:  # tiny datasets (e.g. the smoke profile) may have no val scene

@@ -20,12 +20,26 @@ class EvalRun:
 
 
 @dataclass
+class ScalingPoint:
+    """One point of the data-scaling curve: `policy` trained with `seed` on `demos` demonstrations
+    (the first `percent` % of the train split) and evaluated on `suite`."""
+
+    policy: str
+    percent: int
+    demos: int
+    seed: int
+    suite: str
+    trials: list[dict]
+
+
+@dataclass
 class RunData:
     evals: list[EvalRun] = field(default_factory=list)
     cocreate: dict | None = None
     training: dict[str, list[dict]] = field(default_factory=dict)  # policy -> metrics per seed
     curves: dict[str, dict[int, list[dict]]] = field(default_factory=dict)  # policy -> seed -> rows
     ladder: dict | None = None  # `copolicy diagnose ladder` output (ladder.json)
+    scaling: list[ScalingPoint] = field(default_factory=list)
 
     def rows(self, suite: str) -> list[str]:
         return list(dict.fromkeys(e.row for e in self.evals if e.suite == suite))
@@ -68,8 +82,38 @@ def read_training(root: Path) -> tuple[dict[str, list[dict]], dict[str, dict[int
     return metrics, curves
 
 
-def read_all(eval_root: Path, cocreate_root: Path | None, train_root: Path | None, ladder_root: Path | None = None) -> RunData:
+def read_scaling(scaling_root: Path, splits_path: Path, scaling, evals: list[EvalRun]) -> list[ScalingPoint]:
+    """The points `scaling` (params `data_scaling`) names: `<scaling_root>/<policy>-<percent>/` (a
+    `copolicy evaluate --checkpoint` output) and, for 100 %, the evaluation row `<policy>`'s run of
+    `scaling.seed`; demonstrations counted from the dataset's `meta/splits.json` as the trainer cuts them."""
+    from pipeline.params import scaling_run_name
+    from training.data import subset_size
+
+    n_train = len(_read_json(Path(splits_path))["episodes"]["train"])
+    points = []
+    for policy in scaling.policies:
+        for percent in scaling.train_percent:
+            run_dir = Path(scaling_root) / scaling_run_name(policy, percent)
+            trials_path = run_dir / "trials.parquet"
+            if not trials_path.exists():
+                raise FileNotFoundError(f"{trials_path}: missing (data_scaling point {policy} at {percent} %); run `dvc repro evaluate_scaling`")
+            points.append(ScalingPoint(policy, percent, subset_size(n_train, percent), scaling.seed, scaling.suite, pq.read_table(trials_path).to_pylist()))
+        full = [e for e in evals if e.row == policy and e.suite == scaling.suite and e.seed == scaling.seed]
+        if not full:
+            raise FileNotFoundError(f"no evaluation of row {policy!r} on suite {scaling.suite!r} with seed {scaling.seed} (the data-scaling 100 % point); "
+                                    f"run `dvc repro evaluate@{policy}`")
+        points.append(ScalingPoint(policy, 100, n_train, scaling.seed, scaling.suite, full[0].trials))
+    return points
+
+
+def read_all(eval_root: Path, cocreate_root: Path | None, train_root: Path | None, ladder_root: Path | None = None,
+             scaling_root: Path | None = None, splits_path: Path | None = None, scaling=None) -> RunData:
+    """Everything the report reads; the data-scaling curve when `scaling` (params `data_scaling`) names policies."""
     data = RunData(evals=read_evals(eval_root))
+    if not data.evals:
+        raise FileNotFoundError(f"{eval_root}: no evaluation runs found; run `dvc repro evaluate` (or `copolicy evaluate`) first")
+    if scaling is not None and scaling.policies:
+        data.scaling = read_scaling(scaling_root, splits_path, scaling, data.evals)
     if ladder_root is not None and (Path(ladder_root) / "ladder.json").exists():
         data.ladder = _read_json(Path(ladder_root) / "ladder.json")
     if cocreate_root is not None and (Path(cocreate_root) / "summary.json").exists():

@@ -18,6 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cocreate", type=Path, default=Path("runs/cocreate"))
     p.add_argument("--train", type=Path, default=Path("runs/train"))
     p.add_argument("--ladder", type=Path, default=Path("runs/ladder"), help="`copolicy diagnose ladder` output (section skipped when absent)")
+    p.add_argument("--scaling", type=Path, default=Path("runs/eval_scaling"), help="the data-scaling evaluations (params data_scaling)")
+    p.add_argument("--dataset", type=Path, default=Path("datasets/chime"), help="the LeRobot dataset (its meta/splits.json counts the demonstrations)")
     p.add_argument("--out", type=Path, default=Path("evaluation/reports"))
     p.add_argument("--metrics", type=Path, default=Path("evaluation/report_metrics.json"))
     p.add_argument("--plots", type=Path, default=Path("evaluation/report_plots"))
@@ -41,7 +43,9 @@ def _csv(path: Path, fieldnames: list[str], rows: list[dict]) -> None:
 def headline_metrics(data, n_boot: int) -> dict:
     from evaluation.reporting.tables import ablation_table, striking_table
 
-    out = {"striking": {}, "ablation": {}, "cocreate": {}}
+    from evaluation.reporting.tables import scaling_table
+
+    out = {"striking": {}, "ablation": {}, "cocreate": {}, "data_scaling": {}}
     for r in striking_table(data, "default", n_boot):
         if r.metrics is not None:
             out["striking"][r.row] = {"acc_a": round(r.metrics["acc_a"]["mean"], 4), "acc_t": round(r.metrics["acc_t"]["mean"], 4),
@@ -50,6 +54,9 @@ def headline_metrics(data, n_boot: int) -> dict:
         if r is not None:
             out["ablation"][r.row] = {"acc": round(r.metrics["acc"]["mean"], 4), "n": r.metrics["n"],
                                       **({"delta_acc": round(delta["mean"], 4), "delta_acc_ci95": [round(v, 4) for v in delta["ci95"]]} if delta is not None else {})}
+    for r in scaling_table(data, n_boot):
+        out["data_scaling"][f"{r['policy']}.{r['percent']}pct"] = {"demos": r["demos"], "acc_a": round(r["metrics"]["acc_a"]["mean"], 4),
+                                                                  "acc": round(r["metrics"]["acc"]["mean"], 4), "n": r["metrics"]["n"]}
     for a in (data.cocreate or {}).get("averages", []):
         out["cocreate"][f"{a['policy']}.{a['planner']}.{a['kind']}_avg_proxy"] = round(a["mean"], 2)
     checks = ((data.cocreate or {}).get("validity") or {}).get("checks", [])
@@ -66,9 +73,7 @@ def run(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     n_boot = args.bootstrap or params.evaluate.bootstrap
-    data = read_all(args.eval, args.cocreate, args.train, args.ladder)
-    if not data.evals:
-        raise FileNotFoundError(f"{args.eval}: no evaluation runs found; run `dvc repro evaluate` (or `copolicy evaluate`) first")
+    data = read_all(args.eval, args.cocreate, args.train, args.ladder, args.scaling, args.dataset / "meta" / "splits.json", params.data_scaling)
     staging = args.out.parent / f".{args.out.name}.partial"
     shutil.rmtree(staging, ignore_errors=True)
     sections = build(data, staging / "figures", n_boot, params.profile)

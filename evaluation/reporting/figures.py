@@ -164,3 +164,25 @@ def ladder_bars(rungs: list[dict], path: Path) -> Path:
     ax.set_title("Learnability ladder (validation suite)")
     return _save(fig, path)
 
+
+
+def data_scaling(rows: list[dict], path: Path) -> Path:
+    """Acc_a and Acc (95% CI) against training demonstrations (log x), one line per policy."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
+    for ax, (key, title) in zip(axes, (("acc_a", "Acc_a"), ("acc", "Acc (Acc_a × Acc_t)"))):
+        for label in dict.fromkeys(r["label"] for r in rows):
+            mine = [r for r in rows if r["label"] == label]
+            x = [r["demos"] for r in mine]
+            y = np.array([r["metrics"][key]["mean"] for r in mine])
+            low = np.array([r["metrics"][key]["ci95"][0] for r in mine])
+            high = np.array([r["metrics"][key]["ci95"][1] for r in mine])
+            ax.errorbar(x, y, yerr=[y - low, high - y], marker="o", capsize=3, label=label)
+        ax.set_xscale("log")
+        ax.set_xticks(sorted({r["demos"] for r in rows}), [str(d) for d in sorted({r["demos"] for r in rows})])
+        ax.minorticks_off()
+        ax.set_ylim(0, 1.02)
+        ax.set_xlabel("training demonstrations")
+        ax.set_title(title, fontsize=9)
+    axes[0].set_ylabel("mean [95% CI]")
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)

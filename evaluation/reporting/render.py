@@ -11,7 +11,7 @@ from pathlib import Path
 from evaluation.reporting import figures
 from evaluation.reporting.collect import RunData
 from evaluation.reporting.tables import (NOT_RUN, PLANNER_LABELS, ablation_table, cocreation_table, error_table, generalisation_table,
-                                         label_counts, striking_table, training_table)
+                                         label_counts, scaling_table, striking_table, training_table)
 
 PROXY_NOTE = ("**All co-creation scores are from computational raters (proxy)**, not human experts: 10 seeded computational listeners "
               "that transcribe each clip and score it from documented features (`evaluation/cocreate/listeners.py`). "
@@ -48,6 +48,10 @@ def _score(cell: dict | None) -> str:
 
 def _seeds(seeds: tuple[int, ...]) -> str:
     return "{" + ", ".join(str(s) for s in seeds) + "}" if seeds else "– (deterministic)"
+
+
+def _ablation_scenes(data: RunData) -> int:
+    return max((len(r.trials) for r in data.evals if r.suite == "ablation"), default=0)
 
 
 def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default") -> list[Section]:
@@ -139,7 +143,7 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
         mark = {True: "✓", False: "–"}
         sections.append(Section(
             "Ablation study of GMP modules (suite `ablation`)",
-            ["Randomly positioned racks (suite seed 2002; 30 per group), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant), "
+            [f"Randomly positioned racks (suite seed 2002; {_ablation_scenes(data)} scenes), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant), "
              "paired on the same scenes and training seeds (n pairs), with its bootstrap 95% CI; a variant not in the profile's train matrix reads \"not run\"."],
             Table(["ST", "DN", "GSA", "GMP head", "strike action", "Acc_a", "Acc_t", "Acc", "ΔAcc [95% CI] (n pairs)", "n", "seeds"],
                   [[*(mark[f] for f in flags), *((_ci(r.metrics["acc_a"]), _ci(r.metrics["acc_t"]), _ci(r.metrics["acc"], 3),
@@ -155,6 +159,20 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
              "Cells: Acc [95% CI] (Acc_a); n trials per cell = groups' trials × seeds."],
             Table(["Method", *groups, "seeds"], [[label, *(f"{_ci(m[g]['acc'], 3)} ({m[g]['acc_a']['mean']:.2f}; n={m[g]['n']})" if g in m else "–" for g in groups), _seeds(seeds)]
                                                  for label, m, seeds in gen]),
+        ))
+    # --- data scaling
+    scaling = scaling_table(data, n_boot)
+    if scaling:
+        first = scaling[0]
+        shares = " / ".join(str(p) for p in sorted({r["percent"] for r in scaling} - {100}))
+        sections.append(Section(
+            f"Data scaling (suite `{first['suite']}`, training seed {first['seed']})",
+            [f"Each policy retrained with the same seed, steps and perception set on the first {shares} % of the training split's demonstrations "
+             "(nested subsets, `copolicy train --train-percent`); the 100 % point is the training-matrix run of that seed (the striking table pools all its seeds). "
+             "Cells: mean [bootstrap 95% CI over trials]."],
+            Table(["Method", "demonstrations", "share", "Acc_a", "Acc", "n trials", "seed"],
+                  [[r["label"], str(r["demos"]), f"{r['percent']} %", _ci(r["metrics"]["acc_a"]), _ci(r["metrics"]["acc"], 3), str(r["metrics"]["n"]), str(r["seed"])] for r in scaling]),
+            [("Data scaling: striking against training demonstrations (95% CI)", figures.data_scaling(scaling, figure_dir / "data_scaling.png"))],
         ))
     # --- learnability ladder
     if data.ladder is not None:

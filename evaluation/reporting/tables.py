@@ -130,6 +130,13 @@ def training_table(data: RunData) -> list[dict]:
     return out
 
 
+def scaling_table(data: RunData, n_boot: int) -> list[dict]:
+    """The data-scaling curve: per policy and demonstration count, striking metrics with CIs
+    (keys policy, label, percent, demos, seed, suite, metrics), ascending demos within a policy."""
+    return [{"policy": p.policy, "label": LABEL_OF.get(p.policy, p.policy), "percent": p.percent, "demos": p.demos, "seed": p.seed, "suite": p.suite,
+             "metrics": striking_metrics(p.trials, n_boot)} for p in sorted(data.scaling, key=lambda p: (p.policy, p.demos))]
+
+
 def label_counts(metrics: dict) -> str:
     n = metrics["n"]
     return ", ".join(f"{k} {metrics['labels'][k]} ({100 * metrics['labels'][k] / n:.0f}%)" for k in LABELS)

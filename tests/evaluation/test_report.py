@@ -1,4 +1,5 @@
 import json
+import shutil
 
 from evaluation.config import EvaluateConfig, LadderConfig
 from evaluation.evaluate import ControllerSpec, evaluate
@@ -18,23 +19,38 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
     train = tmp_path / "train" / "gmp"
     train.mkdir(parents=True)
     (train / "0").symlink_to(tiny_checkpoint)
+    # a data-scaling point (the same checkpoint standing in for a 50 % run); the 100 % point is the gmp row's seed-0 run
+    evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, tmp_path / "scaling" / "gmp-50", fast, progress=False)
+    params = tmp_path / "params.yaml"
+    params.write_text(json.dumps({"train_matrix": {"replicated": {"policies": ["gmp"], "seeds": [0]}, "single": {"policies": ["gmp_mse"], "seeds": [0]}},
+                                  "evaluation_rows": {"gmp": {"policy": "gmp", "checkpoints": "runs/train/gmp", "suites": ["default", "ablation"]}},
+                                  "data_scaling": {"policies": ["gmp"], "train_percent": [50], "seed": 0, "suite": "default"}}))
     ladder = LadderConfig(suite="ablation", trials=2, rack_errors_m=(0.02,), joint_offsets_rad=(), consistency_scenes=2)
     run_ladder(tmp_path / "ladder", world_config, teleop_config, fast, ladder, (PolicyRung("gmp", str(tiny_checkpoint)),), progress=False)
     out = tmp_path / "reports"
-    code = main(["report", "--eval", str(runs), "--cocreate", str(tmp_path / "none"), "--train", str(tmp_path / "train"), "--ladder", str(tmp_path / "ladder"), "--out", str(out),
-                 "--metrics", str(tmp_path / "m.json"), "--plots", str(tmp_path / "plots"), "--bootstrap", "100"])
+    args = ["report", "--params", str(params), "--eval", str(runs), "--cocreate", str(tmp_path / "none"), "--train", str(tmp_path / "train"), "--ladder", str(tmp_path / "ladder"),
+            "--scaling", str(tmp_path / "scaling"), "--dataset", str(built_dataset[0]), "--out", str(out), "--metrics", str(tmp_path / "m.json"), "--plots", str(tmp_path / "plots"),
+            "--bootstrap", "100"]
+    code = main(args)
     assert code == 0 and "report:" in capsys.readouterr().out
     md = (out / "report.md").read_text()
     for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 | {0} |", "Training (default profile)",
-                 "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |", "| +0.000 [+0.000, +0.000] (2) | 2 | {0} |"):
+                 "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |", "| +0.000 [+0.000, +0.000] (2) | 2 | {0} |",
+                 "Data scaling (suite `default`, training seed 0)", "first 50 % of the training split", "| Co-policy GMP (ours) | 1 | 50 % |", "| 2 | 0 |"):
         assert text in md, text
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and 'src="figures/' not in html  # self-contained
-    assert {p.name for p in (out / "figures").glob("*.png")} >= {"latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png", "ladder.png"}
+    assert {p.name for p in (out / "figures").glob("*.png")} >= {"latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png", "ladder.png", "data_scaling.png"}
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert metrics["striking"]["expert"]["acc_a"] == 1.0 and metrics["striking"]["gmp"]["n"] == 2
     assert metrics["ablation"]["gmp_mse"]["delta_acc"] == 0.0 and metrics["ablation"]["gmp_mse"]["delta_acc_ci95"] == [0.0, 0.0]
+    n_train = len(json.loads((built_dataset[0] / "meta" / "splits.json").read_text())["episodes"]["train"])
+    assert metrics["data_scaling"]["gmp.50pct"]["demos"] == 1 and metrics["data_scaling"]["gmp.100pct"]["demos"] == n_train
+    assert metrics["data_scaling"]["gmp.50pct"]["n"] == 2
     assert (tmp_path / "plots" / "striking.csv").read_text().startswith("policy,")
+    # a missing scaling point is an error naming it, not a silently shorter curve
+    shutil.rmtree(tmp_path / "scaling" / "gmp-50")
+    assert main(args) == 2 and "gmp-50/trials.parquet: missing (data_scaling point gmp at 50 %)" in capsys.readouterr().err
     assert (tmp_path / "plots" / "training_curves.csv").read_text().startswith("policy,seed,step,train_loss,val_loss")
 
 

@@ -46,6 +46,25 @@ def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, 
     assert (tmp_path / "a" / "checkpoints" / "step_0000006" / "training_state" / "optimizer_state.safetensors").exists()
 
 
+def test_train_percent_trains_on_nested_first_shares_of_the_train_split(built_dataset, tmp_path):
+    from training.data import SegmentSamples, subset_size
+
+    assert [subset_size(815, p) for p in (25, 50, 100)] == [204, 408, 815] and subset_size(3, 1) == 1
+    with pytest.raises(ValueError, match=r"percent must be in \[1, 100\]"):
+        subset_size(10, 0)
+    with pytest.raises(ValueError, match="train.train_percent"):
+        TrainConfig(train_percent=101)
+    root = tmp_path / "chime"  # the built dataset with all three episodes in the train split
+    shutil.copytree(built_dataset[0], root)
+    splits = json.loads((root / "meta" / "splits.json").read_text())
+    splits["episodes"] = {"train": [0, 1, 2], "val": [], "test": []}
+    (root / "meta" / "splits.json").write_text(json.dumps(splits))
+    full = SegmentSamples(root, "train", 32, "keyframe")
+    assert [SegmentSamples(root, "train", 32, "keyframe", percent=p).indices for p in (1, 50, 100)] == [full.indices[:1], full.indices[:2], full.indices]
+    metrics = train(root, tmp_path / "half", TrainConfig(steps=1, batch_size=2, val_every=1, checkpoint_every=1, threads=1, train_percent=50, overrides=SMALL), progress=False)
+    assert metrics["train_samples"] == {"keyframe": 2}
+
+
 def test_gmp_overfits_a_tiny_real_dataset(built_dataset, tmp_path):
     root, _ = built_dataset
     config = TrainConfig(steps=150, batch_size=4, val_every=150, checkpoint_every=150, warmup_steps=10, threads=2,
