@@ -119,6 +119,7 @@ scenario_suites: [default, ablation, generalisation]   # DVC stage scenarios@<su
 
 evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, every seed its checkpoints trained with (train_matrix)
   gmp:              {policy: gmp, checkpoints: runs/train/gmp, suites: [default, ablation, generalisation]}
+  gmp_mode:         {policy: gmp_mode, checkpoints: runs/train/gmp, suites: [default]}   # the same checkpoints, the most likely component's mean (README row 40)
   diffusion:        {policy: diffusion, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
   diffusion_ddim10: {policy: diffusion_ddim10, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
   bc_resnet:        {policy: bc_resnet, checkpoints: runs/train/bc_resnet, suites: [default, generalisation]}

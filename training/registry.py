@@ -78,18 +78,30 @@ STRIKE = {"action_space": "strike", "horizon": 1, "n_action_steps": 1}
 # weight 10 its touch point from 7.4 to 5.6 mm (README rows 12 and 21). Given to every policy
 # with a separate image encoder (GMP and its ablations, BC), as the same tuning effort.
 AUX = {"aux_pose_weight": 10.0}
+# The mixture head acts on its expectation sum_k pi_k mu_k (one of the paper's two rules): on the
+# validation suite it struck 0.91 against 0.88 for the most likely component's mean, the same
+# three checkpoints (paired +0.055 [-0.005, +0.116], n = 180; README row 40). Every GMP variant with
+# the mixture head uses it; `gmp_mode` keeps the other rule measurable.
+MIXTURE_MEAN = {"inference": "mean"}
 
 POLICIES: dict[str, PolicySpec] = {
     s.name: s
     for s in (
-        PolicySpec("gmp", _gmp, {**STRIKE, **AUX}, "GSA encoder + K=6 mixture-density head (the paper's GMP) over the task-space strike"),
-        PolicySpec("gmp_no_swin", _gmp, {**STRIKE, **AUX, "use_swin": False}, "ablation: no Swin (global) stream; queries from the local stream"),
-        PolicySpec("gmp_no_densenet", _gmp, {**STRIKE, **AUX, "use_densenet": False}, "ablation: no DenseNet (local) stream; keys/values from Swin"),
-        PolicySpec("gmp_no_gsa", _gmp, {**STRIKE, **AUX, "use_gsa": False}, "ablation: plain fusion of the pooled streams instead of guided attention"),
+        PolicySpec("gmp", _gmp, {**STRIKE, **AUX}, "GSA encoder + K=6 mixture-density head (the paper's GMP) over the task-space strike",
+                   inference_overrides=MIXTURE_MEAN),
+        PolicySpec("gmp_mode", _gmp, {**STRIKE, **AUX}, "the GMP checkpoint acting on the most likely component's mean (the paper's other rule)",
+                   checkpoint_of="gmp", inference_overrides={"inference": "mode"}),
+        PolicySpec("gmp_no_swin", _gmp, {**STRIKE, **AUX, "use_swin": False}, "ablation: no Swin (global) stream; queries from the local stream",
+                   inference_overrides=MIXTURE_MEAN),
+        PolicySpec("gmp_no_densenet", _gmp, {**STRIKE, **AUX, "use_densenet": False}, "ablation: no DenseNet (local) stream; keys/values from Swin",
+                   inference_overrides=MIXTURE_MEAN),
+        PolicySpec("gmp_no_gsa", _gmp, {**STRIKE, **AUX, "use_gsa": False}, "ablation: plain fusion of the pooled streams instead of guided attention",
+                   inference_overrides=MIXTURE_MEAN),
         PolicySpec("gmp_mse", _gmp, {**STRIKE, **AUX, "head": "mse"}, "ablation: MSE regression head instead of the mixture"),
-        PolicySpec("gmp_joints", _gmp, AUX, "representation ablation: GMP over the dense H x 12 joint segment"),
+        PolicySpec("gmp_joints", _gmp, AUX, "representation ablation: GMP over the dense H x 12 joint segment", inference_overrides=MIXTURE_MEAN),
         PolicySpec("gmp_privileged", _gmp, {**STRIKE, "privileged_pose": True},
-                   "ladder reference, not a policy: GMP's head and training on the recorded rack pose instead of the frame"),
+                   "ladder reference, not a policy: GMP's head and training on the recorded rack pose instead of the frame",
+                   inference_overrides=MIXTURE_MEAN),
         PolicySpec("bc_resnet", _bc, {**STRIKE, **AUX, "encoder": "resnet"}, "RH20T-style BC: ResNet-18 encoder + MSE"),
         PolicySpec("bc_tokens", _bc, {**STRIKE, **AUX, "encoder": "tokens"}, "DROID-adapted BC: patch tokens + transformer encoder + MSE"),
         PolicySpec("diffusion", _diffusion, DIFFUSION_CPU, "LeRobot Diffusion Policy: CNN U-Net, DDPM, 100 sampling steps"),

@@ -15,7 +15,8 @@ NOT_RUN = {
     "gr00t": "GR00T: not run — needs pretrained GR00T N1 weights, unreachable offline; no substitute is reported",
 }
 MAIN_ROWS = (("gp2e", "ManiSkill2-1st (GP2E recipe)"), ("bc_resnet", "BC (RH20T-style)"), ("diffusion", "Diffusion Policy (DDPM-100)"),
-             ("diffusion_ddim10", "Diffusion Policy (DDIM-10)"), ("bc_tokens", "DROID-adapted BC"), ("gmp", "Co-policy GMP (ours)"))
+             ("diffusion_ddim10", "Diffusion Policy (DDIM-10)"), ("bc_tokens", "DROID-adapted BC"),
+             ("gmp_mode", "Co-policy GMP, most likely component (the same checkpoints)"), ("gmp", "Co-policy GMP (ours; mixture expectation)"))
 # flags: Swin stream, DenseNet stream, GSA, mixture head, task-space strike action (False = the dense joint segment)
 ABLATION_ROWS = (("gmp_no_swin", (False, True, True, True, True)), ("gmp_no_densenet", (True, False, True, True, True)), ("gmp_no_gsa", (True, True, False, True, True)),
                  ("gmp_mse", (True, True, True, False, True)), ("gmp_joints", (True, True, True, True, False)), ("gmp", (True, True, True, True, True)))

@@ -36,7 +36,7 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
     md = (out / "report.md").read_text()
     for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 | {0} |", "Training (default profile)",
                  "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |", "| +0.000 [+0.000, +0.000] (2) | 2 | {0} |",
-                 "Data scaling (suite `default`, training seed 0)", "first 50 % of the training split", "| Co-policy GMP (ours) | 1 | 50 % |", "| 2 | 0 |"):
+                 "Data scaling (suite `default`, training seed 0)", "first 50 % of the training split", "| Co-policy GMP (ours; mixture expectation) | 1 | 50 % |", "| 2 | 0 |"):
         assert text in md, text
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and 'src="figures/' not in html  # self-contained

@@ -105,6 +105,8 @@ def test_checkpoint_controller_runs_a_trial_and_rejects_a_mismatched_variant(wor
     assert row["controller"] == "gmp" and row["calls"] == 1 and row["first_call_latency_s"] > 0
     with pytest.raises(CheckpointError, match="needs a 'diffusion' checkpoint"):
         PolicyController(tiny_checkpoint, "diffusion_ddim10")
+    mode = PolicyController(tiny_checkpoint, "gmp_mode")  # the same weights, acting on the most likely component
+    assert mode.name == "gmp_mode" and mode.policy.config.inference == "mode" and controller.policy.config.inference == "mean"
     with pytest.raises(CheckpointError, match="copolicy_policy.json"):
         (tmp_path / "m").mkdir()
         for name in ("config.json", "model.safetensors"):
