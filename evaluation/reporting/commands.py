@@ -43,13 +43,16 @@ def _csv(path: Path, fieldnames: list[str], rows: list[dict]) -> None:
 def headline_metrics(data, n_boot: int) -> dict:
     from evaluation.reporting.tables import ablation_table, striking_table
 
-    from evaluation.reporting.tables import scaling_table
+    from evaluation.reporting.tables import gmp_differences, scaling_table
 
     out = {"striking": {}, "ablation": {}, "cocreate": {}, "data_scaling": {}}
+    deltas = gmp_differences(data, "default", n_boot)
     for r in striking_table(data, "default", n_boot):
         if r.metrics is not None:
+            d = deltas.get(r.row)
             out["striking"][r.row] = {"acc_a": round(r.metrics["acc_a"]["mean"], 4), "acc_t": round(r.metrics["acc_t"]["mean"], 4),
-                                      "acc": round(r.metrics["acc"]["mean"], 4), "freq_hz": round(r.freq_hz, 2), "n": r.metrics["n"]}
+                                      "acc": round(r.metrics["acc"]["mean"], 4), "freq_hz": round(r.freq_hz, 2), "n": r.metrics["n"],
+                                      **({"gmp_minus_acc": round(d["mean"], 4), "gmp_minus_acc_ci95": [round(v, 4) for v in d["ci95"]]} if d is not None else {})}
     for flags, r, delta in ablation_table(data, n_boot):
         if r is not None:
             out["ablation"][r.row] = {"acc": round(r.metrics["acc"]["mean"], 4), "n": r.metrics["n"],
@@ -89,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
     metrics = headline_metrics(data, n_boot)
     atomic_write_json(args.metrics, metrics)
     args.plots.mkdir(parents=True, exist_ok=True)
-    _csv(args.plots / "striking.csv", ["policy", "acc_a", "acc_t", "acc", "freq_hz", "n"], [{"policy": k, **v} for k, v in metrics["striking"].items()])
+    columns = ["acc_a", "acc_t", "acc", "freq_hz", "n"]
+    _csv(args.plots / "striking.csv", ["policy", *columns], [{"policy": k, **{c: v[c] for c in columns}} for k, v in metrics["striking"].items()])
     _csv(args.plots / "training_curves.csv", ["policy", "seed", "step", "train_loss", "val_loss"],
          [{"policy": p, "seed": s, "step": int(r["step"]), "train_loss": float(r["train_loss"]), "val_loss": r.get("val_loss") or ""}
           for p, by_seed in data.curves.items() for s, rows in by_seed.items() for r in rows])

@@ -11,7 +11,7 @@ from pathlib import Path
 from evaluation.reporting import figures
 from evaluation.reporting.collect import RunData
 from evaluation.reporting.tables import (NOT_RUN, PLANNER_LABELS, ablation_table, cocreation_table, error_table, generalisation_table,
-                                         label_counts, scaling_table, striking_table, training_table)
+                                         gmp_differences, label_counts, scaling_table, striking_table, training_table)
 
 PROXY_NOTE = ("**All co-creation scores are from computational raters (proxy)**, not human experts: 10 seeded computational listeners "
               "that transcribe each clip and score it from documented features (`evaluation/cocreate/listeners.py`). "
@@ -109,20 +109,23 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
                                 Table(["Policy", "Planner", "clean strikes / planned notes"], [[labels.get(p, p), PLANNER_LABELS.get(q, q), f"{a} / {b} ({100 * a / max(b, 1):.0f}%)"] for (p, q), (a, b) in exec_rows.items()])))
     # --- chime striking
     strike = striking_table(data, "default", n_boot)
+    deltas = gmp_differences(data, "default", n_boot)
     rows = []
     for r in strike:
         if r.metrics is None:
-            rows.append([r.label, "–", "–", "–", "–", "–", "–", "–", r.note])
+            rows.append([r.label, "–", "–", "–", "–", "–", "–", "–", "–", r.note])
         else:
-            m = r.metrics
-            rows.append([r.label, _ci(m["acc_a"]), _ci(m["acc_t"]), _ci(m["acc"], 3), _ci(m["acc_trial_mean"], 3), f"{r.freq_hz:.1f}", str(m["n"]), _seeds(r.seeds), ""])
+            m, d = r.metrics, deltas.get(r.row)
+            rows.append([r.label, _ci(m["acc_a"]), _ci(m["acc_t"]), _ci(m["acc"], 3), _ci(m["acc_trial_mean"], 3),
+                         f"{_ci(d, 3, signed=True)} ({d['n_pairs']})" if d is not None else "–", f"{r.freq_hz:.1f}", str(m["n"]), _seeds(r.seeds), ""])
     sections.append(Section(
         "Evaluation of chime striking (suite `default`)",
         ["Closed loop in simulation on held-out scenes (suite seed 1001; training scenes use collect seed 0; the default profile runs 100 per seed). Acc_a: target struck first, "
          "impulse in the audible band, nothing else touched, not muted. Acc_t: the paper's tuning accuracy from the note recogniser on the "
          "synthesised audio. Acc: Acc_a × Acc_t, product of means (paper) and mean of per-trial products. Freq = 1 / median post-command latency "
-         "(batch 1, warm, 1 torch thread, one process, pooled over seeds). Cells: mean [bootstrap 95% CI over trials, pooled over seeds]."],
-        Table(["Method", "Acc_a", "Acc_t", "Acc (product of means)", "Acc (mean of products)", "Freq (Hz)", "n trials", "seeds", "note"], rows),
+         "(batch 1, warm, 1 torch thread, one process, pooled over seeds). Cells: mean [bootstrap 95% CI over trials, pooled over seeds]. "
+         "GMP − method: ΔAcc (product of means) paired on the scenes and training seeds both ran, with its bootstrap 95% CI (n pairs)."],
+        Table(["Method", "Acc_a", "Acc_t", "Acc (product of means)", "Acc (mean of products)", "GMP − method ΔAcc [95% CI] (n pairs)", "Freq (Hz)", "n trials", "seeds", "note"], rows),
         [("Post-command latency per policy (log scale)", figures.latency_bars(strike, figure_dir / "latency.png")),
          ("Realised strike modes and success by mode (suite default, pooled seeds)", figures.success_by_mode(strike, figure_dir / "success_by_mode.png"))],
     ))

@@ -63,6 +63,19 @@ def _seeded_trials(data: RunData, row: str, suite: str) -> list[dict]:
     return [{**t, "seed": r.seed} for r in data.runs(row, suite) for t in r.trials]
 
 
+def gmp_differences(data: RunData, suite: str, n_boot: int) -> dict[str, dict]:
+    """Per striking row: ΔAcc = Acc(GMP) − Acc(row), paired on the scenes and training seeds both
+    ran (`paired_acc_difference`: mean, ci95, n_pairs); rows without a shared trial are left out."""
+    gmp = _seeded_trials(data, "gmp", suite)
+    out = {}
+    for key in [k for k, _ in MAIN_ROWS if k != "gmp"]:
+        trials = _seeded_trials(data, key, suite)
+        shared = {(t["seed"], t["trial"]) for t in gmp} & {(t["seed"], t["trial"]) for t in trials}
+        if shared:
+            out[key] = paired_acc_difference(gmp, trials, n_boot)
+    return out
+
+
 def ablation_table(data: RunData, n_boot: int) -> list[tuple[tuple[bool, ...], StrikeRow | None, dict | None]]:
     """(component flags, the variant's pooled row, ΔAcc = Acc(full GMP) − Acc(variant) paired on the
     trials both ran — same scenes, same training seeds — with its 95% CI and n_pairs; None = not run)."""

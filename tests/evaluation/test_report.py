@@ -14,7 +14,8 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
     evaluate(ControllerSpec("expert"), ablation_scenarios[:2], world_config, teleop_config, runs / "expert" / "default", fast, progress=False)
     for suite in ("default", "ablation"):
         evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "gmp" / suite / "seed-0", fast, progress=False)
-    # the same checkpoint as an ablation variant: paired on the same scenes and seed, ΔAcc is exactly 0
+    # the same checkpoint as an ablation variant and as a baseline row: paired on the same scenes and seed, ΔAcc is exactly 0
+    evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "bc_tokens" / "default" / "seed-0", fast, progress=False)
     evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "gmp_mse" / "ablation" / "seed-0", fast, progress=False)
     train = tmp_path / "train" / "gmp"
     train.mkdir(parents=True)
@@ -38,11 +39,14 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
                  "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |", "| +0.000 [+0.000, +0.000] (2) | 2 | {0} |",
                  "Data scaling (suite `default`, training seed 0)", "first 50 % of the training split", "| Co-policy GMP (ours; mixture expectation) | 1 | 50 % |", "| 2 | 0 |"):
         assert text in md, text
+    droid = next(line for line in md.splitlines() if line.startswith("| DROID-adapted BC |"))
+    assert "| +0.000 [+0.000, +0.000] (2) |" in droid  # GMP − method, paired
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and 'src="figures/' not in html  # self-contained
     assert {p.name for p in (out / "figures").glob("*.png")} >= {"latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png", "ladder.png", "data_scaling.png"}
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert metrics["striking"]["expert"]["acc_a"] == 1.0 and metrics["striking"]["gmp"]["n"] == 2
+    assert metrics["striking"]["bc_tokens"]["gmp_minus_acc"] == 0.0 and "gmp_minus_acc" not in metrics["striking"]["expert"]
     assert metrics["ablation"]["gmp_mse"]["delta_acc"] == 0.0 and metrics["ablation"]["gmp_mse"]["delta_acc_ci95"] == [0.0, 0.0]
     n_train = len(json.loads((built_dataset[0] / "meta" / "splits.json").read_text())["episodes"]["train"])
     assert metrics["data_scaling"]["gmp.50pct"]["demos"] == 1 and metrics["data_scaling"]["gmp.100pct"]["demos"] == n_train
