@@ -227,6 +227,7 @@ stages:
       - pipeline/ratings
       - pipeline/sim
       - pipeline/music
+      - training
     params:
       - profile
       - profiles
