@@ -69,10 +69,10 @@ def gmp_differences(data: RunData, suite: str, n_boot: int) -> dict[str, dict]:
     gmp = _seeded_trials(data, "gmp", suite)
     out = {}
     for key in [k for k, _ in MAIN_ROWS if k != "gmp"]:
-        trials = _seeded_trials(data, key, suite)
-        shared = {(t["seed"], t["trial"]) for t in gmp} & {(t["seed"], t["trial"]) for t in trials}
-        if shared:
-            out[key] = paired_acc_difference(gmp, trials, n_boot)
+        try:
+            out[key] = paired_acc_difference(gmp, _seeded_trials(data, key, suite), n_boot)
+        except ValueError:  # no (seed, trial) in common with GMP
+            continue
     return out
 
 
