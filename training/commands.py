@@ -33,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--batch-size", type=int)
     p.add_argument("--train-percent", type=int, help="train on the first PERCENT %% of the train split's demonstrations (data-scaling curve; default 100)")
     p.add_argument("--device", choices=["cpu", "cuda"])
+    p.add_argument("--precision", choices=["fp32", "bf16"], help="forward passes in fp32 or under bf16 autocast (overrides train.precision)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="policy config field, e.g. mode=chunk, num_components=4 (JSON values)")
     p.add_argument("--params", type=Path)
     p.add_argument("--profile")
@@ -68,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--set {item!r}: expected KEY=VALUE")
         overrides[key] = _value(value)
     changes = {k: v for k, v in (("policy", args.policy), ("seed", args.seed), ("steps", args.steps), ("batch_size", args.batch_size), ("train_percent", args.train_percent),
-                                 ("device", args.device), ("ray_address", args.ray)) if v is not None}
+                                 ("device", args.device), ("precision", args.precision), ("ray_address", args.ray)) if v is not None}
     config = replace(config, overrides=overrides, **changes)
     if config.ray_address:
         from training.ray_train import train_on_ray

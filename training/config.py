@@ -6,6 +6,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
+PRECISIONS = ("fp32", "bf16")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     policy: str = "gmp"
@@ -21,6 +24,7 @@ class TrainConfig:
     val_batches: int = 4
     image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
     perception_batch: int = 0  # > 0: frames per step from the perception set for the auxiliary losses (policies with read-outs)
+    precision: str = "fp32"  # "bf16": the forward passes under bf16 autocast, fp32 weights, heads and losses (training.trainer.autocast)
     train_percent: int = 100  # share of the train split's demonstrations used (its first episodes by index): the data-scaling curve
     ray_address: str | None = None  # e.g. auto or ray://head:10001: `copolicy train` runs as a Ray task there (training.ray_train)
     overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}
@@ -33,6 +37,8 @@ class TrainConfig:
             raise ValueError(f"train.perception_batch must be >= 0, got {self.perception_batch}")
         if not 1 <= self.train_percent <= 100:
             raise ValueError(f"train.train_percent must be in [1, 100], got {self.train_percent}")
+        if self.precision not in PRECISIONS:
+            raise ValueError(f"train.precision must be one of {PRECISIONS}, got {self.precision!r}")
         if self.image_shift_px < 0:
             raise ValueError(f"train.image_shift_px must be >= 0, got {self.image_shift_px}")
         if not 0.0 <= self.ema_decay < 1.0:

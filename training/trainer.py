@@ -115,6 +115,13 @@ def preprocess(pre, raw: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     return batch
 
 
+def autocast(config: TrainConfig):
+    """The context the training forward passes run in: bf16 autocast on `config.device` when
+    `config.precision` is "bf16" (the weights, optimizer state, heads and losses stay fp32:
+    `SegmentPolicyMixin` runs its heads outside autocast), else a no-op."""
+    return torch.autocast(torch.device(config.device).type, dtype=torch.bfloat16, enabled=config.precision == "bf16")
+
+
 def _batch_positions(n: int, batch: int, seed: int, step: int, stream: int = 0) -> list[int]:
     g = torch.Generator().manual_seed(seed * 1_000_003 + step + stream)
     return torch.randint(0, n, (batch,), generator=g).tolist()
@@ -237,11 +244,12 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
             bar.set_description(f"train {config.policy} seed {config.seed} [{stage.name}: {stage.mode}]")
         samples = train_samples[stage.mode]
         batch = augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
-        loss, info = policy.forward(batch)
-        if perception_samples is not None:
-            positions = _batch_positions(len(perception_samples), config.perception_batch, config.seed, step, PERCEPTION_STREAM)
-            perception_loss, _ = policy.perception_loss(augment(perception_samples.batch(positions), config, step, SHIFT_STREAM + PERCEPTION_STREAM))
-            loss = loss + perception_loss
+        with autocast(config):
+            loss, info = policy.forward(batch)
+            if perception_samples is not None:
+                positions = _batch_positions(len(perception_samples), config.perception_batch, config.seed, step, PERCEPTION_STREAM)
+                perception_loss, _ = policy.perception_loss(augment(perception_samples.batch(positions), config, step, SHIFT_STREAM + PERCEPTION_STREAM))
+                loss = loss + perception_loss
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
@@ -279,7 +287,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
         "final_train_loss": curve[-1]["train_loss"], "final_val_loss": vals[-1] if vals else None, "best_val_loss": min(vals) if vals else None,
         "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": {m: len(v) for m, v in train_samples.items()},
         "perception_scenes": len(perception_samples) if perception_samples is not None else 0, "val_samples": len(val_samples) if val_samples is not None else 0,
-        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device,
+        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device, "precision": config.precision,
     }
     atomic_write_json(out / "metrics.json", metrics)
     buffer = io.StringIO()

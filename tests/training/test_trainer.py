@@ -142,3 +142,32 @@ def test_shift_augmented_training_is_deterministic_and_changes_the_run(built_dat
     wa, wb, wp = weights(tmp_path / "a"), weights(tmp_path / "b"), weights(tmp_path / "plain")
     assert all(torch.equal(wa[k], wb[k]) for k in wa)
     assert not all(torch.equal(wa[k], wp[k]) for k in wa)
+
+
+def test_bf16_training_runs_the_encoder_in_bf16_and_the_head_in_fp32(built_dataset, tmp_path):
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    from training.data import SegmentSamples
+    from training.trainer import autocast, build_policy, preprocess
+
+    root, _ = built_dataset
+    config = TrainConfig(steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1, threads=1, overrides=SMALL, precision="bf16")
+    policy, pre, _, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=root))
+    seen = {}
+    policy.encoder.register_forward_hook(lambda m, i, o: seen.__setitem__("encoder", o.dtype))
+    policy.head.means.register_forward_hook(lambda m, i, o: seen.__setitem__("head", o.dtype))
+    batch = preprocess(pre, SegmentSamples(root, "train", policy_config.horizon, "keyframe").batch([0, 1]))
+    with autocast(config):
+        loss, _ = policy.forward(batch)
+    assert seen == {"encoder": torch.bfloat16, "head": torch.float32} and loss.dtype == torch.float32
+    policy.forward(batch)
+    assert seen == {"encoder": torch.float32, "head": torch.float32}  # outside autocast (validation, inference): fp32
+    a = train(root, tmp_path / "a", config, progress=False)
+    train(root, tmp_path / "b", config, progress=False)
+    train(root, tmp_path / "fp32", TrainConfig(**{**config.__dict__, "precision": "fp32"}), progress=False)
+    wa, wb, w32 = weights(tmp_path / "a"), weights(tmp_path / "b"), weights(tmp_path / "fp32")
+    assert all(torch.equal(wa[k], wb[k]) for k in wa) and all(v.dtype == torch.float32 for v in wa.values() if v.is_floating_point())
+    assert not all(torch.equal(wa[k], w32[k]) for k in wa)
+    assert a["precision"] == "bf16" and torch.isfinite(torch.tensor(a["final_val_loss"]))
+    with pytest.raises(ValueError, match="train.precision must be one of"):
+        TrainConfig(precision="fp16")

@@ -21,6 +21,12 @@ AUX_POSE_DIM = len(AUX_SCALES[AUX_POSE_KEY])  # 4: training-only target `aux.rac
 AUX_CAMERA_DIM = len(AUX_SCALES[AUX_CAMERA_KEY])  # 6: training-only target `aux.camera_pose` (training.data.camera_pose_target)
 
 
+def full_precision(x: Tensor):
+    """A region without autocast on x's device: the heads and losses run in fp32 whatever the
+    encoder ran in (`train.precision`)."""
+    return torch.autocast(x.device.type, enabled=False)
+
+
 class SegmentPolicyMixin:
     def _init_io(self, config) -> None:
         self.image_key = next(iter(config.image_features))
@@ -67,7 +73,9 @@ class SegmentPolicyMixin:
         return self.encoder(self._frame(batch))
 
     def _latent(self, batch: dict[str, Tensor]) -> Tensor:
-        return self._fused(batch, self._encode(batch))
+        h = self._encode(batch)
+        with full_precision(h):
+            return self._fused(batch, h.float())
 
     def aux_heads(self) -> list[tuple[str, nn.Module, str, float]]:
         """(name, read-out, batch key, weight) of the auxiliary perception losses this policy has."""
@@ -81,14 +89,19 @@ class SegmentPolicyMixin:
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
         """Loss on a normalised batch; `action` (B, H, A). Each auxiliary read-out (`aux_pose_weight`
         > 0: `aux.rack_pose` (B, 4); `aux_camera_weight` > 0: `aux.camera_pose` (B, 6)) whose target
-        the batch carries adds weight x its MSE (validation batches carry none)."""
+        the batch carries adds weight x its MSE (validation batches carry none). Under autocast
+        (`train.precision: bf16`) the encoder runs in bf16; the head, read-outs and losses in fp32."""
         mean_weight = getattr(self.config, "mean_weight", 0.0)
         heads = self._heads_with_targets(batch)
         if not heads:
-            return self.head.loss(self._latent(batch), batch[ACTION].flatten(1), mean_weight)
+            z = self._latent(batch)
+            with full_precision(z):
+                return self.head.loss(z.float(), batch[ACTION].flatten(1), mean_weight)
         h = self._encode(batch)
-        loss, info = self.head.loss(self._fused(batch, h), batch[ACTION].flatten(1), mean_weight)
-        aux_loss, aux_info = self._aux_loss(h, batch, heads, "")
+        with full_precision(h):
+            h = h.float()
+            loss, info = self.head.loss(self._fused(batch, h), batch[ACTION].flatten(1), mean_weight)
+            aux_loss, aux_info = self._aux_loss(h, batch, heads, "")
         return loss + aux_loss, {**info, **aux_info}
 
     def _heads_with_targets(self, batch: dict[str, Tensor]) -> list[tuple[str, nn.Module, str, float]]:
@@ -110,7 +123,9 @@ class SegmentPolicyMixin:
         heads = self._heads_with_targets(batch)
         if not heads:
             raise ValueError(f"{self.name}: a perception batch needs an auxiliary read-out (aux_pose_weight or aux_camera_weight > 0)")
-        return self._aux_loss(self.encoder(self._frame(batch)), batch, heads, "perception_")
+        h = self.encoder(self._frame(batch))
+        with full_precision(h):
+            return self._aux_loss(h.float(), batch, heads, "perception_")
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:

@@ -1,0 +1,100 @@
+"""Training step time per policy in fp32 and under bf16 autocast (`train.precision`), same run.
+
+One step = the default recipe's optimiser step: a batch of `train.batch_size` demonstration
+samples (random shift), plus `train.perception_batch` perception-set frames for the policies
+with read-outs, forward, backward, AdamW. The batches are drawn and decoded before the clock
+starts, so the numbers are the model's compute alone; fp32 and bf16 alternate per repeat in
+one process, so machine drift (~2x run to run on this machine) cancels in their ratio.
+Run: `.venv/bin/python benchmarks/train_step.py [--dataset datasets/chime] [--perception datasets/perception]
+[--policies gmp bc_resnet] [--threads 2] [--steps 8] [--repeats 3]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from dataclasses import replace
+from pathlib import Path
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+import torch
+
+from pipeline.params import load_params
+from training.data import PerceptionSamples, SegmentSamples
+from training.trainer import PERCEPTION_STREAM, _batch_positions, action_key, augment, autocast, build_policy, preprocess, training_stages
+
+
+def step_batches(config, policy, pre, policy_config, dataset: Path, perception: Path, steps: int) -> list[tuple[dict, dict | None]]:
+    """`steps` (demonstration batch, perception batch or None), preprocessed and augmented as the trainer does."""
+    mode = training_stages(policy_config, config)[0].mode
+    reads_out = bool(getattr(policy, "aux_heads", list)())
+    aux = reads_out or getattr(policy_config, "privileged_pose", False)
+    samples = SegmentSamples(dataset, "train", policy_config.horizon, mode, policy_config.observation_delta_indices,
+                             action_key=action_key(policy_config), aux_pose=aux)
+    views = PerceptionSamples(perception, policy.image_key) if reads_out and config.perception_batch else None
+    batches = []
+    for step in range(steps):
+        batch = augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
+        extra = None
+        if views is not None:
+            extra = augment(views.batch(_batch_positions(len(views), config.perception_batch, config.seed, step, PERCEPTION_STREAM)), config, step, 99)
+        batches.append((batch, extra))
+    return batches
+
+
+def time_steps(policy, batches, config) -> float:
+    """Seconds per optimiser step over `batches` (one warm-up step first)."""
+    optimizer = torch.optim.AdamW(policy.parameters(), lr=1e-5)
+    policy.train()
+
+    def step(batch, extra):
+        with autocast(config):
+            loss, _ = policy.forward(batch)
+            if extra is not None:
+                loss = loss + policy.perception_loss(extra)[0]
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+
+    step(*batches[0])
+    start = time.perf_counter()
+    for batch, extra in batches:
+        step(batch, extra)
+    return (time.perf_counter() - start) / len(batches)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--dataset", type=Path, default=Path("datasets/chime"))
+    parser.add_argument("--perception", type=Path, default=Path("datasets/perception"))
+    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--policies", nargs="+", default=["gmp", "bc_resnet", "bc_tokens", "diffusion", "gp2e"])
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--steps", type=int, default=8)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    torch.set_num_threads(args.threads)
+    base = load_params(args.params).train
+    meta = LeRobotDatasetMetadata("copolicy/chime", root=args.dataset)
+    print(f"training step, batch {base.batch_size} + perception {base.perception_batch}, {args.threads} threads, "
+          f"{args.steps} steps x {args.repeats} repeats (median)")
+    for name in args.policies:
+        config = replace(base, policy=name, threads=args.threads)
+        policy, pre, _, policy_config = build_policy(config, meta)
+        batches = step_batches(config, policy, pre, policy_config, args.dataset, args.perception, args.steps)
+        times = {"fp32": [], "bf16": []}
+        for _ in range(args.repeats):
+            for precision in times:
+                times[precision].append(time_steps(policy, batches, replace(config, precision=precision)))
+        fp32, bf16 = (statistics.median(times[p]) for p in ("fp32", "bf16"))
+        print(f"{name:18s} fp32 {fp32 * 1e3:7.1f} ms/step  bf16 {bf16 * 1e3:7.1f} ms/step  speed-up {fp32 / bf16:4.2f}x  "
+              f"({config.batch_size / bf16:5.1f} demonstration samples/s in bf16)")
+
+
+if __name__ == "__main__":
+    main()
