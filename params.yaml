@@ -13,7 +13,7 @@ profiles:
     evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
     cocreate: {max_sessions_per_kind: 1, bootstrap: 200}
     ladder: {trials: 2, consistency_scenes: 2}
-  default:          # a 2-core laptop, <= 2 h: 1,000 demonstrations; 1,000 steps a run (README row 34: 300 steps gave GMP 0.18)
+  default:          # a 2-core laptop, ~2 h 35 min (issue #11 asks <= 2 h): 1,000 demonstrations; 1,000 steps a run (README row 34: 300 steps gave GMP 0.18)
     collect: {episodes: 1000}
     anchors: {count: 240}
     train: {steps: 1000}

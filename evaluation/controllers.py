@@ -10,6 +10,7 @@ implement `begin` and `act` and pass the object to `evaluation.rollout.run_trial
 from __future__ import annotations
 
 import json
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -72,6 +73,19 @@ def checked_checkpoint(checkpoint: Path | str, policy: str | None = None):
     return model_dir, info, spec
 
 
+def _load_config(config_cls, model_dir: Path):
+    """`config_cls.from_pretrained(model_dir)` without its litter: LeRobot 0.4.4 re-serialises the
+    config to a `NamedTemporaryFile(delete=False)` it never removes (one `/tmp/tmp*.json` per load,
+    thousands per evaluation), so the load runs with the temp directory pointed at a scratch one
+    that is removed afterwards."""
+    with tempfile.TemporaryDirectory(prefix="copolicy-config-") as scratch:
+        saved, tempfile.tempdir = tempfile.tempdir, scratch
+        try:
+            return config_cls.from_pretrained(model_dir)
+        finally:
+            tempfile.tempdir = saved
+
+
 class PolicyController:
     """A trained checkpoint: LeRobot config + safetensors weights + the saved processors.
     `policy` may name a registry variant of the trained policy (e.g. diffusion_ddim10).
@@ -91,7 +105,7 @@ class PolicyController:
 
         model_dir, info, spec = checked_checkpoint(checkpoint, policy)
         _, policy_cls, _ = spec.make()  # imports (and so registers) the config class
-        config = PreTrainedConfig.from_pretrained(model_dir)
+        config = _load_config(PreTrainedConfig, model_dir)
         for key, value in spec.inference_overrides.items():
             setattr(config, key, value)
         config.device = device

@@ -98,8 +98,13 @@ def test_realised_strike_modes_are_recognised_from_expert_strikes(world_config, 
     assert tried >= 2 and hits >= tried - 1, (mode, hits, tried)
 
 
-def test_checkpoint_controller_runs_a_trial_and_rejects_a_mismatched_variant(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path):
+def test_checkpoint_controller_runs_a_trial_and_rejects_a_mismatched_variant(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path, monkeypatch):
+    import tempfile
+
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     controller = PolicyController(tiny_checkpoint)
+    assert list((tmp_path / "tmp").iterdir()) == [] and tempfile.tempdir == str(tmp_path / "tmp")  # LeRobot's config temp file is not left behind
     assert controller.name == "gmp" and controller.mode == "keyframe" and controller.action_space == "strike" and controller.horizon == 32
     row, _, _ = run_trial(world_config, teleop_config, ablation_scenarios[0], controller)
     assert row["controller"] == "gmp" and row["calls"] == 1 and row["first_call_latency_s"] > 0
