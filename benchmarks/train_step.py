@@ -23,38 +23,29 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import torch
 
 from pipeline.params import load_params
-from training.data import PerceptionSamples, SegmentSamples
-from training.trainer import PERCEPTION_STREAM, _batch_positions, action_key, augment, autocast, build_policy, preprocess, training_stages
+from training.data import SegmentSamples
+from training.trainer import (_batch_positions, _perception_samples, action_key, augment, build_policy, perception_batch, preprocess, step_loss,
+                              training_stages)
 
 
 def step_batches(config, policy, pre, policy_config, dataset: Path, perception: Path, steps: int) -> list[tuple[dict, dict | None]]:
-    """`steps` (demonstration batch, perception batch or None), preprocessed and augmented as the trainer does."""
+    """`steps` (demonstration batch, perception batch or None), drawn, preprocessed and augmented by the trainer's own functions."""
     mode = training_stages(policy_config, config)[0].mode
-    reads_out = bool(getattr(policy, "aux_heads", list)())
-    aux = reads_out or getattr(policy_config, "privileged_pose", False)
+    views = _perception_samples(policy, perception, config)
+    aux = views is not None or getattr(policy_config, "privileged_pose", False)
     samples = SegmentSamples(dataset, "train", policy_config.horizon, mode, policy_config.observation_delta_indices,
                              action_key=action_key(policy_config), aux_pose=aux)
-    views = PerceptionSamples(perception, policy.image_key) if reads_out and config.perception_batch else None
-    batches = []
-    for step in range(steps):
-        batch = augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
-        extra = None
-        if views is not None:
-            extra = augment(views.batch(_batch_positions(len(views), config.perception_batch, config.seed, step, PERCEPTION_STREAM)), config, step, 99)
-        batches.append((batch, extra))
-    return batches
+    return [(augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step),
+             perception_batch(views, config, step)) for step in range(steps)]
 
 
 def time_steps(policy, batches, config) -> float:
-    """Seconds per optimiser step over `batches` (one warm-up step first)."""
+    """Seconds per optimiser step (`training.trainer.step_loss`, backward, AdamW) over `batches` (one warm-up step first)."""
     optimizer = torch.optim.AdamW(policy.parameters(), lr=1e-5)
     policy.train()
 
     def step(batch, extra):
-        with autocast(config):
-            loss, _ = policy.forward(batch)
-            if extra is not None:
-                loss = loss + policy.perception_loss(extra)[0]
+        loss = step_loss(policy, batch, extra, config)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()

@@ -122,6 +122,24 @@ def autocast(config: TrainConfig):
     return torch.autocast(torch.device(config.device).type, dtype=torch.bfloat16, enabled=config.precision == "bf16")
 
 
+def perception_batch(samples: PerceptionSamples | None, config: TrainConfig, step: int) -> dict[str, torch.Tensor] | None:
+    """Step `step`'s perception-set frames (shifted), or None without a perception set."""
+    if samples is None:
+        return None
+    positions = _batch_positions(len(samples), config.perception_batch, config.seed, step, PERCEPTION_STREAM)
+    return augment(samples.batch(positions), config, step, SHIFT_STREAM + PERCEPTION_STREAM)
+
+
+def step_loss(policy, batch: dict[str, torch.Tensor], perception: dict[str, torch.Tensor] | None, config: TrainConfig) -> torch.Tensor:
+    """One step's training loss: the policy's loss on `batch` plus, given a perception batch, its
+    read-out losses, under `autocast(config)`."""
+    with autocast(config):
+        loss, _ = policy.forward(batch)
+        if perception is not None:
+            loss = loss + policy.perception_loss(perception)[0]
+    return loss
+
+
 def _batch_positions(n: int, batch: int, seed: int, step: int, stream: int = 0) -> list[int]:
     g = torch.Generator().manual_seed(seed * 1_000_003 + step + stream)
     return torch.randint(0, n, (batch,), generator=g).tolist()
@@ -244,12 +262,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
             bar.set_description(f"train {config.policy} seed {config.seed} [{stage.name}: {stage.mode}]")
         samples = train_samples[stage.mode]
         batch = augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
-        with autocast(config):
-            loss, info = policy.forward(batch)
-            if perception_samples is not None:
-                positions = _batch_positions(len(perception_samples), config.perception_batch, config.seed, step, PERCEPTION_STREAM)
-                perception_loss, _ = policy.perception_loss(augment(perception_samples.batch(positions), config, step, SHIFT_STREAM + PERCEPTION_STREAM))
-                loss = loss + perception_loss
+        loss = step_loss(policy, batch, perception_batch(perception_samples, config, step), config)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
