@@ -22,6 +22,8 @@ from torch import Tensor, nn
 from torchvision.models.densenet import _DenseBlock, _Transition
 from torchvision.models.swin_transformer import PatchMerging, SwinTransformerBlock
 
+from training.policies.window_attention import CachedWindowAttention
+
 
 POOLS = ("mean", "keypoints")
 
@@ -65,9 +67,11 @@ class SwinStream(nn.Module):
         c = cfg.swin_dim
         self.embed = nn.Sequential(nn.Conv2d(3, c, 4, 4), nn.GroupNorm(1, c))
         w, half = [cfg.window] * 2, [cfg.window // 2] * 2
-        self.stage1 = nn.Sequential(*[SwinTransformerBlock(c, cfg.swin_heads[0], w, [0, 0] if i % 2 == 0 else half) for i in range(cfg.swin_depths[0])])
+        self.stage1 = nn.Sequential(*[SwinTransformerBlock(c, cfg.swin_heads[0], w, [0, 0] if i % 2 == 0 else half, attn_layer=CachedWindowAttention)
+                                      for i in range(cfg.swin_depths[0])])
         self.merge = PatchMerging(c)
-        self.stage2 = nn.Sequential(*[SwinTransformerBlock(2 * c, cfg.swin_heads[1], w, [0, 0] if i % 2 == 0 else half) for i in range(cfg.swin_depths[1])])
+        self.stage2 = nn.Sequential(*[SwinTransformerBlock(2 * c, cfg.swin_heads[1], w, [0, 0] if i % 2 == 0 else half, attn_layer=CachedWindowAttention)
+                                      for i in range(cfg.swin_depths[1])])
         self.out_dim = 2 * c
 
     def forward(self, x: Tensor) -> Tensor:
