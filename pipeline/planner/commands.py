@@ -26,6 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vibrating", default="", help="comma-separated tubes still swinging")
     p.add_argument("--unreachable", default="", help="comma-separated tubes no arm can reach")
     p.add_argument("--tempo", type=float, help="tempo in BPM (default: the planner's choice)")
+    p.add_argument("--frame", type=Path, help="the egocentric frame (PNG) for the vision-language backends (transformers, openai)")
     p.add_argument("--planner", default="anchored", choices=sorted(PLANNERS))
     p.add_argument("--bank", type=Path, default=DEFAULT_BANK)
     p.add_argument("--model-path", type=Path, help="transformers: local Qwen2-VL-family checkpoint")
@@ -87,6 +88,14 @@ def _notes(text: str) -> tuple[str, ...]:
     return tuple(n.strip() for n in text.split(",") if n.strip())
 
 
+def _frame_png(path: Path) -> bytes:
+    """The file's bytes, checked to be a PNG image."""
+    data = path.read_bytes()
+    if not data.startswith(b"\x89PNG\r\n\x1a\n"):
+        raise ValueError(f"--frame {path}: not a PNG file (expected the 8-byte PNG signature)")
+    return data
+
+
 def run(args: argparse.Namespace) -> int:
     from functools import lru_cache
 
@@ -112,7 +121,8 @@ def run(args: argparse.Namespace) -> int:
         if not heard:
             raise ValueError(f"{args.seed_audio}: no notes heard")
         seed, durations = tuple(n.note for n in heard), tuple(n.duration_beats for n in heard)
-    request = PlanRequest(args.instruction, seed, durations, instrument, _notes(args.occluded), _notes(args.vibrating), _notes(args.unreachable), args.tempo)
+    request = PlanRequest(args.instruction, seed, durations, instrument, _notes(args.occluded), _notes(args.vibrating), _notes(args.unreachable), args.tempo,
+                          frame_png=_frame_png(args.frame) if args.frame else None)
     bank = lru_cache(maxsize=1)(lambda: AnchorBank.load(args.bank, params.anchors))
     parsed = PLANNERS[args.planner](args, bank).parse(request)
     response = respond(parsed.plan, seed, durations)

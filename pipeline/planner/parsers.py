@@ -6,8 +6,8 @@
 - unanchored: the same instruction parsing without the bank: style by zero-shot similarity of
   the instruction to the style *names*, and generic defaults (tempo from the words or 100 BPM,
   4/4, role call_response, dynamics mf). The Qwen-vl analog: it knows words, not the bank's plans.
-- transformers: a local Qwen2-VL-family checkpoint prompted with the paper's template; its JSON
-  is extracted and validated.
+- transformers: a local Qwen2-VL-family checkpoint prompted with the paper's template, the
+  egocentric frame as an image input; its JSON is extracted and validated.
 - openai: any OpenAI-compatible chat endpoint (e.g. vLLM serving Qwen-VL).
 Model backends that return no valid plan fall back to `fallback` (default anchored) and log a
 warning on the `copolicy.planner` logger; the result records the reason.
@@ -16,6 +16,7 @@ warning on the `copolicy.planner` logger; the result records the reason.
 from __future__ import annotations
 
 import base64
+import io
 from abc import ABC, abstractmethod
 import json
 import logging
@@ -160,30 +161,50 @@ class _ModelParser(ABC):
 
 class TransformersParser(_ModelParser):
     """A local Qwen2-VL-family checkpoint (`model_path` with config, weights and tokenizer).
-    The prompt's Vision line describes the rack; the image tensor itself is not passed yet."""
+    When the checkpoint has an image processor (`preprocessor_config.json`) and the request a
+    frame, the frame goes in as an image input through the checkpoint's processor, placed before
+    the prompt as Qwen2-VL's chat format places it; otherwise the model reads the prompt alone."""
 
     name = "transformers"
 
     def __init__(self, model_path: Path | str, fallback: Parser, bank: AnchorBank | None = None, top_m: int = 3, max_new_tokens: int = 256):
         super().__init__(fallback, bank, top_m)
-        from transformers import AutoModelForImageTextToText, AutoTokenizer
+        from transformers import AutoModelForImageTextToText, AutoProcessor, AutoTokenizer
 
         path = Path(model_path)
         if not (path / "config.json").exists():
             raise FileNotFoundError(f"{path}: no config.json; expected a local transformers checkpoint (weights are not downloaded)")
-        self.tokenizer = AutoTokenizer.from_pretrained(path, local_files_only=True)
+        self.processor = AutoProcessor.from_pretrained(path, local_files_only=True) if (path / "preprocessor_config.json").exists() else None
+        self.tokenizer = self.processor.tokenizer if self.processor is not None else AutoTokenizer.from_pretrained(path, local_files_only=True)
         self.model = AutoModelForImageTextToText.from_pretrained(path, local_files_only=True).eval()
         self.max_new_tokens = max_new_tokens
+
+    def _inputs(self, prompt: str, request: PlanRequest) -> dict:
+        """Token ids (and, with a frame and an image processor, pixel values and the image grid)."""
+        image = None
+        if request.frame_png and self.processor is not None:
+            from PIL import Image
+
+            try:
+                image = Image.open(io.BytesIO(request.frame_png)).convert("RGB")
+            except OSError as exc:
+                raise ValueError(f"frame_png: not a readable image ({exc})") from None
+        user = [{"type": "image"}, {"type": "text", "text": prompt}] if image is not None else prompt
+        messages = [{"role": "system", "content": SYSTEM_LINE}, {"role": "user", "content": user}]
+        template_owner = self.processor if image is not None else self.tokenizer
+        if getattr(template_owner, "chat_template", None):
+            text = template_owner.apply_chat_template(messages, tokenize=False, add_generation_prompt=True)
+        else:
+            vision = f"<|vision_start|>{self.processor.image_token}<|vision_end|>" if image is not None else ""
+            text = f"{SYSTEM_LINE}\n\n{vision}{prompt}\n\nJSON:"
+        if image is not None:
+            return dict(self.processor(text=[text], images=[image], return_tensors="pt"))
+        return dict(self.tokenizer(text, return_tensors="pt", return_token_type_ids=False))
 
     def _complete(self, prompt: str, request: PlanRequest) -> str:
         import torch
 
-        messages = [{"role": "system", "content": SYSTEM_LINE}, {"role": "user", "content": prompt}]
-        if getattr(self.tokenizer, "chat_template", None):
-            text = self.tokenizer.apply_chat_template(messages, tokenize=False, add_generation_prompt=True)
-        else:
-            text = f"{SYSTEM_LINE}\n\n{prompt}\n\nJSON:"
-        inputs = self.tokenizer(text, return_tensors="pt", return_token_type_ids=False)
+        inputs = self._inputs(prompt, request)
         with torch.no_grad():
             output = self.model.generate(**inputs, max_new_tokens=self.max_new_tokens, do_sample=False)
         return self.tokenizer.decode(output[0, inputs["input_ids"].shape[1]:], skip_special_tokens=True)

@@ -81,6 +81,39 @@ def test_transformers_backend_runs_a_tiny_qwen2vl_and_falls_back_on_malformed_ou
         TransformersParser(tmp_path / "missing", fallback=UnanchoredParser())
 
 
+def _png(rng: np.random.Generator, size: int = 128) -> bytes:
+    import cv2
+
+    ok, data = cv2.imencode(".png", rng.integers(0, 256, (size, size, 3), dtype=np.uint8))
+    assert ok
+    return data.tobytes()
+
+
+def test_transformers_backend_passes_the_frame_to_the_vision_tower(tmp_path, caplog):
+    parser = TransformersParser(make_tiny_qwen2vl(tmp_path / "tiny-qwen2vl"), fallback=UnanchoredParser(), max_new_tokens=8)
+    seen = []
+    parser.model.model.visual.register_forward_hook(lambda module, args, out: seen.append(tuple(args[0].shape)))
+    frame = PlanRequest(PAPER.instruction, PAPER.seed_notes, PAPER.seed_durations_beats, PAPER.instrument, PAPER.occluded, frame_png=_png(np.random.default_rng(0)))
+    inputs = parser._inputs("intent create", frame)
+    assert inputs["image_grid_thw"].tolist() == [[1, 8, 8]]  # a 128 x 128 frame at the tiny processor's pixel budget
+    assert (inputs["input_ids"] == parser.model.config.image_token_id).sum() == 16  # 8 x 8 patches, merged 2 x 2
+    result = parser.parse(frame)
+    assert len(seen) == 1 and seen[0][0] == 64  # the vision tower ran once, on the frame's 64 patches
+    validate_plan(result.plan.to_dict())
+    parser.parse(PAPER)
+    assert len(seen) == 1  # no frame, no image input
+    with caplog.at_level(logging.WARNING, logger="copolicy.planner"):
+        broken = parser.parse(PlanRequest(PAPER.instruction, PAPER.seed_notes, PAPER.seed_durations_beats, PAPER.instrument, frame_png=b"\x89PNG broken"))
+    assert "frame_png: not a readable image" in broken.fallback_reason
+
+
+def test_plan_cli_rejects_a_frame_that_is_not_png(tmp_path, capsys):
+    bad = tmp_path / "frame.png"
+    bad.write_bytes(b"GIF89a")
+    code = main(["plan", "--instruction", "calm", "--seed-notes", "C4,E4", "--planner", "unanchored", "--frame", str(bad)])
+    assert code == 2 and "not a PNG file" in capsys.readouterr().err
+
+
 class _Handler(http.server.BaseHTTPRequestHandler):
     reply = ""
     seen: list = []
