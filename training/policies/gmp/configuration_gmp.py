@@ -61,7 +61,7 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     num_components: int = 6  # K
     min_scale: float = 1e-3
     lowrank_rank: int = 0
-    mean_weight: float = 1.0  # lambda in L = L_MDN + lambda·||sum pi mu - tau||^2
+    mean_weight: float = 10.0  # lambda in L = L_MDN + lambda·||sum pi mu - tau||^2 (README row 43: 10 chosen over 1 and 100 on validation)
     inference: str = "mode"
     # optimisation presets (used by lerobot-train; copolicy train reads them too)
     optimizer_lr: float = 3e-4
