@@ -88,13 +88,23 @@ def axis_radar(rows: list[dict], labels: dict[str, str], path: Path, planner: st
     return _save(fig, path)
 
 
+def latency_label(row: StrikeRow, gmp_latency_ms: float | None) -> str:
+    """A latency bar's label: 'ms (Hz)', and for a slower policy the GMP/method speed ratio."""
+    label = f"{row.latency_ms:.1f} ms  ({row.freq_hz:.1f} Hz)"
+    if gmp_latency_ms and row.row not in ("gmp", "expert") and row.latency_ms > gmp_latency_ms:
+        label += f";  GMP {row.latency_ms / gmp_latency_ms:.1f}× faster"
+    return label
+
+
 def latency_bars(rows: list[StrikeRow], path: Path) -> Path:
+    """Median post-command latency per row (log scale), each bar labelled by `latency_label`."""
     rows = [r for r in rows if r.latency_ms is not None]
+    gmp = next((r.latency_ms for r in rows if r.row == "gmp"), None)
     fig, ax = plt.subplots(figsize=(8, 3.5))
     y = np.arange(len(rows))
     ax.barh(y, [r.latency_ms for r in rows], color=["tab:red" if r.row == "gmp" else "tab:gray" if r.row == "expert" else "tab:blue" for r in rows])
     for i, r in enumerate(rows):
-        ax.text(r.latency_ms * 1.08, i, f"{r.latency_ms:.1f} ms  ({r.freq_hz:.1f} Hz)", va="center", fontsize=8)
+        ax.text(r.latency_ms * 1.08, i, latency_label(r, gmp), va="center", fontsize=8)
     ax.set_xscale("log")
     ax.set_yticks(y, [r.label for r in rows], fontsize=8)
     ax.set_xlabel("post-command latency, median (ms, log scale); batch 1, warm, 1 thread")

@@ -130,9 +130,11 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
          ("Realised strike modes and success by mode (suite default, pooled seeds)", figures.success_by_mode(strike, figure_dir / "success_by_mode.png"))],
     ))
     gmp = next((r for r in strike if r.row == "gmp" and r.freq_hz), None)
-    dp = next((r for r in strike if r.row == "diffusion" and r.freq_hz), None)
-    if gmp and dp:
-        sections[-1].text.append(f"GMP responds {gmp.freq_hz / dp.freq_hz:.1f}× faster than Diffusion Policy with DDPM-100 sampling ({gmp.freq_hz:.1f} vs {dp.freq_hz:.1f} Hz).")
+    for row, sampling in (("diffusion", "DDPM-100"), ("diffusion_ddim10", "DDIM-10")):
+        dp = next((r for r in strike if r.row == row and r.freq_hz), None)
+        if gmp and dp:
+            sections[-1].text.append(f"GMP responds {gmp.freq_hz / dp.freq_hz:.1f}× faster than Diffusion Policy with {sampling} sampling "
+                                     f"({gmp.freq_hz:.1f} vs {dp.freq_hz:.1f} Hz, each from its own evaluation stage at 1 thread).")
     # --- errors
     errors = error_table(data, "default", n_boot)
     if errors:

@@ -63,3 +63,16 @@ def test_report_without_evaluations_is_an_error(tmp_path, capsys):
 
     assert main(["report", "--eval", str(tmp_path), "--out", str(tmp_path / "r")]) == 2
     assert "no evaluation runs found" in capsys.readouterr().err
+
+
+def test_latency_bars_say_how_much_faster_gmp_is():
+    from evaluation.reporting.figures import latency_label
+    from evaluation.reporting.tables import StrikeRow
+
+    def row(name, ms):
+        return StrikeRow(name, name, None, (0,), 1e3 / ms, ms)
+
+    assert latency_label(row("diffusion", 500.0), 5.0) == "500.0 ms  (2.0 Hz);  GMP 100.0× faster"
+    assert latency_label(row("gmp", 5.0), 5.0) == "5.0 ms  (200.0 Hz)"
+    assert latency_label(row("bc_tokens", 2.5), 5.0) == "2.5 ms  (400.0 Hz)"  # a faster baseline gets no ratio
+    assert latency_label(row("expert", 50.0), 5.0) == latency_label(row("expert", 50.0), None) == "50.0 ms  (20.0 Hz)"
