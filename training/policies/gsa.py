@@ -66,13 +66,17 @@ class SwinStream(nn.Module):
         super().__init__()
         c = cfg.swin_dim
         self.embed = nn.Sequential(nn.Conv2d(3, c, 4, 4), nn.GroupNorm(1, c))
-        w, half = [cfg.window] * 2, [cfg.window // 2] * 2
-        self.stage1 = nn.Sequential(*[SwinTransformerBlock(c, cfg.swin_heads[0], w, [0, 0] if i % 2 == 0 else half, attn_layer=CachedWindowAttention)
-                                      for i in range(cfg.swin_depths[0])])
+        self.stage1 = self._stage(c, cfg.swin_heads[0], cfg.swin_depths[0], cfg.window)
         self.merge = PatchMerging(c)
-        self.stage2 = nn.Sequential(*[SwinTransformerBlock(2 * c, cfg.swin_heads[1], w, [0, 0] if i % 2 == 0 else half, attn_layer=CachedWindowAttention)
-                                      for i in range(cfg.swin_depths[1])])
+        self.stage2 = self._stage(2 * c, cfg.swin_heads[1], cfg.swin_depths[1], cfg.window)
         self.out_dim = 2 * c
+
+    @staticmethod
+    def _stage(dim: int, heads: int, depth: int, window: int) -> nn.Sequential:
+        """`depth` Swin blocks on (B, h, w, dim), every second one on windows shifted by half a window."""
+        w, half = [window] * 2, [window // 2] * 2
+        return nn.Sequential(*[SwinTransformerBlock(dim, heads, w, [0, 0] if i % 2 == 0 else half, attn_layer=CachedWindowAttention)
+                               for i in range(depth)])
 
     def forward(self, x: Tensor) -> Tensor:
         f = self.embed(x).permute(0, 2, 3, 1)  # channels last
