@@ -35,3 +35,24 @@ def fit(policy, batch: dict, steps: int, lr: float = 1e-3) -> list[float]:
         optimizer.step()
         losses.append(loss.item())
     return losses
+
+
+def make_study(tmp_path, conditions: tuple[str, ...], clips_per_condition: int, raters: list[str], seed: int, seconds: float = 0.1, brief: str = ""):
+    """A rating study under `tmp_path / "study"` from decaying-tone clips whose source file names
+    reveal their condition (so the tests can check the study hides it)."""
+    import soundfile as sf
+
+    from pipeline.ratings.study import ClipSpec, create_study
+
+    source = tmp_path / "performed"
+    source.mkdir()
+    clips = []
+    t = np.arange(int(seconds * 22050)) / 22050
+    for c in conditions:
+        for i in range(clips_per_condition):
+            path = source / f"{c.replace('/', '_')}_{i}.wav"
+            sf.write(path, (0.2 * np.sin(2 * np.pi * (440 + 110 * i) * t) * np.exp(-3 * t)).astype(np.float32), 22050)
+            clips.append(ClipSpec(str(path), seconds, c, brief=brief.format(i=i)))
+    root = tmp_path / "study"
+    create_study(root, clips, raters, seed=seed)
+    return root

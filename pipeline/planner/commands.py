@@ -18,7 +18,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "then choose the response N^r = argmax alpha*S_sem + beta*S_mus + gamma*S_nov - eta*C_phy over playable "
         "variations of the seed. Onsets/durations in beats, tempo in quarter-note BPM. Prints JSON.",
     )
-    p.add_argument("--instruction", required=True)
+    said = p.add_mutually_exclusive_group(required=True)
+    said.add_argument("--instruction", help="the instruction as text")
+    said.add_argument("--instruction-audio", type=Path, help="the instruction as speech (WAV/FLAC), transcribed offline "
+                      "(pocketsphinx, constrained to the project's vocabulary with an open-vocabulary fallback)")
     seed = p.add_mutually_exclusive_group(required=True)
     seed.add_argument("--seed-notes", help="comma-separated, optional :beats, e.g. C4,E4,G4:2")
     seed.add_argument("--seed-audio", type=Path, help="transcribe the seed from this audio file")
@@ -121,14 +124,23 @@ def run(args: argparse.Namespace) -> int:
         if not heard:
             raise ValueError(f"{args.seed_audio}: no notes heard")
         seed, durations = tuple(n.note for n in heard), tuple(n.duration_beats for n in heard)
-    request = PlanRequest(args.instruction, seed, durations, instrument, _notes(args.occluded), _notes(args.vibrating), _notes(args.unreachable), args.tempo,
+    instruction, speech = args.instruction, None
+    if args.instruction_audio is not None:
+        from pipeline.speech.recognize import transcribe_file
+
+        speech = transcribe_file(args.instruction_audio)
+        instruction = speech.text
+    request = PlanRequest(instruction, seed, durations, instrument, _notes(args.occluded), _notes(args.vibrating), _notes(args.unreachable), args.tempo,
                           frame_png=_frame_png(args.frame) if args.frame else None)
     bank = lru_cache(maxsize=1)(lambda: AnchorBank.load(args.bank, params.anchors))
     parsed = PLANNERS[args.planner](args, bank).parse(request)
     response = respond(parsed.plan, seed, durations)
     if args.midi:
         write_midi(args.midi, seed, durations, response.plan)
-    print(json.dumps(plan_record(parsed, response), indent=2))
+    record = plan_record(parsed, response)
+    if speech is not None:
+        record["instruction_speech"] = speech.to_dict()
+    print(json.dumps(record, indent=2))
     return 0
 
 
@@ -136,16 +148,9 @@ def run_serve(args: argparse.Namespace) -> int:
     from pipeline.anchors.bank import AnchorBank
     from pipeline.params import params_from_args
     from pipeline.planner.service import PlanService, make_server
+    from pipeline.serving import serve_until_interrupted
 
     params = params_from_args(args)
     parser = PLANNERS[args.planner](args, lambda: AnchorBank.load(args.bank, params.anchors))
     server = make_server(PlanService(parser, params.world.rack.notes), args.host, args.port)
-    host, port = server.server_address[:2]
-    print(f"serve: {args.planner} planner on http://{host}:{port} (POST /plan, GET /health); Ctrl-C stops", flush=True)
-    try:
-        server.serve_forever()
-    except KeyboardInterrupt:
-        pass
-    finally:
-        server.server_close()
-    return 0
+    return serve_until_interrupted(server, f"serve: {args.planner} planner (POST /plan, GET /health)")

@@ -5,6 +5,7 @@ import pytest
 
 from pipeline.ratings.aggregate import agreement_per_axis, bootstrap_mean_ci, krippendorff_alpha, summarize
 from pipeline.ratings.schemas import ASSIGNMENTS, CLIPS, RATINGS
+from tests.helpers import make_study
 from pipeline.ratings.study import (
     ASSIGNMENTS_FILE, CLIPS_FILE, KEY_FILE, RATINGS_FILE, ClipSpec, RatingImportError, append_ratings, create_study, import_csv, read_table,
 )
@@ -14,19 +15,7 @@ CONDITIONS = ("anchored/gmp", "unanchored/gmp", "anchored/diffusion")
 
 @pytest.fixture
 def study(tmp_path):
-    import soundfile as sf
-
-    source = tmp_path / "performed"
-    source.mkdir()
-    clips = []
-    for c in CONDITIONS:
-        for i in range(4):
-            path = source / f"{c.replace('/', '_')}_{i}.wav"  # source names reveal the condition
-            sf.write(path, np.zeros(2205, np.float32), 22050)
-            clips.append(ClipSpec(str(path), 0.1, c))
-    root = tmp_path / "study"
-    create_study(root, clips, [f"rater{r}" for r in range(3)], seed=1)
-    return root
+    return make_study(tmp_path, CONDITIONS, 4, [f"rater{r}" for r in range(3)], seed=1)
 
 
 def test_blinded_tables_hide_the_condition(study):
