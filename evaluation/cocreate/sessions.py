@@ -27,6 +27,7 @@ class Session:
     tempo_bpm: float | None = None  # None: the planner chooses
     occluded: tuple[str, ...] = ()
     vibrating: tuple[str, ...] = ()
+    instruction_audio: str | None = None  # the instruction as speech (WAV/FLAC; relative to the session file): planners get its transcript
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -70,8 +71,24 @@ def load_sessions(name_or_path: str | Path) -> SessionSet:
         raise FileNotFoundError(f"{path}: session file not found (built-in: {sorted(p.stem for p in SESSIONS_DIR.glob('*.yaml'))})")
     try:
         data = json.loads(path.read_text()) if path.suffix == ".json" else yaml.safe_load(path.read_text())
-        return build_config(SessionSet, data)
+        sessions = build_config(SessionSet, data)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
         raise ConfigError(f"{path}: not valid {path.suffix[1:].upper()} ({exc})") from None
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    return _resolve_audio(sessions, path.parent)
+
+
+def _resolve_audio(sessions: SessionSet, base: Path) -> SessionSet:
+    """Session audio paths made absolute (relative ones are read from the session file's folder)."""
+    from dataclasses import replace
+
+    resolved = []
+    for s in sessions.sessions:
+        if s.instruction_audio is not None:
+            audio = Path(s.instruction_audio) if Path(s.instruction_audio).is_absolute() else base / s.instruction_audio
+            if not audio.is_file():
+                raise ConfigError(f"session {s.id!r}: instruction_audio {audio} not found")
+            s = replace(s, instruction_audio=str(audio))
+        resolved.append(s)
+    return replace(sessions, sessions=tuple(resolved))

@@ -56,6 +56,7 @@ class PlannedSession:
     response_start_s: float
     meter_beats: float
     plan: dict
+    speech: dict | None = None  # Transcript.to_dict() when the instruction was spoken
 
 
 def session_scene(world: WorldConfig, sessions: SessionSet, i: int, session: Session) -> Scene:
@@ -102,11 +103,19 @@ def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig
     notes = world.rack.notes
     out = []
     parsers = {p: _parser(p, bank_dir, anchors_config) for p in planners}
+    recognizer = None
     for i, session in enumerate(sessions.sessions):
         scene = session_scene(world, sessions, i, session)
         reach = reachability(world, scene, teleop)
         unreachable = tuple(n for k, n in enumerate(notes) if not (reach["left"][k] or reach["right"][k]))
-        request = PlanRequest(session.instruction, session.seed_notes, session.seed_beats, notes, session.occluded, session.vibrating, unreachable, session.tempo_bpm)
+        instruction, speech = session.instruction, None
+        if session.instruction_audio is not None:
+            from pipeline.speech.recognize import SpeechRecognizer, transcribe_file
+
+            recognizer = recognizer or SpeechRecognizer()
+            speech = transcribe_file(session.instruction_audio, recognizer).to_dict()
+            instruction = speech["text"]
+        request = PlanRequest(instruction, session.seed_notes, session.seed_beats, notes, session.occluded, session.vibrating, unreachable, session.tempo_bpm)
         for name, parser in parsers.items():
             parsed = parser.parse(request)
             response = respond(parsed.plan, session.seed_notes, session.seed_beats).plan
@@ -116,7 +125,7 @@ def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig
             start_beats = min(n.onset_beats for n in response.notes)
             human = human_part(session, bar, start_beats, max(n.onset_beats + n.duration_beats for n in response.notes))
             out.append(PlannedSession(session, i, scene, reach, name, response.to_dict(), tuple(n for n, _ in human),
-                                      tuple(sessions.lead_in_s + b * beat_s for _, b in human), sessions.lead_in_s + start_beats * beat_s, bar, parsed.plan.to_dict()))
+                                      tuple(sessions.lead_in_s + b * beat_s for _, b in human), sessions.lead_in_s + start_beats * beat_s, bar, parsed.plan.to_dict(), speech))
     return out
 
 
@@ -342,7 +351,7 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
     out = Path(out)
     sessions = load_sessions(config.sessions).limited(config.max_sessions_per_kind)
     planned = plan_sessions(sessions, world, teleop, config.planners, bank_dir, anchors_config)
-    atomic_write_json(out / "plans.json", [{"session": p.session.id, "planner": p.planner, "plan": p.plan, "response": p.response} for p in planned])
+    atomic_write_json(out / "plans.json", [{"session": p.session.id, "planner": p.planner, "plan": p.plan, "response": p.response, **({"instruction_speech": p.speech} if p.speech else {})} for p in planned])
     jobs = []
     for policy in config.policies:
         checkpoint = None
