@@ -12,7 +12,7 @@ import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must be set before mujoco is imported
 
-COMMAND_MODULES = ("pipeline.record.collect_command", "pipeline.dataset.commands", "pipeline.anchors.commands", "pipeline.ratings.commands", "pipeline.publish_command", "pipeline.music.commands", "pipeline.planner.commands", "training.commands", "evaluation.commands", "evaluation.openloop", "evaluation.ladder_command", "evaluation.cocreate.commands", "evaluation.cocreate.score_command", "evaluation.reporting.commands")
+COMMAND_MODULES = ("pipeline.record.collect_command", "pipeline.dataset.commands", "pipeline.anchors.commands", "pipeline.ratings.commands", "pipeline.publish_command", "pipeline.music.commands", "pipeline.planner.commands", "training.commands", "evaluation.commands", "evaluation.openloop", "evaluation.ladder_command", "evaluation.live_command", "evaluation.cocreate.commands", "evaluation.cocreate.score_command", "evaluation.reporting.commands")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,92 @@
+"""The live loop: beat arithmetic, the commit rules and one interaction end to end with the
+scripted expert (and `copolicy live` writing its three files)."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from evaluation.cocreate.perform import reachability
+from evaluation.controllers import ExpertController
+from evaluation.live import LiveConfig, run_live, synthesize_seed
+from pipeline.planner.parsers import UnanchoredParser
+from pipeline.sim.scene import sample_scene
+
+
+def test_the_beat_grid():
+    config = LiveConfig(tempo_bpm=120.0, lead_in_s=0.5)
+    assert config.beat_s == 0.5
+    assert config.next_beat_after(2.5) == pytest.approx(3.0)  # a seed ending on a beat: the next one
+    assert config.next_beat_after(2.7) == pytest.approx(3.0)
+    assert config.beat_at_or_after(3.0) == pytest.approx(3.0) and config.beat_at_or_after(3.01) == pytest.approx(3.5)
+    with pytest.raises(ValueError, match="commit"):
+        LiveConfig(commit="later")
+    with pytest.raises(ValueError, match="tempo_bpm"):
+        LiveConfig(tempo_bpm=5)
+
+
+@pytest.fixture(scope="module")
+def interaction(world_config, teleop_config):
+    rng = np.random.default_rng(np.random.SeedSequence([3, 7]))
+    scene = dataclasses.replace(sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, rng), occluded=(), vibrating=())
+    reach = reachability(world_config, scene, teleop_config)
+    parser, expert = UnanchoredParser(), ExpertController(teleop_config)
+    out = {}
+    for rule in ("anticipate", "end"):
+        config = LiveConfig(commit=rule)
+        audio, end_s, _ = synthesize_seed(("C4", "E4", "G4", "C5" if "C5" in world_config.rack.notes else "B4"), (1.0, 1.0, 1.0, 1.0), world_config, scene, config, np.random.default_rng(1))
+        out[rule] = (run_live(expert, parser, "play something happy and bright back to me", audio, world_config.physics.audio_rate_hz, end_s,
+                              world_config, teleop_config, scene, reach, config, seed=3), end_s)
+    return out
+
+
+def test_the_timeline_is_consistent(interaction, teleop_config):
+    for rule, (result, end_s) in interaction.items():
+        t = result.timeline
+        assert t["seed_end_s"] == pytest.approx(end_s) and t["commit_rule"] == rule
+        assert t["commit_s"] <= end_s + 0.05 + 1e-9 and t["ready_s"] >= t["commit_s"]
+        assert t["first_planned_s"] >= t["target_beat_s"] - 1e-9
+        for note in t["notes"]:
+            assert teleop_config.demo_contact_s[0] - 1e-9 <= note["planned_s"] - note["command_s"] - t["sound_check_lag_s"] <= teleop_config.demo_contact_s[1] + 1e-9 or note["note"] > 0
+            if note["contact_s"] is not None:
+                assert note["timing_error_s"] == pytest.approx(note["contact_s"] - note["planned_s"])
+                assert note["contact_s"] > note["command_s"] + note["call_latency_s"]
+        assert t["latency_s"] == pytest.approx(t["notes"][0]["contact_s"] - end_s)
+        assert len(result.audio) >= int(end_s * result.sample_rate) and np.isfinite(result.audio).all()
+
+
+def test_the_expert_strikes_in_time(interaction):
+    for result, _ in interaction.values():
+        t = result.timeline
+        assert t["notes_struck"] == len(t["notes"]) >= 2
+        assert t["mean_abs_timing_error_s"] < 0.1
+        assert [p for p, *_ in result.robot_notes] == [n["struck"] for n in t["notes"] if n["struck"]]
+
+
+def test_anticipation_commits_earlier_and_answers_sooner(interaction):
+    early, late = interaction["anticipate"][0].timeline, interaction["end"][0].timeline
+    assert early["commit_s"] < late["commit_s"] == pytest.approx(late["seed_end_s"], abs=0.05)
+    assert early["first_planned_s"] <= late["first_planned_s"]
+    assert late["seed_notes_missed_by_commit"] == 0
+
+
+def test_live_cli_writes_audio_midi_and_timeline(tmp_path, capsys):
+    import pretty_midi
+    import soundfile as sf
+
+    from pipeline.cli import main
+
+    code = main(["live", "--seed-notes", "C4,E4,G4:2", "--instruction", "answer me calmly", "--planner", "unanchored", "--commit", "end",
+                 "--out", str(tmp_path)])
+    assert code == 0, capsys.readouterr().err
+    summary = capsys.readouterr().out.strip().splitlines()[-1]
+    assert summary.startswith("live: expert, 120 BPM, commit end") and "seed end -> first robot onset" in summary
+    timeline = json.loads((tmp_path / "timeline.json").read_text())
+    audio, rate = sf.read(tmp_path / "heard.wav")
+    assert rate == 22050 and len(audio) / rate > timeline["seed_end_s"]
+    midi = pretty_midi.PrettyMIDI(str(tmp_path / "interaction.mid"))
+    assert [i.name for i in midi.instruments] == ["human", "robot"]
+    assert len(midi.instruments[1].notes) == sum(n["struck"] is not None for n in timeline["notes"])
+    assert main(["live", "--seed-notes", "C4", "--instruction", "x", "--policy", "gmp", "--out", str(tmp_path / "b")]) == 2
+    assert "needs --checkpoint" in capsys.readouterr().err
