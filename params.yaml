@@ -83,7 +83,7 @@ anchors:
 train:
   batch_size: 16
   threads: 2                # torch.set_num_threads
-  precision: bf16           # training forward passes under bf16 autocast, fp32 weights/heads/losses; fp32 on a CPU without bf16 units (README row 42)
+  precision: auto           # bf16 autocast (fp32 weights/heads/losses) where the device has native bf16 (AMX/AVX512-BF16, CUDA), else fp32: emulated bf16 is ~10x slower (README rows 42, 44)
   warmup_steps: 30          # linear warm-up, then cosine decay to 5 % of the peak lr
   ema_decay: 0.0            # 0 = off, e.g. 0.995
   val_every: 100            # steps between validation losses (val split)

@@ -45,7 +45,7 @@ def _table(rows: list[dict], title: str) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bank", help="anchor bank folder: plan with the anchored planner (default: unanchored)")
-    ap.add_argument("--fallback-below", type=float, default=1e-3)
+    ap.add_argument("--fallback-below", type=float, default=1e-5)
     ap.add_argument("--fallback-sweep", action="store_true")
     ap.add_argument("--json", help="also write every utterance's result here")
     args = ap.parse_args()

@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--batch-size", type=int)
     p.add_argument("--train-percent", type=int, help="train on the first PERCENT %% of the train split's demonstrations (data-scaling curve; default 100)")
     p.add_argument("--device", choices=["cpu", "cuda"])
-    p.add_argument("--precision", choices=["fp32", "bf16"], help="forward passes in fp32 or under bf16 autocast (overrides train.precision)")
+    p.add_argument("--precision", choices=["auto", "fp32", "bf16"], help="forward passes in fp32 or under bf16 autocast; auto: bf16 where the device has native bf16 (overrides train.precision)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="policy config field, e.g. mode=chunk, num_components=4 (JSON values)")
     p.add_argument("--params", type=Path)
     p.add_argument("--profile")

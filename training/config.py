@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 
-PRECISIONS = ("fp32", "bf16")
+PRECISIONS = ("auto", "fp32", "bf16")
 
 
 @dataclass(frozen=True)
@@ -24,7 +24,7 @@ class TrainConfig:
     val_batches: int = 4
     image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
     perception_batch: int = 0  # > 0: frames per step from the perception set for the auxiliary losses (policies with read-outs)
-    precision: str = "fp32"  # "bf16": the forward passes under bf16 autocast, fp32 weights, heads and losses (training.trainer.autocast)
+    precision: str = "fp32"  # "bf16": the forward passes under bf16 autocast, fp32 weights, heads and losses (training.trainer.autocast); "auto": bf16 where the device has native bf16 (training.trainer.resolved_precision)
     train_percent: int = 100  # share of the train split's demonstrations used (its first episodes by index): the data-scaling curve
     ray_address: str | None = None  # e.g. auto or ray://head:10001: `copolicy train` runs as a Ray task there (training.ray_train)
     overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}

@@ -115,11 +115,31 @@ def preprocess(pre, raw: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
     return batch
 
 
+def native_bf16(device: str) -> bool:
+    """Whether `device` computes bf16 natively: a CUDA GPU that supports it, or a CPU with
+    AVX512-BF16 or AMX tiles. Without them (e.g. an AVX2-only CPU) bf16 autocast is emulated and
+    a GMP training step measured ~10x slower than fp32 (README row 44)."""
+    kind = torch.device(device).type
+    if kind == "cuda":
+        return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+    if kind == "cpu":
+        return bool(torch.cpu._is_avx512_bf16_supported() or torch.cpu._is_amx_tile_supported())
+    return False
+
+
+def resolved_precision(config: TrainConfig) -> str:
+    """The precision a run uses: `config.precision`, with "auto" -> "bf16" on a device with
+    native bf16, else "fp32"."""
+    if config.precision != "auto":
+        return config.precision
+    return "bf16" if native_bf16(config.device) else "fp32"
+
+
 def autocast(config: TrainConfig):
-    """The context the training forward passes run in: bf16 autocast on `config.device` when
-    `config.precision` is "bf16" (the weights, optimizer state, heads and losses stay fp32:
+    """The context the training forward passes run in: bf16 autocast on `config.device` when the
+    resolved precision is "bf16" (the weights, optimizer state, heads and losses stay fp32:
     `SegmentPolicyMixin` runs its heads outside autocast), else a no-op."""
-    return torch.autocast(torch.device(config.device).type, dtype=torch.bfloat16, enabled=config.precision == "bf16")
+    return torch.autocast(torch.device(config.device).type, dtype=torch.bfloat16, enabled=resolved_precision(config) == "bf16")
 
 
 def perception_batch(samples: PerceptionSamples | None, config: TrainConfig, step: int) -> dict[str, torch.Tensor] | None:
@@ -300,7 +320,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
         "final_train_loss": curve[-1]["train_loss"], "final_val_loss": vals[-1] if vals else None, "best_val_loss": min(vals) if vals else None,
         "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": {m: len(v) for m, v in train_samples.items()},
         "perception_scenes": len(perception_samples) if perception_samples is not None else 0, "val_samples": len(val_samples) if val_samples is not None else 0,
-        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device, "precision": config.precision,
+        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device, "precision": resolved_precision(config), "precision_requested": config.precision,
     }
     atomic_write_json(out / "metrics.json", metrics)
     buffer = io.StringIO()

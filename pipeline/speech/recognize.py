@@ -84,7 +84,7 @@ def to_pcm16(audio: np.ndarray, rate: int) -> bytes:
 class SpeechRecognizer:
     """`transcribe(audio, rate) -> Transcript`. Decoders are built once (about 1 s)."""
 
-    def __init__(self, fallback_below: float = 1e-3):
+    def __init__(self, fallback_below: float = 1e-5):  # selected on the check and check2 session sets (benchmarks/speech.py --fallback-sweep)
         from pocketsphinx import Decoder, get_model_path
 
         self.fallback_below = fallback_below

@@ -171,3 +171,17 @@ def test_bf16_training_runs_the_encoder_in_bf16_and_the_head_in_fp32(built_datas
     assert a["precision"] == "bf16" and torch.isfinite(torch.tensor(a["final_val_loss"]))
     with pytest.raises(ValueError, match="train.precision must be one of"):
         TrainConfig(precision="fp16")
+
+
+@pytest.mark.parametrize("avx512_bf16, amx, expected", [(False, False, "fp32"), (True, False, "bf16"), (False, True, "bf16")])
+def test_auto_precision_uses_bf16_only_where_the_cpu_computes_it_natively(monkeypatch, avx512_bf16, amx, expected):
+    from training.trainer import autocast, resolved_precision
+
+    monkeypatch.setattr(torch.cpu, "_is_avx512_bf16_supported", lambda: avx512_bf16)
+    monkeypatch.setattr(torch.cpu, "_is_amx_tile_supported", lambda: amx)
+    config = TrainConfig(precision="auto")
+    assert resolved_precision(config) == expected
+    with autocast(config):
+        assert torch.is_autocast_enabled("cpu") == (expected == "bf16")
+    for explicit in ("fp32", "bf16"):  # an explicit choice is kept whatever the CPU
+        assert resolved_precision(TrainConfig(precision=explicit)) == explicit
