@@ -10,7 +10,7 @@ command time + the policy's call latency, so a slow policy strikes late.
 
 Commit rules: `end` waits until the seed's end has arrived; `anticipate` commits at the latest
 time that still reaches the first beat after the seed (target - the demonstrations' shortest
-command-to-contact lead - `commit_margin_s`), so notes after the commit are not planned from
+command-to-contact lead - the compute margin), so notes after the commit are not planned from
 (the timeline says how many). The response's first note goes on the first beat the robot can
 still make; later notes keep their planned beat offsets.
 Simplification (as in `evaluation.cocreate.perform`): every note starts from the home pose in
@@ -49,7 +49,7 @@ class LiveConfig:
     lead_in_s: float = 0.5  # beat 0 of the grid (the human's first note when the seed is synthesised)
     chunk_s: float = 0.05  # the seed audio arrives in chunks of this length
     commit: str = "anticipate"  # one of COMMIT_RULES
-    commit_margin_s: float = 0.2  # time reserved for transcription + planning between the commit and the first command
+    commit_margin_s: float | None = None  # time reserved for transcription + planning after the commit; None: 1.5x their warm-up time + 20 ms
     on_beat_tolerance_s: float = 0.05  # |first contact - target beat| within this: "on the next beat"
 
     def __post_init__(self) -> None:
@@ -119,12 +119,17 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
     if not playable:
         raise ValueError("live: no tube of the scene is playable (every one is occluded, vibrating or out of reach)")
     check = playable[len(playable) // 2]
-    warm = run_trial(world_config, teleop, _scenario(WARM_UP_INDEX, seed, world_config, teleop, scene, reachable, rack[check], None, 0.5,
-                                                     NOTE_LEAD_S, config.tempo_bpm), controller, rollout)[0]
+    warm, warm_audio, _ = run_trial(world_config, teleop, _scenario(WARM_UP_INDEX, seed, world_config, teleop, scene, reachable, rack[check], None, 0.5,
+                                                                    NOTE_LEAD_S, config.tempo_bpm), controller, rollout)
     call_estimate_s = float(warm["first_call_latency_s"])
     lag_s = float(np.clip(warm["strike_time_s"] - NOTE_LEAD_S, 0.0, lead_min / 2)) if warm["strike_time_s"] >= 0 else 0.0
-    parser.parse(PlanRequest("play a short answer", (rack[0],), (1.0,), rack))  # loads the planner's models before the human plays
-    want_commit = seed_end_s if config.commit == "end" else min(seed_end_s, target_s - lag_s - lead_min - config.commit_margin_s - call_estimate_s)
+    warm_request = PlanRequest("play a short answer", (rack[0], rack[-1]), (1.0, 1.0), rack)
+    parser.parse(warm_request)  # loads the planner's models before the human plays
+    start = time.perf_counter()  # then times one warm transcription + plan, for the commit margin
+    transcribe(warm_audio, world_config.physics.audio_rate_hz, config.tempo_bpm, instrument)
+    respond(parser.parse(warm_request).plan, warm_request.seed_notes, warm_request.seed_durations_beats)
+    margin_s = config.commit_margin_s if config.commit_margin_s is not None else 1.5 * (time.perf_counter() - start) + 0.02
+    want_commit = seed_end_s if config.commit == "end" else min(seed_end_s, target_s - lag_s - lead_min - margin_s - call_estimate_s)
     chunks = int(np.ceil(len(seed_audio) / (config.chunk_s * seed_rate)))
     arrived = 0
     for k in range(1, chunks + 1):  # the stream: chunk k has arrived at k * chunk_s
@@ -178,7 +183,7 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
         "seed_end_s": seed_end_s, "target_beat_s": target_s, "commit_s": commit_s,
         "seed_notes_heard_at_commit": list(seed_notes), "seed_notes_heard_in_all": [n.note for n in whole_seed],
         "seed_notes_missed_by_commit": max(0, len(whole_seed) - len(heard)),
-        "transcribe_ms": transcribe_s * 1e3, "plan_ms": plan_s * 1e3, "policy_call_estimate_ms": call_estimate_s * 1e3, "sound_check_lag_s": lag_s, "ready_s": ready_s,
+        "transcribe_ms": transcribe_s * 1e3, "plan_ms": plan_s * 1e3, "policy_call_estimate_ms": call_estimate_s * 1e3, "sound_check_lag_s": lag_s, "commit_margin_s": margin_s, "ready_s": ready_s,
         "first_planned_s": first_s, "first_onset_s": first_contact,
         "latency_s": None if first_contact is None else first_contact - seed_end_s,
         "beats_after_target": round((first_s - target_s) / config.beat_s),

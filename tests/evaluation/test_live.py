@@ -90,3 +90,21 @@ def test_live_cli_writes_audio_midi_and_timeline(tmp_path, capsys):
     assert len(midi.instruments[1].notes) == sum(n["struck"] is not None for n in timeline["notes"])
     assert main(["live", "--seed-notes", "C4", "--instruction", "x", "--policy", "gmp", "--out", str(tmp_path / "b")]) == 2
     assert "needs --checkpoint" in capsys.readouterr().err
+
+
+def test_live_cli_streams_a_seed_from_audio(tmp_path, capsys, world_config):
+    import soundfile as sf
+
+    from evaluation.live import LiveConfig
+    from pipeline.cli import main
+
+    scene = sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(0))
+    audio, _, _ = synthesize_seed(("E4", "G4", "E4"), (1.0, 1.0, 2.0), world_config, dataclasses.replace(scene, occluded=(), vibrating=()), LiveConfig(), np.random.default_rng(2))
+    sf.write(tmp_path / "seed.wav", audio, world_config.physics.audio_rate_hz)
+    assert main(["live", "--seed-audio", str(tmp_path / "seed.wav"), "--seed-beats", "4", "--instruction", "echo me", "--planner", "unanchored",
+                 "--out", str(tmp_path / "o")]) == 0, capsys.readouterr().err
+    timeline = json.loads((tmp_path / "o" / "timeline.json").read_text())
+    assert timeline["seed_end_s"] == pytest.approx(0.5 + 4 * 0.5) and timeline["commit_rule"] == "anticipate"
+    assert timeline["seed_notes_heard_in_all"][:2] == ["E4", "G4"]
+    assert main(["live", "--seed-audio", str(tmp_path / "seed.wav"), "--seed-beats", "40", "--instruction", "x", "--out", str(tmp_path / "p")]) == 2
+    assert "after the file's" in capsys.readouterr().err
