@@ -1,7 +1,7 @@
 """Spoken instructions: how many survive offline recognition.
 
 Speaks every instruction of the built-in session files (evaluation/sessions/*.yaml, 32 texts)
-with espeak-ng in two voices, dry and in a simulated room (reverberation + pink noise at
+in four voices (espeak-ng and flite, two each), dry and in a simulated room (reverberation + pink noise at
 15 dB SNR), transcribes each with `SpeechRecognizer`, and prints per (voice, room): the share
 of utterances whose planned intent and style (unanchored planner, or anchored with --bank) equal
 those planned from the text, and the word error rate of the used, the vocabulary and the open

@@ -11,7 +11,9 @@ command time + the policy's call latency, so a slow policy strikes late.
 Commit rules: `end` waits until the seed's end has arrived; `anticipate` commits at the latest
 time that still reaches the first beat after the seed (target - the demonstrations' shortest
 command-to-contact lead - the compute margin), so notes after the commit are not planned from
-(the timeline says how many). The response's first note goes on the first beat the robot can
+(the timeline says how many). If nothing has been heard at the commit time (a margin so large
+that it asks for a commit before the first note), the robot keeps listening until a note is.
+The response's first note goes on the first beat the robot can
 still make; later notes keep their planned beat offsets.
 Simplification (as in `evaluation.cocreate.perform`): every note starts from the home pose in
 the interaction's initial scene.
@@ -131,17 +133,21 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
     margin_s = config.commit_margin_s if config.commit_margin_s is not None else 1.5 * (time.perf_counter() - start) + 0.02
     want_commit = seed_end_s if config.commit == "end" else min(seed_end_s, target_s - lag_s - lead_min - margin_s - call_estimate_s)
     chunks = int(np.ceil(len(seed_audio) / (config.chunk_s * seed_rate)))
-    arrived = 0
+    heard, arrived = [], 0
     for k in range(1, chunks + 1):  # the stream: chunk k has arrived at k * chunk_s
         arrived = min(len(seed_audio), int(round(k * config.chunk_s * seed_rate)))
-        if arrived / seed_rate >= want_commit - 1e-9:
+        if arrived / seed_rate < want_commit - 1e-9:
+            continue
+        # Commit; if no seed note has been heard yet (a slow machine measured a margin that asks for
+        # a commit before the first note), keep listening: the commit comes later than planned.
+        start = time.perf_counter()
+        heard = transcribe(seed_audio[:arrived], seed_rate, config.tempo_bpm, instrument)
+        transcribe_s = time.perf_counter() - start
+        if heard:
             break
     commit_s = arrived / seed_rate
-    start = time.perf_counter()
-    heard = transcribe(seed_audio[:arrived], seed_rate, config.tempo_bpm, instrument)
-    transcribe_s = time.perf_counter() - start
     if not heard:
-        raise ValueError(f"live: no seed notes heard in the first {commit_s:.2f} s of the seed audio")
+        raise ValueError(f"live: no seed notes heard in the {commit_s:.2f} s of the seed audio")
     start = time.perf_counter()
     seed_notes = tuple(n.note for n in heard)
     durations = tuple(max(n.duration_beats, 0.25) for n in heard)
@@ -180,7 +186,7 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
     errors = [abs(r["timing_error_s"]) for r in rows if r["timing_error_s"] is not None]
     timeline = {
         "tempo_bpm": config.tempo_bpm, "beat_s": config.beat_s, "commit_rule": config.commit, "chunk_s": config.chunk_s,
-        "seed_end_s": seed_end_s, "target_beat_s": target_s, "commit_s": commit_s,
+        "seed_end_s": seed_end_s, "target_beat_s": target_s, "commit_s": commit_s, "commit_planned_s": want_commit,
         "seed_notes_heard_at_commit": list(seed_notes), "seed_notes_heard_in_all": [n.note for n in whole_seed],
         "seed_notes_missed_by_commit": max(0, len(whole_seed) - len(heard)),
         "transcribe_ms": transcribe_s * 1e3, "plan_ms": plan_s * 1e3, "policy_call_estimate_ms": call_estimate_s * 1e3, "sound_check_lag_s": lag_s, "commit_margin_s": margin_s, "ready_s": ready_s,

@@ -115,14 +115,14 @@ def ray_head():
                              "--temp-dir", temp_dir], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     address = f"127.0.0.1:{port}"
     try:
-        for _ in range(120):  # the head takes a few seconds to come up
+        for _ in range(300):  # the head takes a few seconds to come up (minutes on a loaded machine)
             try:
                 ray.init(address=address, log_to_driver=False)
                 break
             except ConnectionError:
                 time.sleep(1)
         else:
-            raise RuntimeError(f"no Ray head at {address} after 120 s")
+            raise RuntimeError(f"no Ray head at {address} after 300 s")
         ray.shutdown()  # the code under test connects by itself
         yield address
     finally:

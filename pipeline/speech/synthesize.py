@@ -1,33 +1,66 @@
-"""Spoken test utterances: espeak-ng text-to-speech (a Debian package) and a simulated room.
+"""Spoken test utterances: text-to-speech from two Debian packages and a simulated room.
 
 Used by the speech tests and `benchmarks/speech.py` to make instructions whose words are known.
+A voice is `engine:name`: `espeak-ng:<voice>` (formant and Klatt synthesis, robotic) or
+`flite:<voice>` (CMU Festival-lite; `slt` and `rms` are statistical-parametric voices trained on
+recorded CMU ARCTIC speakers, closer to a human talker).
 """
 
 from __future__ import annotations
 
+import functools
 import io
 import shutil
 import subprocess
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
-VOICES = ("en-us+f2", "en-us+klatt")  # two espeak-ng voices: a female formant voice and the Klatt synthesiser
+VOICES = ("espeak-ng:en-us+f2", "espeak-ng:en-us+klatt", "flite:slt", "flite:rms")
+ENGINES = ("espeak-ng", "flite")
 
 
-def espeak_available() -> bool:
-    return shutil.which("espeak-ng") is not None
+def split_voice(voice: str) -> tuple[str, str]:
+    """(engine, voice name) of `engine:name`; ValueError names the expected form."""
+    engine, sep, name = voice.partition(":")
+    if not sep or engine not in ENGINES or not name:
+        raise ValueError(f"voice {voice!r}: expected <engine>:<name> with engine one of {ENGINES}")
+    return engine, name
+
+
+def voice_available(voice: str) -> bool:
+    return shutil.which(split_voice(voice)[0]) is not None
+
+
+@functools.cache
+def flite_voices() -> tuple[str, ...]:
+    """The voices `flite -lv` lists."""
+    listing = subprocess.run(["flite", "-lv"], capture_output=True, text=True, check=True).stdout
+    return tuple(listing.split(":", 1)[-1].split())
 
 
 def speak(text: str, voice: str = VOICES[0], words_per_minute: int = 140) -> tuple[np.ndarray, int]:
-    """(mono float32 samples, 22050 Hz) of `text` spoken by espeak-ng `voice`."""
+    """(mono float32 samples, rate in Hz: 22050 for espeak-ng, 16000 for flite) of `text` spoken by
+    `voice`. `words_per_minute` applies to espeak-ng; flite speaks at its voice's own rate."""
     import soundfile as sf
 
-    if not espeak_available():
-        raise RuntimeError("espeak-ng not found: apt-get install espeak-ng")
-    result = subprocess.run(["espeak-ng", "-v", voice, "-s", str(words_per_minute), "--stdout", text], capture_output=True, check=False)
-    if result.returncode != 0 or not result.stdout:
-        raise RuntimeError(f"espeak-ng -v {voice} failed: {result.stderr.decode(errors='replace').strip()}")
-    audio, rate = sf.read(io.BytesIO(result.stdout), dtype="float32")
+    engine, name = split_voice(voice)
+    if shutil.which(engine) is None:
+        raise RuntimeError(f"{engine} not found: apt-get install {engine}")
+    if engine == "espeak-ng":
+        result = subprocess.run([engine, "-v", name, "-s", str(words_per_minute), "--stdout", text], capture_output=True, check=False)
+        wav = result.stdout
+    else:
+        if name not in flite_voices():  # flite falls back to its default voice without a word
+            raise RuntimeError(f"flite has no voice {name!r}; it has {flite_voices()}")
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "said.wav"
+            result = subprocess.run([engine, "-voice", name, "-t", text, "-o", str(out)], capture_output=True, check=False)
+            wav = out.read_bytes() if out.is_file() else b""
+    if result.returncode != 0 or not wav:
+        raise RuntimeError(f"{engine} voice {name} failed: {result.stderr.decode(errors='replace').strip() or 'no audio'}")
+    audio, rate = sf.read(io.BytesIO(wav), dtype="float32")
     return audio, int(rate)
 
 

@@ -60,7 +60,10 @@ def test_the_expert_strikes_in_time(interaction):
     for result, _ in interaction.values():
         t = result.timeline
         assert t["notes_struck"] == len(t["notes"]) >= 2
-        assert t["mean_abs_timing_error_s"] < 0.1
+        # A strike sounds one policy call after its planned time (the call is on the clock; its
+        # latency is the machine's), so the error beyond the call's own latency is the strike's.
+        beyond_call = [abs(n["timing_error_s"] - n["call_latency_s"]) for n in t["notes"] if n["timing_error_s"] is not None]
+        assert max(beyond_call) < 0.075, t["notes"]
         assert [p for p, *_ in result.robot_notes] == [n["struck"] for n in t["notes"] if n["struck"]]
 
 
@@ -69,6 +72,18 @@ def test_anticipation_commits_earlier_and_answers_sooner(interaction):
     assert early["commit_s"] < late["commit_s"] == pytest.approx(late["seed_end_s"], abs=0.05)
     assert early["first_planned_s"] <= late["first_planned_s"]
     assert late["seed_notes_missed_by_commit"] == 0
+
+
+def test_a_commit_planned_before_the_first_note_waits_until_one_is_heard(world_config, teleop_config):
+    scene = dataclasses.replace(sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(5)),
+                                occluded=(), vibrating=())
+    config = LiveConfig(commit="anticipate", commit_margin_s=5.0)  # a margin a slow machine might measure
+    audio, end_s, _ = synthesize_seed(("C4", "E4", "G4"), (1.0, 1.0, 1.0), world_config, scene, config, np.random.default_rng(4))
+    t = run_live(ExpertController(teleop_config), UnanchoredParser(), "answer me", audio, world_config.physics.audio_rate_hz, end_s, world_config,
+                 teleop_config, scene, reachability(world_config, scene, teleop_config), config, seed=1).timeline
+    assert t["commit_planned_s"] < config.lead_in_s  # before the first note's onset
+    assert config.lead_in_s < t["commit_s"] < end_s and t["seed_notes_heard_at_commit"][:1] == ["C4"]
+    assert t["seed_notes_missed_by_commit"] >= 1 and t["ready_s"] >= t["commit_s"]
 
 
 def test_live_cli_writes_audio_midi_and_timeline(tmp_path, capsys):

@@ -1,5 +1,5 @@
 """Spoken instructions: the vocabulary model, word error rate, audio checks, and recognition of
-utterances synthesised here with espeak-ng (a Debian package; `.ci/run` installs it)."""
+utterances synthesised here with espeak-ng and flite (Debian packages; `.ci/run` installs them)."""
 
 import json
 import os
@@ -11,10 +11,11 @@ from pipeline.anchors.styles import STYLES
 from pipeline.sim.config import WorldConfig
 from pipeline.speech.metrics import word_error_rate, word_errors
 from pipeline.speech.recognize import SpeechError, load_speech
-from pipeline.speech.synthesize import VOICES, espeak_available, in_room, speak
+from pipeline.speech.synthesize import VOICES, flite_voices, in_room, speak, split_voice, voice_available
 from pipeline.speech.vocabulary import project_vocabulary, write_unigram_arpa
 
-needs_espeak = pytest.mark.skipif(not espeak_available() and not os.environ.get("COPOLICY_REQUIRE_ESPEAK"), reason="needs espeak-ng (apt)")
+needs_tts = pytest.mark.skipif(not all(map(voice_available, VOICES)) and not os.environ.get("COPOLICY_REQUIRE_TTS"),
+                               reason="needs espeak-ng and flite (apt)")
 
 
 def test_the_vocabulary_holds_what_the_planners_read():
@@ -68,6 +69,22 @@ def test_the_room_adds_reverberation_and_noise_deterministically():
     assert 0.05 < np.sqrt(np.mean(residual**2)) / np.sqrt(np.mean(wet**2)) < 0.9
 
 
+def test_a_voice_names_its_engine():
+    assert split_voice("flite:slt") == ("flite", "slt") and split_voice("espeak-ng:en-us+f2") == ("espeak-ng", "en-us+f2")
+    for bad in ("slt", "festival:kal", "flite:"):
+        with pytest.raises(ValueError, match="expected <engine>:<name>"):
+            split_voice(bad)
+
+
+@needs_tts
+def test_each_voice_speaks_and_an_unknown_flite_voice_is_an_error():
+    rates = {voice: speak("play", voice)[1] for voice in VOICES}
+    assert rates == {v: 22050 if v.startswith("espeak-ng:") else 16000 for v in VOICES}
+    assert {"slt", "rms"} <= set(flite_voices())
+    with pytest.raises(RuntimeError, match="flite has no voice 'nosuchvoice'"):
+        speak("play", "flite:nosuchvoice")  # flite itself would fall back to its default voice
+
+
 @pytest.fixture(scope="module")
 def recognizer():
     from pipeline.speech.recognize import SpeechRecognizer
@@ -75,7 +92,7 @@ def recognizer():
     return SpeechRecognizer()
 
 
-@needs_espeak
+@needs_tts
 @pytest.mark.parametrize("voice", VOICES)
 def test_a_spoken_instruction_is_transcribed_close_to_its_words(recognizer, voice):
     text = "answer with a sad slow and tender phrase"
@@ -86,7 +103,7 @@ def test_a_spoken_instruction_is_transcribed_close_to_its_words(recognizer, voic
     assert heard.search in ("vocabulary", "open") and 0.0 <= heard.confidence <= 1.0 and heard.duration_s == pytest.approx(len(audio) / rate)
 
 
-@needs_espeak
+@needs_tts
 def test_plan_cli_takes_the_instruction_as_speech(tmp_path, capsys):
     import soundfile as sf
 
@@ -109,7 +126,7 @@ def test_plan_cli_takes_the_instruction_as_speech(tmp_path, capsys):
     assert "silent" in capsys.readouterr().err
 
 
-@needs_espeak
+@needs_tts
 def test_a_session_file_can_give_the_instruction_as_speech(tmp_path):
     import soundfile as sf
     import yaml
