@@ -99,7 +99,10 @@ def _free_port() -> int:
 @pytest.fixture(scope="session")
 def ray_head():
     """The address of a Ray head this test session starts on 127.0.0.1 with two CPUs (`ray start
-    --block` in its own temp dir; terminating it stops exactly the processes it started)."""
+    --block` in its own temp dir; terminating it stops exactly the processes it started). Ray >= 2.61
+    enables token authentication for local clusters: the head and every client of this session
+    share a fresh token through RAY_AUTH_MODE / RAY_AUTH_TOKEN_PATH."""
+    import secrets
     import subprocess
     import sys
     import tempfile
@@ -109,13 +112,21 @@ def ray_head():
     import ray
 
     port = _free_port()
-    temp_dir = tempfile.mkdtemp(prefix="ray", dir="/tmp")  # short: Ray's socket paths must fit 107 characters
+    temp_dir = Path(tempfile.mkdtemp(prefix="ray", dir="/tmp"))  # short: Ray's socket paths must fit 107 characters
+    token = temp_dir / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    saved = {k: os.environ.get(k) for k in ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN_PATH")}
+    os.environ.update(RAY_AUTH_MODE="token", RAY_AUTH_TOKEN_PATH=str(token))
+    log = (temp_dir / "head.log").open("w")
     head = subprocess.Popen([str(Path(sys.executable).parent / "ray"), "start", "--head", "--block", "--node-ip-address", "127.0.0.1",
                              "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false", "--disable-usage-stats",
-                             "--temp-dir", temp_dir], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                             "--temp-dir", str(temp_dir)], stdout=log, stderr=subprocess.STDOUT)
     address = f"127.0.0.1:{port}"
     try:
         for _ in range(300):  # the head takes a few seconds to come up (minutes on a loaded machine)
+            if head.poll() is not None:
+                raise RuntimeError(f"ray start --head exited with {head.returncode}: {(temp_dir / 'head.log').read_text()[-2000:]}")
             try:
                 ray.init(address=address, log_to_driver=False)
                 break
@@ -129,3 +140,9 @@ def ray_head():
         ray.shutdown()
         head.terminate()
         head.wait(timeout=120)
+        log.close()
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
