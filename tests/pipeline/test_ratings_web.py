@@ -104,6 +104,17 @@ def test_the_condition_key_is_never_reachable(study):
     assert create_app(study, "k").test_client().get(f"/audio/{clip}").status_code == 404  # not logged in
 
 
+def _submit_and_wait(driver, by, element_id: str, timeout_s: float = 60.0) -> None:
+    """Click a form's button and wait until the browser has replaced the page (the old button
+    goes stale): on a loaded machine the next page can arrive after the click returns."""
+    from selenium.webdriver.support import expected_conditions
+    from selenium.webdriver.support.wait import WebDriverWait
+
+    button = driver.find_element(by, element_id)
+    button.click()
+    WebDriverWait(driver, timeout_s).until(expected_conditions.staleness_of(button))
+
+
 def _browser_available() -> bool:
     return shutil.which("chromedriver") is not None and (shutil.which("chromium") or shutil.which("chromium-browser")) is not None
 
@@ -126,7 +137,7 @@ def test_a_scripted_rater_completes_the_study_in_a_headless_browser(study, tmp_p
         base = f"http://127.0.0.1:{server.port}"
         driver.get(base + "/")
         driver.find_element(By.ID, "rater_id").send_keys("alice")
-        driver.find_element(By.ID, "login").click()
+        _submit_and_wait(driver, By.ID, "login")
         shot = tmp_path / "rating-page.png"
         for k in range(4):
             assert driver.find_element(By.ID, "position").text == str(k + 1)
@@ -143,7 +154,7 @@ def test_a_scripted_rater_completes_the_study_in_a_headless_browser(study, tmp_p
                 field.send_keys(str(20 + 10 * i + k))
             if k == 1:
                 driver.save_screenshot(str(shot))
-            driver.find_element(By.ID, "submit").click()
+            _submit_and_wait(driver, By.ID, "submit")
         assert "all 4 clips are rated" in driver.find_element(By.ID, "finished").text
     finally:
         driver.quit()
