@@ -5,12 +5,16 @@ the robot transcribes what it has heard, plans (instruction + heard seed -> resp
 schedules the response on the seed's beat grid; every compute step (transcription, planning,
 each policy call) advances the clock by its measured wall time. Each response note is then one
 closed-loop trial (`evaluation.rollout.run_trial`: the policy is called on the frame, the
-demonstrations' controller executes its output) whose contacts are placed on the timeline at
-command time + the policy's call latency, so a slow policy strikes late.
+demonstrations' controller executes its output). The robot issues each call ahead of the note's
+motion by the call latency it measured in the sound check, one call at a time (a call waits for
+the previous one to return); the motion starts at its command time, or when the call returns if
+that is later, and the trial's contacts are placed on the timeline from there. So a policy whose
+call is slower than the sound check measured, or slower than the gap between notes, strikes late.
 
-Commit rules: `end` waits until the seed's end has arrived; `anticipate` commits at the latest
-time that still reaches the first beat after the seed (target - the demonstrations' shortest
-command-to-contact lead - the compute margin), so notes after the commit are not planned from
+Commit rules: `end` waits until the seed's end has arrived; `anticipate` commits on the last
+chunk that has arrived by the latest time that still reaches the first beat after the seed
+(target - the demonstrations' shortest command-to-contact lead - the compute margin - the
+policy call), so notes after the commit are not planned from
 (the timeline says how many). If nothing has been heard at the commit time (a margin so large
 that it asks for a commit before the first note), the robot keeps listening until a note is.
 The response's first note goes on the first beat the robot can
@@ -83,6 +87,24 @@ class LiveResult:
     robot_notes: list[tuple[str, float, float]] = field(default_factory=list)  # (pitch, contact s, velocity 0..1)
 
 
+class SlowedController:
+    """`inner`, with each `act` call taking at least `call_s` seconds of wall time: a timing proxy
+    for a policy that strikes like `inner` but thinks as long as a slower one."""
+
+    def __init__(self, inner, call_s: float):
+        self.inner, self.call_s = inner, call_s
+        self.name, self.mode, self.n_action_steps = f"{inner.name}@{call_s * 1e3:.0f}ms", inner.mode, inner.n_action_steps
+
+    def begin(self, world, scenario) -> None:
+        self.inner.begin(world, scenario)
+
+    def act(self, observation) -> np.ndarray:
+        start = time.perf_counter()
+        segment = self.inner.act(observation)
+        time.sleep(max(0.0, self.call_s - (time.perf_counter() - start)))
+        return segment
+
+
 def synthesize_seed(notes: tuple[str, ...], beats: tuple[float, ...], world_config: WorldConfig, scene: Scene, config: LiveConfig,
                     rng: np.random.Generator) -> tuple[np.ndarray, float, list[ContactEvent]]:
     """(audio, seed end s, events) of the human playing `notes` (durations `beats`) from beat 0."""
@@ -132,12 +154,15 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
     respond(parser.parse(warm_request).plan, warm_request.seed_notes, warm_request.seed_durations_beats)
     margin_s = config.commit_margin_s if config.commit_margin_s is not None else 1.5 * (time.perf_counter() - start) + 0.02
     want_commit = seed_end_s if config.commit == "end" else min(seed_end_s, target_s - lag_s - lead_min - margin_s - call_estimate_s)
-    chunks = int(np.ceil(len(seed_audio) / (config.chunk_s * seed_rate)))
+    chunk_samples = config.chunk_s * seed_rate
+    chunks = int(np.ceil(len(seed_audio) / chunk_samples))
+    # The stream: chunk k has arrived at k * chunk_s. `end` commits on the first chunk at or after
+    # the seed's end; `anticipate` on the last one that has arrived by its deadline.
+    position = want_commit * seed_rate / chunk_samples
+    first_chunk = int(np.ceil(position - 1e-6)) if config.commit == "end" else int(np.floor(position + 1e-6))
     heard, arrived = [], 0
-    for k in range(1, chunks + 1):  # the stream: chunk k has arrived at k * chunk_s
-        arrived = min(len(seed_audio), int(round(k * config.chunk_s * seed_rate)))
-        if arrived / seed_rate < want_commit - 1e-9:
-            continue
+    for k in range(min(max(first_chunk, 1), chunks), chunks + 1):
+        arrived = min(len(seed_audio), int(round(k * chunk_samples)))
         # Commit; if no seed note has been heard yet (a slow machine measured a margin that asks for
         # a commit before the first note), keep listening: the commit comes later than planned.
         start = time.perf_counter()
@@ -160,19 +185,23 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
     first_beats = min(n.onset_beats for n in response.notes)
     first_s = config.beat_at_or_after(max(target_s, ready_s + call_estimate_s + lead_min + lag_s))
     rows, robot_events, robot_notes = [], [], []
+    calls_free_s = ready_s  # policy calls run one at a time, from the end of planning
     for k, note in enumerate(sorted(response.notes, key=lambda n: n.onset_beats)):
         planned_s = first_s + (note.onset_beats - first_beats) * config.beat_s
         lead_s = float(np.clip(planned_s - lag_s - ready_s - call_estimate_s, lead_min, lead_max)) if k == 0 else NOTE_LEAD_S
-        command_s = planned_s - lag_s - lead_s  # aimed so that the strike, lag included, sounds at planned_s
+        command_s = planned_s - lag_s - lead_s  # the motion's start, aimed so that the strike, lag included, sounds at planned_s
+        call_s = max(command_s - call_estimate_s, calls_free_s)  # issued the sound check's latency ahead
         row, _, events = run_trial(world_config, teleop, _scenario(k, seed, world_config, teleop, scene, reachable, note.pitch, note.hand,
                                                                    note.velocity, lead_s, config.tempo_bpm), controller, rollout)
-        starts_s = command_s + float(row["first_call_latency_s"])  # the segment runs once the call has returned
+        calls_free_s = call_s + float(row["first_call_latency_s"])
+        starts_s = max(command_s, calls_free_s)  # the segment runs at its command time, or once the call has returned
         robot_events += [_shift(e, starts_s) for e in events]
         contact_s = starts_s + row["strike_time_s"] if row["strike_time_s"] >= 0 else None
         if contact_s is not None and row["first_tube"] >= 0:
             robot_notes.append((rack[row["first_tube"]], contact_s, note.velocity))
         rows.append({"note": k, "pitch": note.pitch, "beats_after_first": note.onset_beats - first_beats, "planned_s": planned_s,
-                     "command_s": command_s, "call_latency_s": float(row["first_call_latency_s"]), "contact_s": contact_s,
+                     "command_s": command_s, "call_s": call_s, "call_latency_s": float(row["first_call_latency_s"]), "start_s": starts_s,
+                     "contact_s": contact_s,
                      "timing_error_s": None if contact_s is None else contact_s - planned_s, "success": bool(row["success"]),
                      "reason": row["reason"], "struck": rack[row["first_tube"]] if row["first_tube"] >= 0 else None})
     robot = synthesize_clip(robot_events, world_config, scene, seed_end_s, np.random.default_rng([seed, 98]))

@@ -101,11 +101,12 @@ def run(args: argparse.Namespace) -> int:
         sf.write(handle, result.audio, result.sample_rate, format="WAV")
     write_midi(args.out / "interaction.mid", result.human_notes, result.robot_notes, config.tempo_bpm, config.beat_s)
     atomic_write_json(args.out / "timeline.json", timeline)
-    print(f"{'note':>4s} {'pitch':>5s} {'planned s':>9s} {'command s':>9s} {'call ms':>7s} {'contact s':>9s} {'error ms':>8s}  outcome")
+    print(f"{'note':>4s} {'pitch':>5s} {'planned s':>9s} {'call s':>7s} {'call ms':>7s} {'command s':>9s} {'start s':>7s} {'contact s':>9s} {'error ms':>8s}  outcome")
     for r in timeline["notes"]:
         contact = "-" if r["contact_s"] is None else f"{r['contact_s']:.3f}"
         error = "-" if r["timing_error_s"] is None else f"{r['timing_error_s'] * 1e3:+.0f}"
-        print(f"{r['note']:4d} {r['pitch']:>5s} {r['planned_s']:9.3f} {r['command_s']:9.3f} {r['call_latency_s'] * 1e3:7.1f} {contact:>9s} {error:>8s}  {r['reason']}")
+        print(f"{r['note']:4d} {r['pitch']:>5s} {r['planned_s']:9.3f} {r['call_s']:7.3f} {r['call_latency_s'] * 1e3:7.1f} {r['command_s']:9.3f} {r['start_s']:7.3f} "
+              f"{contact:>9s} {error:>8s}  {r['reason']}")
     latency = "no onset" if timeline["latency_s"] is None else f"{timeline['latency_s']:.3f} s"
     print(f"live: {args.policy}, {config.tempo_bpm:g} BPM, commit {config.commit} at {timeline['commit_s']:.2f} s (seed ends {seed_end_s:.2f} s); "
           f"transcribe {timeline['transcribe_ms']:.0f} ms, plan {timeline['plan_ms']:.0f} ms; seed end -> first robot onset {latency} "

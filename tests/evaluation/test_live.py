@@ -9,7 +9,7 @@ import pytest
 
 from evaluation.cocreate.perform import reachability
 from evaluation.controllers import ExpertController
-from evaluation.live import LiveConfig, run_live, synthesize_seed
+from evaluation.live import LiveConfig, SlowedController, run_live, synthesize_seed
 from pipeline.planner.parsers import UnanchoredParser
 from pipeline.sim.scene import sample_scene
 
@@ -47,11 +47,18 @@ def test_the_timeline_is_consistent(interaction, teleop_config):
         assert t["seed_end_s"] == pytest.approx(end_s) and t["commit_rule"] == rule
         assert t["commit_s"] <= end_s + 0.05 + 1e-9 and t["ready_s"] >= t["commit_s"]
         assert t["first_planned_s"] >= t["target_beat_s"] - 1e-9
+        if rule == "anticipate" and t["commit_planned_s"] >= 1.5:  # two seed notes have sounded: no wait for the first
+            assert t["commit_planned_s"] - t["chunk_s"] - 1e-9 <= t["commit_s"] <= t["commit_planned_s"] + 1e-9  # the last chunk by the deadline
         for note in t["notes"]:
             assert teleop_config.demo_contact_s[0] - 1e-9 <= note["planned_s"] - note["command_s"] - t["sound_check_lag_s"] <= teleop_config.demo_contact_s[1] + 1e-9 or note["note"] > 0
             if note["contact_s"] is not None:
                 assert note["timing_error_s"] == pytest.approx(note["contact_s"] - note["planned_s"])
-                assert note["contact_s"] > note["command_s"] + note["call_latency_s"]
+                assert note["contact_s"] > note["start_s"]
+            # one call at a time, issued ahead of its motion; the motion waits for its command time and its call
+            assert note["start_s"] == pytest.approx(max(note["command_s"], note["call_s"] + note["call_latency_s"]))
+            assert note["call_s"] >= t["ready_s"] - 1e-9
+        for before, after in zip(t["notes"], t["notes"][1:]):
+            assert after["call_s"] >= before["call_s"] + before["call_latency_s"] - 1e-9
         assert t["latency_s"] == pytest.approx(t["notes"][0]["contact_s"] - end_s)
         assert len(result.audio) >= int(end_s * result.sample_rate) and np.isfinite(result.audio).all()
 
@@ -60,10 +67,10 @@ def test_the_expert_strikes_in_time(interaction):
     for result, _ in interaction.values():
         t = result.timeline
         assert t["notes_struck"] == len(t["notes"]) >= 2
-        # A strike sounds one policy call after its planned time (the call is on the clock; its
-        # latency is the machine's), so the error beyond the call's own latency is the strike's.
-        beyond_call = [abs(n["timing_error_s"] - n["call_latency_s"]) for n in t["notes"] if n["timing_error_s"] is not None]
-        assert max(beyond_call) < 0.075, t["notes"]
+        # The call is issued ahead by the sound check's latency; a call slower than that (a loaded
+        # machine) starts the motion late, so the error beyond that late start is the strike's.
+        beyond_late_start = [abs(n["timing_error_s"] - (n["start_s"] - n["command_s"])) for n in t["notes"] if n["timing_error_s"] is not None]
+        assert max(beyond_late_start) < 0.075, t["notes"]
         assert [p for p, *_ in result.robot_notes] == [n["struck"] for n in t["notes"] if n["struck"]]
 
 
@@ -84,6 +91,22 @@ def test_a_commit_planned_before_the_first_note_waits_until_one_is_heard(world_c
     assert t["commit_planned_s"] < config.lead_in_s  # before the first note's onset
     assert config.lead_in_s < t["commit_s"] < end_s and t["seed_notes_heard_at_commit"][:1] == ["C4"]
     assert t["seed_notes_missed_by_commit"] >= 1 and t["ready_s"] >= t["commit_s"]
+
+
+def test_a_slow_policy_is_called_ahead_by_its_measured_latency(world_config, teleop_config):
+    scene = dataclasses.replace(sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(6)),
+                                occluded=(), vibrating=())
+    slow = SlowedController(ExpertController(teleop_config), 0.4)
+    config = LiveConfig(commit="end")
+    audio, end_s, _ = synthesize_seed(("C4", "E4", "G4"), (1.0, 1.0, 1.0), world_config, scene, config, np.random.default_rng(2))
+    t = run_live(slow, UnanchoredParser(), "echo me", audio, world_config.physics.audio_rate_hz, end_s, world_config, teleop_config, scene,
+                 reachability(world_config, scene, teleop_config), config, seed=2).timeline
+    assert t["policy_call_estimate_ms"] >= 400 and len(t["notes"]) >= 2
+    first = t["notes"][0]
+    assert first["call_s"] == pytest.approx(first["command_s"] - t["policy_call_estimate_ms"] / 1e3)  # the call goes out 0.4 s early
+    assert first["start_s"] - first["command_s"] < 0.1 and abs(first["timing_error_s"]) < 0.1  # so the first note is not 0.4 s late
+    for before, after in zip(t["notes"], t["notes"][1:]):  # a later call may queue behind the one before it
+        assert after["call_s"] >= before["call_s"] + before["call_latency_s"] - 1e-9
 
 
 def test_live_cli_writes_audio_midi_and_timeline(tmp_path, capsys):
