@@ -277,6 +277,7 @@ stages:
       - runs/ladder
       - evaluation/reporting
       - evaluation/metrics.py
+      - evaluation/seed_stats.py
     params:
       - profile
       - evaluate.bootstrap

@@ -99,7 +99,7 @@ train_matrix:               # which policies train with which seeds (fixed lists
     policies: [gmp, bc_resnet, bc_tokens]   # GMP, the best baseline on the validation suite (BC-ResNet, README row 38) and DROID-BC
     seeds: [0, 1, 2]
   single:                   # DVC stage train_single@<policy>-<seed>: ablations, the other baselines, the ladder's reference
-    policies: [gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_privileged, diffusion, gp2e]
+    policies: [diffusion, act, gp2e, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_privileged, diffusion_joints]
     seeds: [0]              # the full 3-seed matrix: move these into replicated (or add gmp_joints) — a GPU-sized run
 
 evaluate:                   # closed-loop striking evaluation (copolicy evaluate)
@@ -123,6 +123,8 @@ evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, ever
   gmp_mode:         {policy: gmp_mode, checkpoints: runs/train/gmp, suites: [default]}   # the same checkpoints, the most likely component's mean (README row 40)
   diffusion:        {policy: diffusion, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
   diffusion_ddim10: {policy: diffusion_ddim10, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
+  act:              {policy: act, checkpoints: runs/train/act, suites: [default, generalisation]}
+  diffusion_joints: {policy: diffusion_joints, checkpoints: runs/train/diffusion_joints, suites: [default]}   # representation ablation
   bc_resnet:        {policy: bc_resnet, checkpoints: runs/train/bc_resnet, suites: [default, generalisation]}
   bc_tokens:        {policy: bc_tokens, checkpoints: runs/train/bc_tokens, suites: [default, generalisation]}
   gp2e:             {policy: gp2e, checkpoints: runs/train/gp2e, suites: [default, generalisation]}

@@ -6,7 +6,7 @@ with read-outs, forward, backward, AdamW. The batches are drawn and decoded befo
 starts, so the numbers are the model's compute alone; fp32 and bf16 alternate per repeat in
 one process, so machine drift (~2x run to run on this machine) cancels in their ratio.
 Run: `.venv/bin/python benchmarks/train_step.py [--dataset datasets/chime] [--perception datasets/perception]
-[--policies gmp bc_resnet] [--threads 2] [--steps 8] [--repeats 3]`.
+[--policies gmp bc_resnet] [--threads 2] [--steps 8] [--repeats 3] [--precisions fp32]`.
 """
 
 from __future__ import annotations
@@ -66,6 +66,8 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--steps", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--precisions", nargs="+", choices=("fp32", "bf16"), default=["fp32", "bf16"],
+                        help="fp32 alone on a CPU without native bf16, where emulated bf16 takes ~10x longer")
     args = parser.parse_args()
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
@@ -78,13 +80,14 @@ def main() -> None:
         config = replace(base, policy=name, threads=args.threads)
         policy, pre, _, policy_config = build_policy(config, meta)
         batches = step_batches(config, policy, pre, policy_config, args.dataset, args.perception, args.steps)
-        times = {"fp32": [], "bf16": []}
+        times = {p: [] for p in args.precisions}
         for _ in range(args.repeats):
             for precision in times:
                 times[precision].append(time_steps(policy, batches, replace(config, precision=precision)))
-        fp32, bf16 = (statistics.median(times[p]) for p in ("fp32", "bf16"))
-        print(f"{name:18s} fp32 {fp32 * 1e3:7.1f} ms/step  bf16 {bf16 * 1e3:7.1f} ms/step  speed-up {fp32 / bf16:4.2f}x  "
-              f"({config.batch_size / bf16:5.1f} demonstration samples/s in bf16)")
+        median = {p: statistics.median(t) for p, t in times.items()}
+        cells = "  ".join(f"{p} {t * 1e3:7.1f} ms/step ({config.batch_size / t:5.1f} samples/s)" for p, t in median.items())
+        ratio = f"  bf16 speed-up {median['fp32'] / median['bf16']:4.2f}x" if len(median) == 2 else ""
+        print(f"{name:18s} {cells}{ratio}  [{sum(p.numel() for p in policy.parameters()) / 1e6:.1f} M parameters]", flush=True)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Striking metrics over trials, with percentile-bootstrap 95% CIs (resampling trials).
+"""Striking metrics over one run's trials, with percentile-bootstrap 95% CIs (resampling trials).
 
 Acc_a: mean action success; Acc_t: mean tuning accuracy; Acc: Acc_a x Acc_t as the paper
 computes it (product of the two means), and the mean of the per-trial products; Freq:
@@ -28,27 +28,38 @@ def _cell(value: tuple[float, float, float]) -> dict:
     return {"mean": value[0], "ci95": [value[1], value[2]]}
 
 
-def striking_metrics(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> dict:
-    """Summary of per-trial rows (keys acc_a, acc_t, label, realised_mode, timing_error_s)."""
+def trial_breakdown(rows: list[dict]) -> dict:
+    """What the trials' outcomes were, without intervals: n, error labels, failure reasons,
+    realised strike modes, Acc_a per realised mode, median |timing error| of the clean strikes."""
     if not rows:
         raise ValueError("no trials to summarise")
-    a = np.array([r["acc_a"] for r in rows], dtype=np.float64)
-    t = np.array([r["acc_t"] for r in rows], dtype=np.float64)
     labels = Counter(r["label"] for r in rows)
     modes = Counter(r["realised_mode"] for r in rows)
     success_by_mode = {m: float(np.mean([r["acc_a"] for r in rows if r["realised_mode"] == m])) for m in modes}
     timing = np.array([r["timing_error_s"] for r in rows if r["acc_a"] > 0], dtype=np.float64)
     return {
         "n": len(rows),
-        "acc_a": _cell(_ci(np.mean, [a], n_boot, seed)),
-        "acc_t": _cell(_ci(np.mean, [t], n_boot, seed + 1)),
-        "acc": _cell(_ci(lambda x, y: x.mean() * y.mean(), [a, t], n_boot, seed + 2)),
-        "acc_trial_mean": _cell(_ci(lambda x, y: (x * y).mean(), [a, t], n_boot, seed + 3)),
         "labels": {k: labels.get(k, 0) for k in LABELS},
         "reasons": dict(Counter(r["reason"] for r in rows if "reason" in r).most_common()),
         "realised_modes": dict(sorted(modes.items())),
         "acc_a_by_realised_mode": dict(sorted(success_by_mode.items())),
         "median_abs_timing_error_s": float(np.median(np.abs(timing))) if len(timing) else None,
+    }
+
+
+def striking_metrics(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> dict:
+    """Summary of per-trial rows (keys acc_a, acc_t, label, realised_mode, timing_error_s), CIs
+    resampling trials (one run's uncertainty; `evaluation.seed_stats` adds training seeds)."""
+    breakdown = trial_breakdown(rows)
+    a = np.array([r["acc_a"] for r in rows], dtype=np.float64)
+    t = np.array([r["acc_t"] for r in rows], dtype=np.float64)
+    return {
+        "n": breakdown["n"],
+        "acc_a": _cell(_ci(np.mean, [a], n_boot, seed)),
+        "acc_t": _cell(_ci(np.mean, [t], n_boot, seed + 1)),
+        "acc": _cell(_ci(lambda x, y: x.mean() * y.mean(), [a, t], n_boot, seed + 2)),
+        "acc_trial_mean": _cell(_ci(lambda x, y: (x * y).mean(), [a, t], n_boot, seed + 3)),
+        **{k: v for k, v in breakdown.items() if k != "n"},
     }
 
 

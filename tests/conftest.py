@@ -45,6 +45,16 @@ def built_dataset(collected, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def perception_set(world_config, teleop_config, tmp_path_factory):
+    """A real six-scene perception set (frames + recorded scene poses, seed 1)."""
+    from pipeline.dataset.perception import PerceptionConfig, write_perception_set
+
+    out = tmp_path_factory.mktemp("perception") / "set"
+    write_perception_set(out, world_config, teleop_config, PerceptionConfig(scenes=6, seed=1), "libsvtav1", progress=False)
+    return out
+
+
+@pytest.fixture(scope="session")
 def small_bank(tmp_path_factory):
     """A 24-anchor bank from a bounded corpus read (forces the hand-made fill for rare styles)."""
     from pipeline.anchors.bank import AnchorConfig, build_bank

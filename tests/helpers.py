@@ -22,6 +22,26 @@ def run_commands(world: ChimeWorld, commands: np.ndarray) -> list:
     return world.events()
 
 
+def train_killed_after_checkpoint(monkeypatch, step: int, *train_args, **train_kwargs) -> None:
+    """`training.trainer.train(*train_args, **train_kwargs)` killed right after its step-`step`
+    checkpoint is written (a simulated interruption), the trainer restored afterwards."""
+    import pytest
+
+    import training.trainer as trainer
+
+    original = trainer._save_checkpoint
+
+    def crash_after(out, at, *args):
+        original(out, at, *args)
+        if at == step:
+            raise KeyboardInterrupt("simulated kill")
+
+    monkeypatch.setattr(trainer, "_save_checkpoint", crash_after)
+    with pytest.raises(KeyboardInterrupt):
+        trainer.train(*train_args, **train_kwargs)
+    monkeypatch.setattr(trainer, "_save_checkpoint", original)
+
+
 def fit(policy, batch: dict, steps: int, lr: float = 1e-3) -> list[float]:
     """Adam on one fixed (normalised) batch; the loss after every step."""
     import torch

@@ -17,6 +17,7 @@ import math
 import shutil
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import asdict
 from pathlib import Path
 
@@ -26,6 +27,7 @@ from tqdm import tqdm
 from pipeline.atomic import atomic_open, atomic_write_json
 from training.augment import random_shift
 from training.config import TrainConfig
+from training.ema import WeightAverage, ema_schedule
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
 from training.policies.segment_config import MODES, TrainingStage
 from training.registry import policy_spec
@@ -178,6 +180,38 @@ def augment(batch: dict[str, torch.Tensor], config: TrainConfig, step: int, stre
     return {k: random_shift(v, config.image_shift_px, g) if _is_frame(k, v) else v for k, v in batch.items()}
 
 
+def _set_layout(policy, optimizer, memory_format) -> None:
+    """Weights and the optimizer's per-weight state of 4-D (conv) tensors in `memory_format`."""
+    policy.to(memory_format=memory_format)
+    for state in optimizer.state.values():
+        for key, value in state.items():
+            if torch.is_tensor(value) and value.ndim == 4:
+                state[key] = value.contiguous(memory_format=memory_format)
+
+
+@contextmanager
+def standard_layout(policy, optimizer, channels_last: bool):
+    """A region where a channels-last run's weights and optimizer state are in the standard
+    layout (safetensors stores contiguous tensors only): checkpoints are written, and resumed
+    state is loaded, in the layout every other run uses."""
+    if not channels_last:
+        yield
+        return
+    _set_layout(policy, optimizer, torch.contiguous_format)
+    try:
+        yield
+    finally:
+        _set_layout(policy, optimizer, torch.channels_last)
+
+
+def memory_layout(batch: dict[str, torch.Tensor] | None, channels_last: bool) -> dict[str, torch.Tensor] | None:
+    """The batch with its frames (B, C, H, W) in channels-last layout when asked (the registry's
+    `channels_last`), else unchanged: a layout, not a change of values."""
+    if batch is None or not channels_last:
+        return batch
+    return {k: v.contiguous(memory_format=torch.channels_last) if _is_frame(k, v) and v.ndim == 4 else v for k, v in batch.items()}
+
+
 def _is_frame(key: str, value: torch.Tensor) -> bool:
     return key.startswith("observation.images") and not key.endswith("_is_pad") and value.ndim in (4, 5)
 
@@ -194,7 +228,7 @@ def validation_loss(policy, pre, samples: SegmentSamples, config: TrainConfig) -
     return sum(losses) / len(losses)
 
 
-def _save_checkpoint(out: Path, step: int, policy, pre, post, optimizer, scheduler, ema: list | None, curve: list[dict]) -> None:
+def _save_checkpoint(out: Path, step: int, policy, pre, post, optimizer, scheduler, ema: WeightAverage | None, curve: list[dict]) -> None:
     from lerobot.utils.train_utils import save_training_state
 
     final = out / CHECKPOINTS / f"step_{step:07d}"
@@ -206,7 +240,7 @@ def _save_checkpoint(out: Path, step: int, policy, pre, post, optimizer, schedul
     if ema is not None:
         from safetensors.torch import save_file
 
-        save_file({f"p{i}": t.contiguous() for i, t in enumerate(ema)}, str(tmp / "ema.safetensors"))
+        save_file(ema.state(), str(tmp / "ema.safetensors"))
     save_training_state(tmp, step, optimizer, scheduler)
     atomic_write_json(tmp / "curve.json", curve)
     shutil.rmtree(final, ignore_errors=True)
@@ -214,7 +248,7 @@ def _save_checkpoint(out: Path, step: int, policy, pre, post, optimizer, schedul
     atomic_write_json(out / CHECKPOINTS / LAST, {"step": step, "dir": final.name})
 
 
-def _resume(out: Path, policy, optimizer, scheduler, ema: list | None) -> tuple[int, list[dict]]:
+def _resume(out: Path, policy, optimizer, scheduler, ema: WeightAverage | None) -> tuple[int, list[dict]]:
     from lerobot.utils.train_utils import load_training_state
     from safetensors.torch import load_file
 
@@ -226,9 +260,7 @@ def _resume(out: Path, policy, optimizer, scheduler, ema: list | None) -> tuple[
     policy.load_state_dict(state, strict=True)
     step, _, _ = load_training_state(last, optimizer, scheduler)
     if ema is not None:
-        saved = load_file(str(last / "ema.safetensors"))
-        for i, t in enumerate(ema):
-            t.copy_(saved[f"p{i}"])
+        ema.load_state(load_file(str(last / "ema.safetensors")))
     return step, json.loads((last / "curve.json").read_text())
 
 
@@ -254,6 +286,7 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
     policy, pre, post, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=Path(dataset)))
+    channels_last = policy_spec(config.policy).channels_last
     mode, stages = training_mode(policy_config, config), training_stages(policy_config, config)
     obs_indices = policy_config.observation_delta_indices
     key = action_key(policy_config)
@@ -269,8 +302,11 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     perception_samples = _perception_samples(policy, perception, config)
     optimizer = torch.optim.AdamW(policy.parameters(), lr=policy_config.optimizer_lr, weight_decay=policy_config.optimizer_weight_decay)
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps, stages))
-    ema = [p.detach().clone() for p in policy.parameters()] if config.ema_decay > 0 else None
+    schedule = ema_schedule(config.ema_decay, policy_config)
+    ema = WeightAverage(policy.parameters(), schedule) if schedule.enabled else None
     step, curve = _resume(out, policy, optimizer, scheduler, ema)
+    if channels_last:
+        _set_layout(policy, optimizer, torch.channels_last)
     start, samples_seen = time.perf_counter(), 0
     bar = tqdm(total=config.steps, initial=step, desc=f"train {config.policy} seed {config.seed}", unit="step", disable=not progress)
     policy.train()
@@ -282,17 +318,16 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
             bar.set_description(f"train {config.policy} seed {config.seed} [{stage.name}: {stage.mode}]")
         samples = train_samples[stage.mode]
         batch = augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
-        loss = step_loss(policy, batch, perception_batch(perception_samples, config, step), config)
+        perception = perception_batch(perception_samples, config, step)
+        loss = step_loss(policy, memory_layout(batch, channels_last), memory_layout(perception, channels_last), config)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
         optimizer.step()
         scheduler.step()
-        if ema is not None:
-            with torch.no_grad():
-                for e, p in zip(ema, policy.parameters()):
-                    e.mul_(config.ema_decay).add_(p.detach(), alpha=1 - config.ema_decay)
         step += 1
+        if ema is not None:
+            ema.update(step)
         samples_seen += config.batch_size
         row = {"step": step, "train_loss": loss.item(), "lr": scheduler.get_last_lr()[0]}
         if val_samples is not None and (step % config.val_every == 0 or step == config.steps):
@@ -301,13 +336,14 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
         bar.set_postfix(loss=f"{row['train_loss']:.3f}")
         bar.update()
         if step % config.checkpoint_every == 0 or step == config.steps:
-            _save_checkpoint(out, step, policy, pre, post, optimizer, scheduler, ema, curve)
+            with standard_layout(policy, optimizer, channels_last):
+                _save_checkpoint(out, step, policy, pre, post, optimizer, scheduler, ema, curve)
     bar.close()
     seconds = time.perf_counter() - start
     if ema is not None:
-        with torch.no_grad():
-            for e, p in zip(ema, policy.parameters()):
-                p.copy_(e)
+        ema.copy_to_parameters()
+    if channels_last:
+        _set_layout(policy, optimizer, torch.contiguous_format)
     model_dir = out / "model"
     shutil.rmtree(model_dir, ignore_errors=True)
     policy.save_pretrained(model_dir)
@@ -320,7 +356,8 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
         "final_train_loss": curve[-1]["train_loss"], "final_val_loss": vals[-1] if vals else None, "best_val_loss": min(vals) if vals else None,
         "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": {m: len(v) for m, v in train_samples.items()},
         "perception_scenes": len(perception_samples) if perception_samples is not None else 0, "val_samples": len(val_samples) if val_samples is not None else 0,
-        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device, "precision": resolved_precision(config), "precision_requested": config.precision,
+        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device, "channels_last": channels_last, "precision": resolved_precision(config), "precision_requested": config.precision,
+        "ema": {"decay": schedule.decay, "power": schedule.power, "inv_gamma": schedule.inv_gamma, "max_decay": schedule.max_decay} if ema is not None else None,
     }
     atomic_write_json(out / "metrics.json", metrics)
     buffer = io.StringIO()

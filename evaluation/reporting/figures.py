@@ -112,6 +112,25 @@ def latency_bars(rows: list[StrikeRow], path: Path) -> Path:
     return _save(fig, path)
 
 
+def per_seed_striking(rows: list[StrikeRow], path: Path) -> Path:
+    """Acc_a of each training seed (dots) beside the row's two-level 95 % CI (bar) and mean (tick)."""
+    rows = [r for r in rows if r.metrics is not None]
+    fig, ax = plt.subplots(figsize=(8, 0.45 * len(rows) + 1.2))
+    for i, r in enumerate(rows):
+        m = r.metrics
+        low, high = m["acc_a"]["ci95"]
+        colour = "tab:red" if r.row == "gmp" else "tab:gray" if r.row == "expert" else "tab:blue"
+        ax.plot([low, high], [i, i], color=colour, lw=3, alpha=0.35, solid_capstyle="butt")
+        ax.plot([m["acc_a"]["mean"]], [i], marker="|", color=colour, ms=14, mew=2)
+        seeds = [p["acc_a"] for p in m["per_seed"]]
+        ax.scatter(seeds, [i] * len(seeds), color=colour, s=18, zorder=3)
+    ax.set_yticks(range(len(rows)), [r.label for r in rows], fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlim(-0.02, 1.02)
+    ax.set_xlabel("Acc_a (suite default): dots = training seeds, bar = 95 % CI over seeds and scenes, tick = mean")
+    return _save(fig, path)
+
+
 def success_by_mode(rows: list[StrikeRow], path: Path) -> Path:
     rows = [r for r in rows if r.metrics is not None]
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))

@@ -10,7 +10,8 @@ from pathlib import Path
 
 from evaluation.reporting import figures
 from evaluation.reporting.collect import RunData
-from evaluation.reporting.tables import (NOT_RUN, PLANNER_LABELS, ablation_table, cocreation_table, error_table, generalisation_table,
+from evaluation.reporting.claims import claims_table
+from evaluation.reporting.tables import (LABEL_OF, NOT_RUN, PLANNER_LABELS, ablation_table, cocreation_table, error_table, generalisation_table,
                                          gmp_differences, label_counts, scaling_table, striking_table, training_table)
 
 PROXY_NOTE = ("**All co-creation scores are from computational raters (proxy)**, not human experts: 10 seeded computational listeners "
@@ -34,138 +35,188 @@ class Section:
 
 
 def _ci(cell: dict | None, digits: int = 2, signed: bool = False) -> str:
+    """"value\n[low, high]": the CI on a second, smaller line (see `to_markdown`, `to_html`)."""
     if cell is None:
         return "–"
     f = f"+.{digits}f" if signed else f".{digits}f"
-    return f"{cell['mean']:{f}} [{cell['ci95'][0]:{f}}, {cell['ci95'][1]:{f}}]"
+    return f"{cell['mean']:{f}}\n[{cell['ci95'][0]:{f}}, {cell['ci95'][1]:{f}}]"
 
 
 def _score(cell: dict | None) -> str:
     if cell is None:
         return "–"
-    return f"{cell['mean']:.1f} [{cell['ci_low']:.1f}, {cell['ci_high']:.1f}] (n={cell['n_ratings']})"
+    return f"{cell['mean']:.1f}\n[{cell['ci_low']:.1f}, {cell['ci_high']:.1f}] (n={cell['n_ratings']})"
 
 
 def _seeds(seeds: tuple[int, ...]) -> str:
     return "{" + ", ".join(str(s) for s in seeds) + "}" if seeds else "– (deterministic)"
 
 
+def _per_seed(metrics: dict, key: str = "acc_a") -> str:
+    values = [p[key] for p in metrics.get("per_seed", []) if p["seed"] is not None]
+    return " / ".join(f"{v:.2f}" for v in values) if len(values) > 1 else "–"
+
+
+def _delta(d: dict | None) -> str:
+    if d is None:
+        return "–"
+    poi = d["p_improvement"]
+    return f"{_ci(d, 3, signed=True)} · P(GMP>) {poi['mean']:.2f}"
+
+
 def _ablation_scenes(data: RunData) -> int:
     return max((len(r.trials) for r in data.evals if r.suite == "ablation"), default=0)
 
 
-def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default") -> list[Section]:
-    sections = []
-    labels = (data.cocreate or {}).get("policy_labels", {})
-    # --- co-creation
-    co_rows = cocreation_table(data)
-    if co_rows:
-        table = Table(["Policy", "Planner", "Int.", "Nov.", "Coh.", "Semantic AVG", "Comp.", "Nov.", "Coh.", "Concerto AVG"],
-                      [[labels.get(r["policy"], r["policy"]), PLANNER_LABELS.get(r["planner"], r["planner"]), *[_score(c) for c in r["semantic"]],
-                        *[_score(c) for c in r["concerto"]]] for r in co_rows])
-        for key in ("pi0.5", "gr00t"):
-            table.rows.append([key.replace("pi0.5", "π0.5").replace("gr00t", "GR00T"), "both", NOT_RUN[key], "", "", "", "", "", "", ""])
-        c = data.cocreate
-        sections.append(Section(
-            "Co-creation performance — computational raters (proxy)",
-            [PROXY_NOTE,
-             f"Sessions: {', '.join(c['sessions'])}; policy checkpoints of training seed {{{c['checkpoint_seed']}}}; panel seed {c['panel_seed']}; "
-             f"{c['raters']} raters, every rater rates every clip, blinded and randomised, no rating discarded. Cells: mean [bootstrap 95% CI] (n ratings). "
-             f"Rating sources in the tables: {', '.join(c['sources'])}. Krippendorff's alpha per axis: "
-             + ", ".join(f"{k} {v:.2f}" for k, v in sorted(c["agreement_alpha"].items())) + ".",
-             "Planners: `anchored` retrieves semantic anchors before planning (the paper's F-Qwen role); `unanchored` maps the instruction "
-             "to a style by embedding similarity alone (the off-the-shelf Qwen-vl role). Neither is a Qwen model here: the VLM path "
-             "(`copolicy plan --planner transformers|openai`) needs weights that are not available offline."],
-            table,
-            [("Policy × planner AVG scores — computational raters (proxy)", figures.cocreation_heatmaps(co_rows, labels, figure_dir / "cocreation_heatmaps.png")),
-             ("Planner-side gain (anchored − unanchored) — computational raters (proxy)", figures.planner_gain(co_rows, labels, figure_dir / "planner_gain.png")),
-             ("Per-axis radar, anchored planner — computational raters (proxy)", figures.axis_radar(co_rows, labels, figure_dir / "axis_radar.png"))],
-        ))
-        validity = c.get("validity") or {}
-        if validity.get("cells"):
-            cell = {(v["control"], v["group"]): v for v in validity["cells"]}
-            controls = list(dict.fromkeys(v["control"] for v in validity["cells"]))
-            failed = [k for k in validity["checks"] if not k["passed"]]
-            sections.append(Section(
-                "Listener validity: reference performances of known quality — computational raters (proxy)",
-                [PROXY_NOTE,
-                 "Each control (`evaluation/cocreate/controls.py`) is rendered for every planned session through the same synthesis and rated blind "
-                 "in the same study" + (f", and for every session of the calibration set(s) {', '.join(c['validity_sessions'])} (a second blinded study rated by "
-                                        "the same panel; no policy performs those)" if c.get("validity_sessions") else "")
-                 + ". Cells pool planners and sessions: mean [bootstrap 95% CI] (n ratings); answer = intent (semantic) and "
-                 "complementarity (concerto). Required: planned_clean > off_beat > {flail, monotone, wrong_key} > silence on answer and "
-                 "coherence with non-overlapping CIs, echo lowest on novelty, silence ≤ 5, flail ≤ 30, monotone ≤ 35.",
-                 f"Checks passed: {len(validity['checks']) - len(failed)} of {len(validity['checks'])}."
-                 + ("" if not failed else " Failing: " + "; ".join(f"{k['name']} ({k['detail']})" for k in failed) + ".")],
-                Table(["Control", "Answer", "Novelty", "Coherence"], [[c, *[_score(cell.get((c, g))) for g in ("answer", "novelty", "coherence")]] for c in controls]),
-            ))
-        executions = [e for e in c["executions"] if not e["policy"].startswith("control:")]
-        exec_rows = {}
-        for e in executions:
-            key = (e["policy"], e["planner"])
-            a, b = exec_rows.get(key, (0, 0))
-            exec_rows[key] = (a + e["struck_ok"], b + e["notes"])
-        sections.append(Section("Co-creation: notes struck cleanly", ["Per policy × planner, the response notes whose strike met every Acc_a criterion (what reached the listeners)."],
-                                Table(["Policy", "Planner", "clean strikes / planned notes"], [[labels.get(p, p), PLANNER_LABELS.get(q, q), f"{a} / {b} ({100 * a / max(b, 1):.0f}%)"] for (p, q), (a, b) in exec_rows.items()])))
-    # --- chime striking
+STATS_NOTE = ("Cells: mean, with its 95 % CI on the second line. Striking, ablation and generalisation CIs come from a two-level bootstrap "
+              "that resamples training seeds and, independently, scenes (`evaluation/seed_stats.py`), so they include the spread between training "
+              "runs; a row trained with one seed says so (its CI covers scenes only). Differences are paired on scenes, each method's seeds "
+              "resampled on their own; P(GMP>) is the probability that a random training run of GMP scores above a random run of the other "
+              "method on a random scene (ties count one half).")
+
+
+def claims_section(data: RunData, n_boot: int) -> Section:
+    rows = claims_table(data, n_boot)
+    table = Table(["Claim of the paper", "paper", "this pipeline", "95% CI", "n", "P(improvement)", "verdict", "what would resolve it / note"],
+                  [[c.claim, c.paper, c.measured, f"[{c.ci95[0]:+.3f}, {c.ci95[1]:+.3f}]" if c.ci95 else "–", c.n, c.p_improvement, f"**{c.verdict}**",
+                    "; ".join(x for x in (c.resolves_at, c.note) if x) or "–"] for c in rows])
+    return Section("Claims of the paper", [
+        "One row per claim. Verdict: **reproduces** when the 95 % CI lies on the claimed side of zero, **does not reproduce** when it lies on the "
+        "other side, **unresolved at this n** otherwise, with the seeds and scenes a gap of the measured size would need (a power estimate "
+        "from the measured seed and scene variances: 95 % CI excluding zero with 80 % power). Striking claims use suite `default`, ablation "
+        "claims suite `ablation`. Co-creation claims rest on the computational raters (proxy) unless the row names human raters.", STATS_NOTE], table)
+
+
+def striking_section(data: RunData, figure_dir: Path, n_boot: int) -> tuple[Section, list]:
     strike = striking_table(data, "default", n_boot)
     deltas = gmp_differences(data, "default", n_boot)
     rows = []
     for r in strike:
         if r.metrics is None:
             rows.append([r.label, "–", "–", "–", "–", "–", "–", "–", "–", r.note])
-        else:
-            m, d = r.metrics, deltas.get(r.row)
-            rows.append([r.label, _ci(m["acc_a"]), _ci(m["acc_t"]), _ci(m["acc"], 3), _ci(m["acc_trial_mean"], 3),
-                         f"{_ci(d, 3, signed=True)} ({d['n_pairs']})" if d is not None else "–", f"{r.freq_hz:.1f}", str(m["n"]), _seeds(r.seeds), ""])
-    sections.append(Section(
+            continue
+        m = r.metrics
+        note = "" if m["seed_variance"] or r.row == "expert" else "one training seed: CI covers scenes only"
+        rows.append([r.label, _ci(m["acc_a"]), _per_seed(m), _ci(m["acc_t"]), _ci(m["acc"], 3), _delta(deltas.get(r.row)), f"{r.freq_hz:.1f}",
+                     f"{m['n_scenes']} × {m['n_seeds']}", _seeds(r.seeds), note])
+    section = Section(
         "Evaluation of chime striking (suite `default`)",
-        ["Closed loop in simulation on held-out scenes (suite seed 1001; training scenes use collect seed 0; the default profile runs 100 per seed). Acc_a: target struck first, "
+        ["Closed loop in simulation on held-out scenes (suite seed 1001; training scenes use collect seed 0). Acc_a: target struck first, "
          "impulse in the audible band, nothing else touched, not muted. Acc_t: the paper's tuning accuracy from the note recogniser on the "
-         "synthesised audio. Acc: Acc_a × Acc_t, product of means (paper) and mean of per-trial products. Freq = 1 / median post-command latency "
-         "(batch 1, warm, 1 torch thread, one process, pooled over seeds). Cells: mean [bootstrap 95% CI over trials, pooled over seeds]. "
-         "GMP − method: ΔAcc (product of means) paired on the scenes and training seeds both ran, with its bootstrap 95% CI (n pairs)."],
-        Table(["Method", "Acc_a", "Acc_t", "Acc (product of means)", "Acc (mean of products)", "GMP − method ΔAcc [95% CI] (n pairs)", "Freq (Hz)", "n trials", "seeds", "note"], rows),
-        [("Post-command latency per policy (log scale)", figures.latency_bars(strike, figure_dir / "latency.png")),
-         ("Realised strike modes and success by mode (suite default, pooled seeds)", figures.success_by_mode(strike, figure_dir / "success_by_mode.png"))],
-    ))
+         "synthesised audio. Acc: Acc_a × Acc_t, the product of means as in the paper. Freq = 1 / median post-command latency "
+         "(eager PyTorch for every policy, batch 1, warm, 1 torch thread, one process, pooled over seeds; a strike policy's call includes "
+         "rendering the strike with the arm's IK). Every learned row predicts the same 8-dim task-space strike from the same inputs, with the "
+         "same auxiliary pose read-out, perception set and training budget (docs: the comparison's terms); the dense-joint Diffusion Policy is a "
+         "representation ablation, not a baseline.", STATS_NOTE],
+        Table(["Method", "Acc_a", "Acc_a per seed", "Acc_t", "Acc", "GMP − method ΔAcc", "Freq (Hz)", "scenes × seeds", "seeds", "note"], rows),
+        [("Acc_a per training seed (dots) and the two-level 95 % CI (bar): look at how far the seeds of one method spread compared with the gap between methods",
+          figures.per_seed_striking(strike, figure_dir / "per_seed_striking.png")),
+         ("Post-command latency per policy (log scale, same runtime for all): GMP's bar should be the shortest; each label gives the slower policy's multiple",
+          figures.latency_bars(strike, figure_dir / "latency.png")),
+         ("Realised strike modes and success by mode (suite default, pooled seeds): several modes in use means the policy keeps the demonstrations' alternatives",
+          figures.success_by_mode(strike, figure_dir / "success_by_mode.png"))],
+    )
     gmp = next((r for r in strike if r.row == "gmp" and r.freq_hz), None)
-    for row, sampling in (("diffusion", "DDPM-100"), ("diffusion_ddim10", "DDIM-10")):
-        dp = next((r for r in strike if r.row == row and r.freq_hz), None)
-        if gmp and dp:
-            sections[-1].text.append(f"GMP responds {gmp.freq_hz / dp.freq_hz:.1f}× faster than Diffusion Policy with {sampling} sampling "
-                                     f"({gmp.freq_hz:.1f} vs {dp.freq_hz:.1f} Hz, each from its own evaluation stage at 1 thread).")
-    # --- errors
+    for row, sampling in (("diffusion", "DDPM-100"), ("diffusion_ddim10", "DDIM-10"), ("act", "one ACT call")):
+        other = next((r for r in strike if r.row == row and r.freq_hz), None)
+        if gmp and other:
+            section.text.append(f"GMP responds {gmp.freq_hz / other.freq_hz:.1f}× faster than {LABEL_OF[row]} "
+                                f"({gmp.freq_hz:.1f} vs {other.freq_hz:.1f} Hz; {sampling}; both eager PyTorch at 1 thread).")
+    return section, strike
+
+
+def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
+    co_rows = cocreation_table(data)
+    if not co_rows:
+        return []
+    labels = data.cocreate.get("policy_labels", {})
+    table = Table(["Policy", "Planner", "Int.", "Nov.", "Coh.", "Semantic AVG", "Comp.", "Nov.", "Coh.", "Concerto AVG"],
+                  [[labels.get(r["policy"], r["policy"]), PLANNER_LABELS.get(r["planner"], r["planner"]), *[_score(c) for c in r["semantic"]],
+                    *[_score(c) for c in r["concerto"]]] for r in co_rows])
+    for key in ("pi0.5", "gr00t"):
+        table.rows.append([key.replace("pi0.5", "π0.5").replace("gr00t", "GR00T"), "both", NOT_RUN[key], "", "", "", "", "", "", ""])
+    c = data.cocreate
+    sections = [Section(
+        "Co-creation performance — computational raters (proxy)",
+        [PROXY_NOTE,
+         f"Sessions: {', '.join(c['sessions'])}; policy checkpoints of training seed {{{c['checkpoint_seed']}}}; panel seed {c['panel_seed']}; "
+         f"{c['raters']} raters, every rater rates every clip, blinded and randomised, no rating discarded. Cells: mean [bootstrap 95% CI] (n ratings). "
+         f"Rating sources in the tables: {', '.join(c['sources'])}. Krippendorff's alpha per axis: "
+         + ", ".join(f"{k} {v:.2f}" for k, v in sorted(c["agreement_alpha"].items())) + ".",
+         "Planners: `anchored` retrieves semantic anchors before planning (the paper's F-Qwen role); `unanchored` maps the instruction "
+         "to a style by embedding similarity alone (the off-the-shelf Qwen-vl role). Neither is a Qwen model here: the VLM path "
+         "(`copolicy plan --planner transformers|openai`) needs weights that are not available offline."],
+        table,
+        [("Policy × planner AVG scores — computational raters (proxy): look for the row of the anchored planner to be the warmer one",
+          figures.cocreation_heatmaps(co_rows, labels, figure_dir / "cocreation_heatmaps.png")),
+         ("Planner-side gain (anchored − unanchored) — computational raters (proxy): bars above zero mean anchoring helped that policy",
+          figures.planner_gain(co_rows, labels, figure_dir / "planner_gain.png")),
+         ("Per-axis radar, anchored planner — computational raters (proxy): a policy that strikes cleanly should sit near the scripted expert",
+          figures.axis_radar(co_rows, labels, figure_dir / "axis_radar.png"))],
+    )]
+    validity = c.get("validity") or {}
+    if validity.get("cells"):
+        cell = {(v["control"], v["group"]): v for v in validity["cells"]}
+        controls = list(dict.fromkeys(v["control"] for v in validity["cells"]))
+        failed = [k for k in validity["checks"] if not k["passed"]]
+        sections.append(Section(
+            "Listener validity: reference performances of known quality — computational raters (proxy)",
+            [PROXY_NOTE,
+             "Each control (`evaluation/cocreate/controls.py`) is rendered for every planned session through the same synthesis and rated blind "
+             "in the same study" + (f", and for every session of the calibration set(s) {', '.join(c['validity_sessions'])} (a second blinded study rated by "
+                                    "the same panel; no policy performs those)" if c.get("validity_sessions") else "")
+             + ". Cells pool planners and sessions: mean [bootstrap 95% CI] (n ratings); answer = intent (semantic) and "
+             "complementarity (concerto). Required: planned_clean > off_beat > {flail, monotone, wrong_key} > silence on answer and "
+             "coherence with non-overlapping CIs, echo lowest on novelty, silence ≤ 5, flail ≤ 30, monotone ≤ 35.",
+             f"Checks passed: {len(validity['checks']) - len(failed)} of {len(validity['checks'])}."
+             + ("" if not failed else " Failing: " + "; ".join(f"{k['name']} ({k['detail']})" for k in failed) + ".")],
+            Table(["Control", "Answer", "Novelty", "Coherence"], [[c, *[_score(cell.get((c, g))) for g in ("answer", "novelty", "coherence")]] for c in controls]),
+        ))
+        sections.append(Section("Listener validity: the checks", ["Each check of the panel, with what it compared."],
+                                Table(["check", "passed", "detail"], [[k["name"], "yes" if k["passed"] else "**no**", k["detail"]] for k in validity["checks"]])))
+    exec_rows: dict = {}
+    for e in (e for e in c["executions"] if not e["policy"].startswith("control:")):
+        a, b = exec_rows.get((e["policy"], e["planner"]), (0, 0))
+        exec_rows[(e["policy"], e["planner"])] = (a + e["struck_ok"], b + e["notes"])
+    sections.append(Section("Co-creation: notes struck cleanly", ["Per policy × planner, the response notes whose strike met every Acc_a criterion (what reached the listeners)."],
+                            Table(["Policy", "Planner", "clean strikes / planned notes"],
+                                  [[labels.get(p, p), PLANNER_LABELS.get(q, q), f"{a} / {b} ({100 * a / max(b, 1):.0f}%)"] for (p, q), (a, b) in exec_rows.items()])))
+    return sections
+
+
+def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default") -> list[Section]:
+    """The report's sections in the paper's order of argument: claims, striking, errors,
+    ablation, generalisation, data scaling, the ladder, co-creation and its validity, training."""
+    sections = [claims_section(data, n_boot)]
+    striking, strike = striking_section(data, figure_dir, n_boot)
+    sections.append(striking)
     errors = error_table(data, "default", n_boot)
     if errors:
         sections.append(Section("Error labels (suite `default`)", ["From simulator ground truth (`evaluation/errors.py`): E_sem — the plan's symbols not realised (wrong arm, a non-adjacent tube, "
                                 "no approach); E_vis — plan followed but mislocalised (adjacent tube, or a near miss); E_exec — target struck first but the strike failed."],
                                 Table(["Method", "n", "breakdown"], [[name, str(n), label_counts({"labels": counts, "n": n})] for name, counts, n in errors]),
-                                [("Error-label shares", figures.error_breakdown(errors, figure_dir / "error_labels.png"))]))
-    # --- ablation
+                                [("Error-label shares: a policy that mostly misses by E_vis sees the plan but mislocates the tube", figures.error_breakdown(errors, figure_dir / "error_labels.png"))]))
     abl = ablation_table(data, n_boot)
     if any(r is not None for _, r, _ in abl):
         mark = {True: "✓", False: "–"}
         sections.append(Section(
             "Ablation study of GMP modules (suite `ablation`)",
-            [f"Randomly positioned racks (suite seed 2002; {_ablation_scenes(data)} scenes), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant), "
-             "paired on the same scenes and training seeds (n pairs), with its bootstrap 95% CI; a variant not in the profile's train matrix reads \"not run\"."],
-            Table(["ST", "DN", "GSA", "GMP head", "strike action", "Acc_a", "Acc_t", "Acc", "ΔAcc [95% CI] (n pairs)", "n", "seeds"],
-                  [[*(mark[f] for f in flags), *((_ci(r.metrics["acc_a"]), _ci(r.metrics["acc_t"]), _ci(r.metrics["acc"], 3),
-                                                  f"{_ci(delta, 3, signed=True)} ({delta['n_pairs']})" if delta is not None else "–", str(r.metrics["n"]), _seeds(r.seeds))
-                                               if r is not None else ("not run",) * 6)] for flags, r, delta in abl]),
+            [f"Randomly positioned racks (suite seed 2002; {_ablation_scenes(data)} scenes), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant) "
+             "on the same scenes, seeds resampled on each side; a variant not in the profile's train matrix reads \"not run\".", STATS_NOTE],
+            Table(["ST", "DN", "GSA", "GMP head", "strike action", "Acc_a", "Acc_a per seed", "Acc_t", "Acc", "ΔAcc · P(GMP>)", "scenes × seeds", "seeds"],
+                  [[*(mark[f] for f in flags), *((_ci(r.metrics["acc_a"]), _per_seed(r.metrics), _ci(r.metrics["acc_t"]), _ci(r.metrics["acc"], 3), _delta(delta),
+                                                  f"{r.metrics['n_scenes']} × {r.metrics['n_seeds']}", _seeds(r.seeds))
+                                                 if r is not None else ("not run",) * 7)] for flags, r, delta in abl]),
         ))
-    # --- generalisation
     groups, gen = generalisation_table(data, n_boot)
     if gen:
         sections.append(Section(
             "Generalisation (suite `generalisation`; substitute for the paper's ManiSkill2 check)",
             ["Shifts never seen in training: the 5-tube pentatonic rack, light ×0.45, a 3 cm camera shift with a re-aim, and 4 visual-only distractor objects. "
-             "Cells: Acc [95% CI] (Acc_a); n trials per cell = groups' trials × seeds."],
-            Table(["Method", *groups, "seeds"], [[label, *(f"{_ci(m[g]['acc'], 3)} ({m[g]['acc_a']['mean']:.2f}; n={m[g]['n']})" if g in m else "–" for g in groups), _seeds(seeds)]
+             "Cells: Acc_a with its two-level 95 % CI; n = scenes × seeds."],
+            Table(["Method", *groups, "seeds"], [[label, *(f"{_ci(m[g]['acc_a'])} (n={m[g]['n']})" if g in m else "–" for g in groups), _seeds(seeds)]
                                                  for label, m, seeds in gen]),
         ))
-    # --- data scaling
     scaling = scaling_table(data, n_boot)
     if scaling:
         first = scaling[0]
@@ -174,12 +225,11 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
             f"Data scaling (suite `{first['suite']}`, training seed {first['seed']})",
             [f"Each policy retrained with the same seed, steps and perception set on the first {shares} % of the training split's demonstrations "
              "(nested subsets, `copolicy train --train-percent`); the 100 % point is the training-matrix run of that seed (the striking table pools all its seeds). "
-             "Cells: mean [bootstrap 95% CI over trials]."],
+             "One training seed a point: the CIs cover scenes only."],
             Table(["Method", "demonstrations", "share", "Acc_a", "Acc", "n trials", "seed"],
                   [[r["label"], str(r["demos"]), f"{r['percent']} %", _ci(r["metrics"]["acc_a"]), _ci(r["metrics"]["acc"], 3), str(r["metrics"]["n"]), str(r["seed"])] for r in scaling]),
-            [("Data scaling: striking against training demonstrations (95% CI)", figures.data_scaling(scaling, figure_dir / "data_scaling.png"))],
+            [("Data scaling (95 % CI over scenes): a steeper line gains more from more demonstrations", figures.data_scaling(scaling, figure_dir / "data_scaling.png"))],
         ))
-    # --- learnability ladder
     if data.ladder is not None:
         lad, c = data.ladder, data.ladder["consistency"]
         sections.append(Section(
@@ -192,22 +242,41 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
             Table(["Rung", "kind", "Acc_a", "n", "main failures"],
                   [[r["rung"], r["kind"], _ci(r["acc_a"]), str(r["n"]),
                     ", ".join(f"{k} {v}" for k, v in sorted(r.get("reasons", {}).items(), key=lambda kv: -kv[1]) if k != "ok") or "—"] for r in lad["rungs"]]),
-            [("Learnability ladder (Acc_a, 95% CI)", figures.ladder_bars(lad["rungs"], figure_dir / "ladder.png"))],
+            [("Learnability ladder (Acc_a, 95% CI): a policy's bar between two expert rungs says how precise it already is", figures.ladder_bars(lad["rungs"], figure_dir / "ladder.png"))],
         ))
-    # --- training
+    sections += cocreation_sections(data, figure_dir)
     train = training_table(data)
     if train:
         sections.append(Section(
             f"Training ({profile} profile)",
-            ["Same demonstrations, conditioning and budget for every policy; the copolicy policies learn the task-space strike (`action.strike`), "
-             "Diffusion Policy and `gmp_joints` the H = 32 joint segment; wall time per run on this machine (2 CPU threads). "
-             "Validation losses are each policy's own objective and are not comparable across policy families."],
+            ["Same demonstrations, conditioning, perception set, auxiliary read-out and step budget for every policy of the comparison; each "
+             "learns the task-space strike (`action.strike`), except the representation ablations (`gmp_joints`, `diffusion_joints`: the H = 32 "
+             "joint segment). Wall time per run on the machine that ran it (2 CPU threads). Validation losses are each policy's own objective and "
+             "are not comparable across policy families."],
             Table(["Policy", "stages", "parameters", "steps × batch", "wall s / run", "samples/s", "final val loss (mean ± sd)", "seeds"],
                   [[t["policy"], "+".join(t["stages"]), f"{t['parameters']:,}", f"{t['steps']} × {t['batch_size']}", f"{t['wall_s']:.0f}", f"{t['samples_per_s']:.1f}",
                     f"{t['val_loss_mean']:.3f} ± {t['val_loss_sd']:.3f}" if t["val_loss_mean"] is not None else "n/a (no val split)", _seeds(tuple(t["seeds"]))] for t in train]),
-            [("Loss curves (validation; training loss where there is no val split), mean over seeds", figures.training_curves(data.curves, figure_dir / "training_curves.png"))],
+            [("Loss curves (validation; training loss where there is no val split), mean over seeds: flat tails mean the budget was enough",
+              figures.training_curves(data.curves, figure_dir / "training_curves.png"))],
         ))
     return sections
+
+
+def _md_cell(cell: str) -> str:
+    """A table cell: "|" escaped, a second line (after "\n") smaller, below the first."""
+    first, _, rest = cell.replace("|", "/").partition("\n")
+    return f"{first}<br><sub>{rest}</sub>" if rest else first
+
+
+def _bold(escaped: str) -> str:
+    while escaped.count("**") >= 2:
+        escaped = escaped.replace("**", "<strong>", 1).replace("**", "</strong>", 1)
+    return escaped
+
+
+def _html_cell(cell: str) -> str:
+    first, _, rest = cell.partition("\n")
+    return f"{_bold(html.escape(first))}<br><small>{html.escape(rest)}</small>" if rest else _bold(html.escape(first))
 
 
 def to_markdown(sections: list[Section], title: str, preamble: list[str], figure_prefix: str = "figures") -> str:
@@ -218,7 +287,7 @@ def to_markdown(sections: list[Section], title: str, preamble: list[str], figure
         if s.table is not None:
             out.append("| " + " | ".join(s.table.header) + " |")
             out.append("|" + "|".join("---" for _ in s.table.header) + "|")
-            out += ["| " + " | ".join(c.replace("|", "/") for c in row) + " |" for row in s.table.rows]
+            out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in s.table.rows]
             out.append("")
         for caption, png in s.figures:
             out += [f"![{caption}]({figure_prefix}/{png.name})", f"*{caption}*", ""]
@@ -227,9 +296,7 @@ def to_markdown(sections: list[Section], title: str, preamble: list[str], figure
 
 def to_html(sections: list[Section], title: str, preamble: list[str]) -> str:
     def para(text: str) -> str:
-        escaped = html.escape(text)
-        while "**" in escaped:
-            escaped = escaped.replace("**", "<strong>", 1).replace("**", "</strong>", 1)
+        escaped = _bold(html.escape(text))
         while "`" in escaped:
             escaped = escaped.replace("`", "<code>", 1).replace("`", "</code>", 1)
         return f"<p>{escaped}</p>"
@@ -240,7 +307,7 @@ def to_html(sections: list[Section], title: str, preamble: list[str]) -> str:
         body += [para(p) for p in s.text]
         if s.table is not None:
             body.append("<table><thead><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in s.table.header) + "</tr></thead><tbody>")
-            body += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in s.table.rows]
+            body += ["<tr>" + "".join(f"<td>{_html_cell(c)}</td>" for c in row) + "</tr>" for row in s.table.rows]
             body.append("</tbody></table>")
         for caption, png in s.figures:
             data = base64.b64encode(png.read_bytes()).decode("ascii")

@@ -1,4 +1,7 @@
-"""Table rows (plain data) for the report; every cell carries its n, seed set and 95% CI."""
+"""Table rows (plain data) for the report; every cell carries its n, seed set and 95% CI.
+
+Striking, ablation, generalisation and scaling cells come from `evaluation.seed_stats`: their CIs
+resample training seeds and scenes, and each carries its per-seed values."""
 
 from __future__ import annotations
 
@@ -7,19 +10,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from evaluation.errors import LABELS
-from evaluation.metrics import paired_acc_difference, striking_metrics
+from evaluation.metrics import trial_breakdown
+from evaluation.seed_stats import method_summary, paired_difference, seed_scene
 from evaluation.reporting.collect import RunData
 
 NOT_RUN = {
     "pi0.5": "π0.5: not run — needs pretrained VLA weights (openpi), unreachable offline; no substitute is reported",
     "gr00t": "GR00T: not run — needs pretrained GR00T N1 weights, unreachable offline; no substitute is reported",
 }
-MAIN_ROWS = (("gp2e", "ManiSkill2-1st (GP2E recipe)"), ("bc_resnet", "BC (RH20T-style)"), ("diffusion", "Diffusion Policy (DDPM-100)"),
-             ("diffusion_ddim10", "Diffusion Policy (DDIM-10)"), ("bc_tokens", "DROID-adapted BC"),
-             ("gmp_mode", "Co-policy GMP, most likely component (the same checkpoints)"), ("gmp", "Co-policy GMP (ours; mixture expectation)"))
+# The striking table's rows in their fixed order: GMP first, then the baselines, then the
+# representation ablation and the references (the scripted expert follows).
+MAIN_ROWS = (("gmp", "Co-policy GMP (ours; mixture expectation)"), ("gmp_mode", "Co-policy GMP, most likely component (the same checkpoints)"),
+             ("diffusion", "Diffusion Policy (DDPM-100)"), ("diffusion_ddim10", "Diffusion Policy (DDIM-10)"), ("act", "ACT"),
+             ("bc_resnet", "BC (RH20T-style)"), ("bc_tokens", "DROID-adapted BC"), ("gp2e", "ManiSkill2-1st (GP2E recipe)"),
+             ("diffusion_joints", "Diffusion Policy over the dense joint segment (representation ablation)"))
+BASELINES = ("diffusion", "diffusion_ddim10", "act", "bc_resnet", "bc_tokens", "gp2e")
 # flags: Swin stream, DenseNet stream, GSA, mixture head, task-space strike action (False = the dense joint segment)
-ABLATION_ROWS = (("gmp_no_swin", (False, True, True, True, True)), ("gmp_no_densenet", (True, False, True, True, True)), ("gmp_no_gsa", (True, True, False, True, True)),
-                 ("gmp_mse", (True, True, True, False, True)), ("gmp_joints", (True, True, True, True, False)), ("gmp", (True, True, True, True, True)))
+ABLATION_ROWS = (("gmp", (True, True, True, True, True)), ("gmp_no_swin", (False, True, True, True, True)), ("gmp_no_densenet", (True, False, True, True, True)),
+                 ("gmp_no_gsa", (True, True, False, True, True)), ("gmp_mse", (True, True, True, False, True)), ("gmp_joints", (True, True, True, True, False)))
 PLANNER_LABELS = {"unanchored": "unanchored (Qwen-vl role)", "anchored": "anchored (F-Qwen role)"}
 LABEL_OF = dict(MAIN_ROWS) | {"expert": "scripted expert (ground truth, reference)"}
 
@@ -35,15 +43,24 @@ class StrikeRow:
     note: str = ""
 
 
+def _seeded_trials(data: RunData, row: str, suite: str) -> list[dict]:
+    return [{**t, "seed": r.seed} for r in data.runs(row, suite) for t in r.trials]
+
+
+def method_metrics(rows: list[dict], n_boot: int) -> dict:
+    """`trial_breakdown` of the rows with the seed-and-scene summary (`method_summary`: Acc_a,
+    Acc_t, Acc, acc_trial_mean with CIs over seeds and scenes, n_seeds, per_seed)."""
+    return {**trial_breakdown(rows), **method_summary(seed_scene(rows), n_boot)}
+
+
 def pooled(data: RunData, row: str, suite: str, n_boot: int) -> StrikeRow | None:
     runs = data.runs(row, suite)
     if not runs:
         return None
-    trials = [t for r in runs for t in r.trials]
     samples = [v for r in runs for v in r.metrics["latency"]["samples_ms"]]
     median = float(np.median(samples))
     seeds = tuple(sorted(r.seed for r in runs if r.seed is not None))
-    return StrikeRow(row, LABEL_OF.get(row, row), striking_metrics(trials, n_boot), seeds, 1000.0 / median, median)
+    return StrikeRow(row, LABEL_OF.get(row, row), method_metrics(_seeded_trials(data, row, suite), n_boot), seeds, 1000.0 / median, median)
 
 
 def striking_table(data: RunData, suite: str, n_boot: int) -> list[StrikeRow]:
@@ -51,7 +68,7 @@ def striking_table(data: RunData, suite: str, n_boot: int) -> list[StrikeRow]:
     for key, label in MAIN_ROWS:
         r = pooled(data, key, suite, n_boot)
         rows.append(r if r is not None else StrikeRow(key, label, None, (), None, None, "not evaluated in this run"))
-        if key == "bc_tokens":
+        if key == "gp2e":
             rows += [StrikeRow("pi0.5", "π0.5", None, (), None, None, NOT_RUN["pi0.5"]), StrikeRow("gr00t", "GR00T", None, (), None, None, NOT_RUN["gr00t"])]
     expert = pooled(data, "expert", suite, n_boot)
     if expert is not None:
@@ -59,33 +76,35 @@ def striking_table(data: RunData, suite: str, n_boot: int) -> list[StrikeRow]:
     return rows
 
 
-def _seeded_trials(data: RunData, row: str, suite: str) -> list[dict]:
-    return [{**t, "seed": r.seed} for r in data.runs(row, suite) for t in r.trials]
+def difference(data: RunData, a: str, b: str, suite: str, n_boot: int) -> dict | None:
+    """Acc(a) - Acc(b) on `suite` (`paired_difference`: scenes paired, each row's training seeds
+    resampled on their own; P(a > b); the design that would resolve it), None if either row is missing."""
+    rows_a, rows_b = _seeded_trials(data, a, suite), _seeded_trials(data, b, suite)
+    if not rows_a or not rows_b:
+        return None
+    try:
+        return paired_difference(seed_scene(rows_a), seed_scene(rows_b), n_boot)
+    except ValueError:  # no scene in common
+        return None
 
 
 def gmp_differences(data: RunData, suite: str, n_boot: int) -> dict[str, dict]:
-    """Per striking row: ΔAcc = Acc(GMP) − Acc(row), paired on the scenes and training seeds both
-    ran (`paired_acc_difference`: mean, ci95, n_pairs); rows without a shared trial are left out."""
-    gmp = _seeded_trials(data, "gmp", suite)
+    """Per striking row: ΔAcc = Acc(GMP) − Acc(row) (`difference`); rows without a shared scene are left out."""
     out = {}
     for key in [k for k, _ in MAIN_ROWS if k != "gmp"]:
-        try:
-            out[key] = paired_acc_difference(gmp, _seeded_trials(data, key, suite), n_boot)
-        except ValueError:  # no (seed, trial) in common with GMP
-            continue
+        d = difference(data, "gmp", key, suite, n_boot)
+        if d is not None:
+            out[key] = d
     return out
 
 
 def ablation_table(data: RunData, n_boot: int) -> list[tuple[tuple[bool, ...], StrikeRow | None, dict | None]]:
-    """(component flags, the variant's pooled row, ΔAcc = Acc(full GMP) − Acc(variant) paired on the
-    trials both ran — same scenes, same training seeds — with its 95% CI and n_pairs; None = not run)."""
-    full_trials = _seeded_trials(data, "gmp", "ablation")
+    """(component flags, the variant's pooled row, ΔAcc = Acc(full GMP) − Acc(variant) on the
+    scenes both ran, seeds resampled on each side; None = not run)."""
     out = []
     for key, flags in ABLATION_ROWS:
         r = pooled(data, key, "ablation", n_boot)
-        delta = None
-        if r is not None and full_trials and key != "gmp":
-            delta = paired_acc_difference(full_trials, _seeded_trials(data, key, "ablation"), n_boot)
+        delta = difference(data, "gmp", key, "ablation", n_boot) if r is not None and key != "gmp" else None
         out.append((flags, r, delta))
     return out
 
@@ -95,14 +114,13 @@ def generalisation_table(data: RunData, n_boot: int) -> tuple[list[str], list[tu
     groups: list[str] = []
     rows = []
     for key in [k for k, _ in MAIN_ROWS] + ["expert"]:
-        runs = data.runs(key, "generalisation")
-        if not runs:
+        trials = _seeded_trials(data, key, "generalisation")
+        if not trials:
             continue
-        trials = [t for r in runs for t in r.trials]
         names = list(dict.fromkeys(t["group"] for t in trials))
         groups = groups or names
-        rows.append((LABEL_OF.get(key, key), {g: striking_metrics([t for t in trials if t["group"] == g], n_boot) for g in names},
-                     tuple(sorted(r.seed for r in runs if r.seed is not None))))
+        rows.append((LABEL_OF.get(key, key), {g: method_metrics([t for t in trials if t["group"] == g], n_boot) for g in names},
+                     tuple(sorted(r.seed for r in data.runs(key, "generalisation") if r.seed is not None))))
     return groups, rows
 
 
@@ -148,7 +166,7 @@ def scaling_table(data: RunData, n_boot: int) -> list[dict]:
     """The data-scaling curve: per policy and demonstration count, striking metrics with CIs
     (keys policy, label, percent, demos, seed, suite, metrics), ascending demos within a policy."""
     return [{"policy": p.policy, "label": LABEL_OF.get(p.policy, p.policy), "percent": p.percent, "demos": p.demos, "seed": p.seed, "suite": p.suite,
-             "metrics": striking_metrics(p.trials, n_boot)} for p in sorted(data.scaling, key=lambda p: (p.policy, p.demos))]
+             "metrics": method_metrics([{**t, "seed": p.seed} for t in p.trials], n_boot)} for p in sorted(data.scaling, key=lambda p: (p.policy, p.demos))]
 
 
 def label_counts(metrics: dict) -> str:

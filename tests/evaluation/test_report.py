@@ -35,15 +35,19 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
     code = main(args)
     assert code == 0 and "report:" in capsys.readouterr().out
     md = (out / "report.md").read_text()
-    for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 | {0} |", "Training (default profile)",
-                 "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |", "| +0.000 [+0.000, +0.000] (2) | 2 | {0} |",
-                 "Data scaling (suite `default`, training seed 0)", "first 50 % of the training split", "| Co-policy GMP (ours; mixture expectation) | 1 | 50 % |", "| 2 | 0 |"):
+    paired_zero = "| +0.000<br><sub>[+0.000, +0.000] · P(GMP>) 0.50</sub> |"  # GMP − the same checkpoint, paired: exactly 0, P = 1/2
+    for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 × 1 | {0} |", "Training (default profile)",
+                 "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |", paired_zero + " 2 × 1 | {0} |",
+                 "Data scaling (suite `default`, training seed 0)", "first 50 % of the training split", "| Co-policy GMP (ours; mixture expectation) | 1 | 50 % |", "| 2 | 0 |",
+                 "| GMP Acc > DROID-adapted BC Acc | 0.69 vs 0.47 | ΔAcc +0.000 | [+0.000, +0.000] | 2 scenes × seeds {0} vs {0} | 0.50 [0.50, 0.50] | **unresolved at this n** |",
+                 "| GMP Acc > Diffusion Policy Acc | 0.69 vs 0.56 | not run |", "one training seed: CI covers scenes only"):
         assert text in md, text
+    assert md.index("## Claims of the paper") < md.index("## Evaluation of chime striking") < md.index("## Ablation study")
     droid = next(line for line in md.splitlines() if line.startswith("| DROID-adapted BC |"))
-    assert "| +0.000 [+0.000, +0.000] (2) |" in droid  # GMP − method, paired
+    assert paired_zero in droid
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and 'src="figures/' not in html  # self-contained
-    assert {p.name for p in (out / "figures").glob("*.png")} >= {"latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png", "ladder.png", "data_scaling.png"}
+    assert {p.name for p in (out / "figures").glob("*.png")} >= {"per_seed_striking.png", "latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png", "ladder.png", "data_scaling.png"}
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert metrics["striking"]["expert"]["acc_a"] == 1.0 and metrics["striking"]["gmp"]["n"] == 2
     assert metrics["striking"]["bc_tokens"]["gmp_minus_acc"] == 0.0 and "gmp_minus_acc" not in metrics["striking"]["expert"]

@@ -13,7 +13,7 @@ from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
 from training.trainer import TrainConfig, build_policy, train
 
-DIFFUSION_SMALL = {"horizon": 16, "n_action_steps": 16, "down_dims": [32, 64], "diffusion_step_embed_dim": 32}
+DIFFUSION_SMALL = {"action_space": "joints", "horizon": 16, "n_action_steps": 16, "down_dims": [32, 64], "diffusion_step_embed_dim": 32}
 GP2E_SMALL = {"action_space": "joints", "image_size": 64, "token_dim": 64, "token_layers": 2, "fusion_dim": 64, "horizon": 16, "n_action_steps": 16}
 
 
@@ -115,8 +115,8 @@ def test_bad_gp2e_configs_are_rejected(bad, message):
 def test_a_bad_mode_is_rejected_for_any_policy(chunk_batch):
     with pytest.raises(ValueError, match="--set mode"):
         build_policy(TrainConfig(policy="diffusion", overrides={"mode": "sometimes"}), chunk_batch[0])
-    with pytest.raises(ValueError, match="mode 'refine' re-renders a strike"):  # Diffusion Policy predicts joint segments
-        build_policy(TrainConfig(policy="diffusion", overrides={"mode": "refine"}), chunk_batch[0])
+    with pytest.raises(ValueError, match="mode 'refine' re-renders a strike"):  # the representation ablation predicts joint segments
+        build_policy(TrainConfig(policy="diffusion_joints", overrides={"mode": "refine"}), chunk_batch[0])
 
 
 def test_diffusion_learns_four_real_samples(chunk_batch):

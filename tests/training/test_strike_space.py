@@ -99,15 +99,6 @@ def test_the_camera_read_out_trains_with_the_policy_and_only_when_asked(built_da
     assert plain.aux_camera is None and plain.aux_pose is None
 
 
-@pytest.fixture(scope="module")
-def perception_set(world_config, teleop_config, tmp_path_factory):
-    from pipeline.dataset.perception import PerceptionConfig, write_perception_set
-
-    out = tmp_path_factory.mktemp("perception") / "set"
-    write_perception_set(out, world_config, teleop_config, PerceptionConfig(scenes=6, seed=1), "libsvtav1", progress=False)
-    return out
-
-
 def test_perception_batches_carry_frames_and_the_scenes_own_targets(perception_set):
     from pipeline.dataset.perception import read_perception_set
     from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, PerceptionSamples, camera_pose_target, rack_pose_target

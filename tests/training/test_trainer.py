@@ -6,6 +6,7 @@ import pytest
 import torch
 from safetensors.torch import load_file
 
+from tests.helpers import train_killed_after_checkpoint
 from training.trainer import TrainConfig, train
 
 SMALL = {"action_space": "joints", "image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64, "horizon": 32, "n_action_steps": 32}
@@ -16,7 +17,6 @@ def weights(path):
 
 
 def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, monkeypatch):
-    import training.trainer as trainer
     root, _ = built_dataset
     config = TrainConfig(steps=6, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=2, threads=1, overrides=SMALL)
     a = train(root, tmp_path / "a", config, progress=False)
@@ -24,17 +24,7 @@ def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, 
     wa, wb = weights(tmp_path / "a"), weights(tmp_path / "b")
     assert all(torch.equal(wa[k], wb[k]) for k in wa) and a["final_train_loss"] == b["final_train_loss"]
     # the same run killed right after its step-3 checkpoint, then started again
-    original = trainer._save_checkpoint
-
-    def crash_after_step_3(out, step, *args):
-        original(out, step, *args)
-        if step == 3:
-            raise KeyboardInterrupt("simulated kill")
-
-    monkeypatch.setattr(trainer, "_save_checkpoint", crash_after_step_3)
-    with pytest.raises(KeyboardInterrupt):
-        train(root, tmp_path / "c", config, progress=False)
-    monkeypatch.setattr(trainer, "_save_checkpoint", original)
+    train_killed_after_checkpoint(monkeypatch, 3, root, tmp_path / "c", config, progress=False)
     assert not (tmp_path / "c" / "model").exists()
     resumed = train(root, tmp_path / "c", config, progress=False)
     wc = weights(tmp_path / "c")

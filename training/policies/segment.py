@@ -15,19 +15,10 @@ import torch
 from lerobot.utils.constants import ACTION, OBS_ENV_STATE, OBS_STATE
 from torch import Tensor, nn
 
-from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, AUX_SCALES
-
-AUX_POSE_DIM = len(AUX_SCALES[AUX_POSE_KEY])  # 4: training-only target `aux.rack_pose` (training.data.rack_pose_target)
-AUX_CAMERA_DIM = len(AUX_SCALES[AUX_CAMERA_KEY])  # 6: training-only target `aux.camera_pose` (training.data.camera_pose_target)
+from training.policies.read_outs import ReadOutMixin, full_precision
 
 
-def full_precision(x: Tensor):
-    """A region without autocast on x's device: the heads and losses run in fp32 whatever the
-    encoder ran in (`train.precision`)."""
-    return torch.autocast(x.device.type, enabled=False)
-
-
-class SegmentPolicyMixin:
+class SegmentPolicyMixin(ReadOutMixin):
     def _init_io(self, config) -> None:
         self.image_key = next(iter(config.image_features))
         self.action_dim = config.action_feature.shape[0]
@@ -40,10 +31,7 @@ class SegmentPolicyMixin:
         cond_in = config.env_state_feature.shape[0] + state_dim
         self.cond = nn.Sequential(nn.Linear(cond_in, config.cond_dim), nn.GELU(), nn.Linear(config.cond_dim, config.cond_dim))
         self.fuse = nn.Sequential(nn.Linear(encoder_dim + config.cond_dim, config.fusion_dim), nn.GELU(), nn.Linear(config.fusion_dim, config.fusion_dim), nn.GELU())
-        # auxiliary perception losses (training only): linear read-outs of the rack pose and of the
-        # camera's jitter from h
-        self.aux_pose = nn.Linear(encoder_dim, AUX_POSE_DIM) if getattr(config, "aux_pose_weight", 0.0) > 0 else None
-        self.aux_camera = nn.Linear(encoder_dim, AUX_CAMERA_DIM) if getattr(config, "aux_camera_weight", 0.0) > 0 else None
+        self._init_read_outs(config, encoder_dim)
 
     def get_optim_params(self) -> dict:
         return self.parameters()
@@ -72,60 +60,27 @@ class SegmentPolicyMixin:
         """The visual feature h (B, encoder_dim) of the batch's frame."""
         return self.encoder(self._frame(batch))
 
-    def _latent(self, batch: dict[str, Tensor]) -> Tensor:
+    def _latent_and_feature(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
+        """(z, h): the fused latent (B, fusion_dim) the head reads and the image feature
+        (B, encoder_dim) the read-outs see, both fp32 (the encoder may run under autocast)."""
         h = self._encode(batch)
         with full_precision(h):
-            return self._fused(batch, h.float())
+            h = h.float()
+            return self._fused(batch, h), h
 
-    def aux_heads(self) -> list[tuple[str, nn.Module, str, float]]:
-        """(name, read-out, batch key, weight) of the auxiliary perception losses this policy has."""
-        heads = []
-        for name, key, weight in (("aux_pose", AUX_POSE_KEY, "aux_pose_weight"), ("aux_camera", AUX_CAMERA_KEY, "aux_camera_weight")):
-            module = getattr(self, name, None)
-            if module is not None:
-                heads.append((name, module, key, getattr(self.config, weight)))
-        return heads
+    def _latent(self, batch: dict[str, Tensor]) -> Tensor:
+        return self._latent_and_feature(batch)[0]
 
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
         """Loss on a normalised batch; `action` (B, H, A). Each auxiliary read-out (`aux_pose_weight`
         > 0: `aux.rack_pose` (B, 4); `aux_camera_weight` > 0: `aux.camera_pose` (B, 6)) whose target
         the batch carries adds weight x its MSE (validation batches carry none). Under autocast
         (`train.precision: bf16`) the encoder runs in bf16; the head, read-outs and losses in fp32."""
-        mean_weight = getattr(self.config, "mean_weight", 0.0)
-        heads = self._heads_with_targets(batch)
-        if not heads:
-            z = self._latent(batch)
-            with full_precision(z):
-                return self.head.loss(z.float(), batch[ACTION].flatten(1), mean_weight)
-        h = self._encode(batch)
-        with full_precision(h):
-            h = h.float()
-            loss, info = self.head.loss(self._fused(batch, h), batch[ACTION].flatten(1), mean_weight)
-            aux_loss, aux_info = self._aux_loss(h, batch, heads, "")
+        z, h = self._latent_and_feature(batch)
+        with full_precision(z):
+            loss, info = self.head.loss(z.float(), batch[ACTION].flatten(1), getattr(self.config, "mean_weight", 0.0))
+            aux_loss, aux_info = self.read_out_loss(h.float(), batch)
         return loss + aux_loss, {**info, **aux_info}
-
-    def _heads_with_targets(self, batch: dict[str, Tensor]) -> list[tuple[str, nn.Module, str, float]]:
-        return [h for h in self.aux_heads() if h[2] in batch]
-
-    @staticmethod
-    def _aux_loss(h: Tensor, batch: dict[str, Tensor], heads: list, prefix: str) -> tuple[Tensor, dict]:
-        """sum of weight x MSE(read-out(h), target) over `heads`, and each MSE as `<prefix><name>_mse`."""
-        loss, info = h.new_zeros(()), {}
-        for name, module, key, weight in heads:
-            term = ((module(h) - batch[key]) ** 2).mean()
-            loss = loss + weight * term
-            info[f"{prefix}{name}_mse"] = term.item()
-        return loss, info
-
-    def perception_loss(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
-        """Weighted auxiliary MSEs on a perception batch (frames with `aux.*` targets, no action):
-        the read-outs' extra supervision of the image encoder from scenes without demonstrations."""
-        heads = self._heads_with_targets(batch)
-        if not heads:
-            raise ValueError(f"{self.name}: a perception batch needs an auxiliary read-out (aux_pose_weight or aux_camera_weight > 0)")
-        h = self.encoder(self._frame(batch))
-        with full_precision(h):
-            return self._aux_loss(h.float(), batch, heads, "perception_")
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:

@@ -9,7 +9,8 @@ from training.policies.gmp.configuration_gmp import GMPConfig
 from training.policies.gsa import GSAEncoder
 from training.policies.mdn import MixtureDensityHead, MSEHead
 from training.data import AUX_POSE_KEY
-from training.policies.segment import AUX_POSE_DIM, SegmentPolicyMixin
+from training.policies.read_outs import AUX_POSE_DIM
+from training.policies.segment import SegmentPolicyMixin
 
 
 class PoseEncoder(nn.Module):

@@ -21,6 +21,8 @@ class GP2EConfig(SegmentConfigMixin, PreTrainedConfig):
     n_action_steps: int = 32
     mode: str = "keyframe"  # the fine-tuning (final) stage's samples, and how it is executed
     action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
+    aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the stem's patch-token grid
+    aux_camera_weight: float = 0.0  # > 0: the same for the recorded camera jitter
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MEAN_STD, "ENV": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD}
     )

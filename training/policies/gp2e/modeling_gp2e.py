@@ -50,13 +50,22 @@ class GP2EPolicy(SegmentPolicyMixin, PreTrainedPolicy):
         self.norm = nn.LayerNorm(d)
         self.fuse = nn.Sequential(nn.Linear(d, config.fusion_dim), nn.GELU())
         self.head = MSEHead(config.fusion_dim, config.horizon * self.action_dim)
+        self._init_read_outs(config, grid * grid * d)
 
-    def _latent(self, batch: dict[str, Tensor]) -> Tensor:
-        image = self._frame(batch)
-        image = nn.functional.interpolate(image, size=(self.config.image_size,) * 2, mode="bilinear", align_corners=False)
-        patches = self.stem(image)
+    def _latent_and_feature(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
+        """(z, h): the CLS output after joint attention over [CLS, task, state, patches], and the
+        image feature the read-outs see: the conv stem's patch-token grid, flattened (B, grid^2 x
+        token_dim). The stem is this model's only image-only stage, and a linear read-out of a
+        pooled grid could not recover where the rack is, so the grid is kept."""
+        patches = self.stem(self._resized(self._frame(batch)))
         tokens = [self.cls.expand(patches.shape[0], -1, -1), self.task_token(self._last(batch[OBS_ENV_STATE]))[:, None]]
         if self.state_token is not None:
             tokens.append(self.state_token(self._last(batch[OBS_STATE]))[:, None])
         x = torch.cat(tokens + [patches], 1) + self.pos
-        return self.fuse(self.norm(self.transformer(x)[:, 0]))
+        return self.fuse(self.norm(self.transformer(x)[:, 0])), patches.flatten(1)
+
+    def _resized(self, image: Tensor) -> Tensor:
+        return nn.functional.interpolate(image, size=(self.config.image_size,) * 2, mode="bilinear", align_corners=False)
+
+    def _encode(self, batch: dict[str, Tensor]) -> Tensor:
+        return self.stem(self._resized(self._frame(batch))).flatten(1)
