@@ -10,7 +10,7 @@ RUN := env PATH="$(CURDIR)/$(BIN):$$PATH" HF_HUB_OFFLINE=1 WANDB_MODE=disabled D
 	MUJOCO_GL=$${MUJOCO_GL:-egl} NUMBA_CACHE_DIR="$(CURDIR)/.cache/numba" HF_HOME="$(CURDIR)/.cache/hf"
 PYTEST_ARGS ?= -n 2 --dist loadgroup
 
-.PHONY: setup repro test test-slow bench clean-venv
+.PHONY: setup repro smoke test test-slow lint format bench clean-venv
 
 setup: $(STAMP)
 
@@ -25,11 +25,24 @@ $(STAMP): requirements.lock pyproject.toml
 repro: setup
 	$(RUN) $(BIN)/dvc repro
 
+smoke: setup
+	cp params.yaml .params.yaml.saved
+	sed -i 's/^profile: .*/profile: smoke/' params.yaml
+	$(RUN) $(BIN)/dvc repro; status=$$?; mv .params.yaml.saved params.yaml; exit $$status
+
 test: setup
 	$(RUN) $(BIN)/python -m pytest -q $(PYTEST_ARGS)
 
 test-slow: setup
 	$(RUN) $(BIN)/python -m pytest -q -m slow $(PYTEST_ARGS)
+
+lint: setup
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+format: setup
+	$(BIN)/ruff check --fix .
+	$(BIN)/ruff format .
 
 bench: setup
 	$(RUN) $(BIN)/python benchmarks/collect.py

@@ -13,7 +13,7 @@ profiles:
     evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
     cocreate: {max_sessions_per_kind: 1, bootstrap: 200}
     ladder: {trials: 2, consistency_scenes: 2}
-  default:          # a 2-core laptop, ~2 h 35 min (issue #11 asks <= 2 h): 1,000 demonstrations; 1,000 steps a run (README row 34: 300 steps gave GMP 0.18)
+  default:          # a 2-core laptop, ~2 h 35 min (issue #11 asks <= 2 h): 1,000 demonstrations; 1,000 steps a run (E-034: 300 steps gave GMP 0.18)
     collect: {episodes: 1000}
     anchors: {count: 240}
     train: {steps: 1000}
@@ -37,7 +37,7 @@ world:
     width: 128
     height: 128
   arms:
-    recoil:                               # the arm controller's strike reflex (pipeline/sim/recoil.py; README row 32):
+    recoil:                               # the arm controller's strike reflex (pipeline/sim/recoil.py; E-032):
       enabled: true                       # a touch of the moving mallet head clamps the command behind the touch pose
       trigger_n: 0.2                      # touch-sensor force that triggers it, N
       back_off_s: 0.04                    # the clamp stands this much of the arm's own motion behind the touch
@@ -60,7 +60,7 @@ world:
 teleop:
   horizon_steps: 32                       # H: ticks per demonstration segment (1.6 s at 20 Hz)
   modes: [front, swing_left, swing_right, high, low, tap]
-  overshoot_m: 0.025                      # drive planned past the contact point; the reflex makes it forgiving (row 32)
+  overshoot_m: 0.025                      # drive planned past the contact point; the reflex makes it forgiving (E-032)
 
 build:
   repo_id: copolicy/chime
@@ -69,7 +69,7 @@ build:
   vcodec: libsvtav1                                    # AV1 decodes ~15x faster than h264
 
 perception:                 # copolicy perception: pre-action frames of scenes without demonstrations, for the
-  scenes: 12000             # training-only perception losses (train.perception_batch); 0 = none. 12,000: README row 23
+  scenes: 12000             # training-only perception losses (train.perception_batch); 0 = none. 12,000: E-023
   seed: 0                   # scene i depends only on (seed, i), on a stream no collection or suite draws from
 
 anchors:
@@ -83,20 +83,20 @@ anchors:
 train:
   batch_size: 16
   threads: 2                # torch.set_num_threads
-  precision: auto           # bf16 autocast (fp32 weights/heads/losses) where the device has native bf16 (AMX/AVX512-BF16, CUDA), else fp32: emulated bf16 is ~10x slower (README rows 42, 44)
+  precision: auto           # bf16 autocast (fp32 weights/heads/losses) where the device has native bf16 (AMX/AVX512-BF16, CUDA), else fp32: emulated bf16 is ~10x slower (E-042, E-044)
   warmup_steps: 30          # linear warm-up, then cosine decay to 5 % of the peak lr
   ema_decay: 0.0            # 0 = off, e.g. 0.995
   val_every: 100            # steps between validation losses (val split)
   checkpoint_every: 100
   val_batches: 4
-  image_shift_px: 4         # random-shift augmentation of training frames, pixels (training.augment); README rows 20, 22, 23
-  perception_batch: 16      # perception-set frames per step for the auxiliary read-outs (0 = off); README row 23
-  ray_address: null         # e.g. auto or ray://head:10001: each training run is a Ray task there (README "Scale-out")
+  image_shift_px: 4         # random-shift augmentation of training frames, pixels (training.augment); E-020, E-022, E-023
+  perception_batch: 16      # perception-set frames per step for the auxiliary read-outs (0 = off); E-023
+  ray_address: null         # e.g. auto or ray://head:10001: each training run is a Ray task there (docs/speed.md, "Scale-out")
   overrides: {}             # policy config fields, e.g. {mode: chunk}
 
 train_matrix:               # which policies train with which seeds (fixed lists: DVC reads them before profiles apply)
-  replicated:               # DVC stage train@<policy>-<seed>: the headline comparison, every seed (README "Default profile")
-    policies: [gmp, bc_resnet, bc_tokens]   # GMP, the best baseline on the validation suite (BC-ResNet, README row 38) and DROID-BC
+  replicated:               # DVC stage train@<policy>-<seed>: the headline comparison, every seed (docs/setup.md, "Profiles")
+    policies: [gmp, bc_resnet, bc_tokens]   # GMP, the best baseline on the validation suite (BC-ResNet, E-038) and DROID-BC
     seeds: [0, 1, 2]
   single:                   # DVC stage train_single@<policy>-<seed>: ablations, the other baselines, the ladder's reference
     policies: [diffusion, act, gp2e, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_privileged, diffusion_joints]
@@ -109,7 +109,7 @@ evaluate:                   # closed-loop striking evaluation (copolicy evaluate
   max_trials_per_group: null
   bootstrap: 2000           # resamples for the 95% CIs
   save_audio: true
-  ray_address: null         # e.g. auto or ray://head:10001: trials run as Ray tasks there (README "Scale-out"); null = local workers
+  ray_address: null         # e.g. auto or ray://head:10001: trials run as Ray tasks there (docs/speed.md, "Scale-out"); null = local workers
   ray_chunk: 10             # trials per Ray task
   rollout:
     tail_ticks: 8           # ticks after the segment, holding its last command
@@ -120,7 +120,7 @@ scenario_suites: [default, ablation, generalisation]   # DVC stage scenarios@<su
 
 evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, every seed its checkpoints trained with (train_matrix)
   gmp:              {policy: gmp, checkpoints: runs/train/gmp, suites: [default, ablation, generalisation]}
-  gmp_mode:         {policy: gmp_mode, checkpoints: runs/train/gmp, suites: [default]}   # the same checkpoints, the most likely component's mean (README row 40)
+  gmp_mode:         {policy: gmp_mode, checkpoints: runs/train/gmp, suites: [default]}   # the same checkpoints, the most likely component's mean (E-040)
   diffusion:        {policy: diffusion, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
   diffusion_ddim10: {policy: diffusion_ddim10, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
   act:              {policy: act, checkpoints: runs/train/act, suites: [default, generalisation]}
@@ -134,7 +134,7 @@ evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, ever
   gmp_mse:          {policy: gmp_mse, checkpoints: runs/train/gmp_mse, suites: [ablation]}
 
 data_scaling:               # DVC stages train_scaling@<policy>-<percent>, evaluate_scaling@<policy>-<percent>: the report's data-scaling curve
-  policies: [gmp, bc_resnet]   # GMP and the best baseline on the validation suite (README row 38)
+  policies: [gmp, bc_resnet]   # GMP and the best baseline on the validation suite (E-038)
   train_percent: [25, 50]      # the first 25 / 50 % of the train split's demonstrations; 100 % is the train_matrix run of `seed`
   seed: 0
   suite: default
@@ -167,4 +167,4 @@ cocreate:                   # co-creation study (copolicy cocreate); DVC stage c
   max_sessions_per_kind: null
   bootstrap: 2000
   controls: [planned_clean, off_beat, wrong_key, flail, monotone, echo, silence]   # validity controls (evaluation/cocreate/controls.py), rated blind with the policies
-  validity_sessions: [heldout]   # their controls too (a calibration study rated by the same panel): the checks pool 16 sessions (README, Listener validity)
+  validity_sessions: [heldout]   # their controls too (a calibration study rated by the same panel): the checks pool 16 sessions (docs/study.md, "Listener validity")

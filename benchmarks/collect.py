@@ -14,18 +14,18 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco
-import numpy as np
-
 from collections import Counter
 from multiprocessing import get_context
 
+import mujoco
+import numpy as np
+
 from pipeline.record.collect import collect
-from pipeline.teleop.demo import run_demonstration
-from pipeline.teleop.modes import STRIKE_MODES
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.scene import Scene
 from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.demo import run_demonstration
+from pipeline.teleop.modes import STRIKE_MODES
 from pipeline.teleop.operator import TeleopConfig, home_pose
 
 
@@ -96,7 +96,9 @@ def main() -> None:
         print(f"collect: {rate:.2f} demos/s with {workers} worker(s), {args.episodes} episodes, expert success {success:.1%}")
     if args.per_mode:
         for mode, (reasons, impulse) in success_per_mode(args.per_mode).items():
-            print(f"expert[{mode}]: {reasons['ok']}/{sum(reasons.values())} clean strikes, median impulse {impulse:.4f} N·s, failures { {k: v for k, v in reasons.items() if k != 'ok'} }")
+            print(
+                f"expert[{mode}]: {reasons['ok']}/{sum(reasons.values())} clean strikes, median impulse {impulse:.4f} N·s, failures { {k: v for k, v in reasons.items() if k != 'ok'} }"
+            )
 
 
 if __name__ == "__main__":

@@ -43,7 +43,9 @@ def loader_rate(root: Path, backend: str, mode: str, horizon: int, samples: int)
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     chunk = horizon if mode == "keyframe" else 16
-    ds = LeRobotDataset("copolicy/chime", root=root, delta_timestamps={"action": [k / ds_fps(root) for k in range(chunk)]}, video_backend=backend)
+    ds = LeRobotDataset(
+        "copolicy/chime", root=root, delta_timestamps={"action": [k / ds_fps(root) for k in range(chunk)]}, video_backend=backend
+    )
     rng = np.random.default_rng(0)
     if mode == "keyframe":
         indices = [int(i) * horizon for i in rng.integers(0, ds.num_episodes, samples)]
@@ -73,7 +75,9 @@ def main() -> None:
         raw = subset_raw(args.raw, args.episodes, Path(tmp) / "raw")
         report = build_dataset(raw, Path(tmp) / "chime", progress=False)
         horizon = report.frames // report.episodes
-        print(f"build: {report.episodes} episodes in {report.seconds:.1f} s = {report.seconds / report.episodes:.3f} s/episode; {dir_size_mb(report.root):.2f} MiB on disk ({dir_size_mb(report.root) / report.episodes * 1024:.0f} KiB/episode)")
+        print(
+            f"build: {report.episodes} episodes in {report.seconds:.1f} s = {report.seconds / report.episodes:.3f} s/episode; {dir_size_mb(report.root):.2f} MiB on disk ({dir_size_mb(report.root) / report.episodes * 1024:.0f} KiB/episode)"
+        )
         for backend in ("pyav", "torchcodec"):
             for mode in ("keyframe", "chunk"):
                 try:

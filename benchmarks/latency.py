@@ -23,11 +23,11 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import numpy as np
 import torch
 
-from training.data import SegmentSamples
-from training.registry import POLICIES
 from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
 from pipeline.onnx_runtime import cpu_session
+from training.data import SegmentSamples
 from training.export import EXPORTABLE_HEADS, export_graph, run_session
+from training.registry import POLICIES
 from training.trainer import TrainConfig, action_key, build_policy
 
 
@@ -85,27 +85,35 @@ def main() -> None:
         policy, pre, post, config = build_policy(TrainConfig(policy=name), meta)
         if getattr(config, "privileged_pose", False):  # the ladder's reference reads the scene, not a frame: not a policy to time
             continue
-        samples = SegmentSamples(args.dataset, "val", config.horizon, "keyframe", config.observation_delta_indices, action_key=action_key(config))
+        samples = SegmentSamples(
+            args.dataset, "val", config.horizon, "keyframe", config.observation_delta_indices, action_key=action_key(config)
+        )
         torch.set_num_threads(2)
         rate = train_rate(policy, pre, samples, args.train_steps)
         torch.set_num_threads(1)
         med, p90 = latency(policy, pre, post, samples, args.calls)
         params = sum(p.numel() for p in policy.parameters())
         rows.append((name, med, p90, params, rate))
-        print(f"{name:18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  {params:>10,} params  train {rate:6.1f} samples/s")
+        print(
+            f"{name:18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  {params:>10,} params  train {rate:6.1f} samples/s"
+        )
         if type(getattr(policy, "head", None)).__name__ in EXPORTABLE_HEADS:
             with tempfile.TemporaryDirectory() as tmp:
                 policy.eval()
                 error, _ = export_graph(policy, f"{tmp}/{name}.onnx")
                 med, p90 = onnx_latency(cpu_session(f"{tmp}/{name}.onnx", threads=1), pre, post, samples, args.calls)
             rows.append((f"{name}[onnxruntime]", med, p90, params, rate))
-            print(f"{name + '[onnxruntime]':18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  "
-                  f"max |ort - eager| {error:.1e}")
+            print(
+                f"{name + '[onnxruntime]':18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  "
+                f"max |ort - eager| {error:.1e}"
+            )
     median = {r[0]: r[1] for r in rows}
-    print(f"({args.calls} calls, batch 1, warm, 1 thread, one call per observation (a strike, or the H x 12 segment); train at 2 threads, batch 16; "
-          f"GMP Freq {1 / median['gmp']:.1f} Hz = {median['diffusion'] / median['gmp']:.1f}x Diffusion Policy (DDPM-100), "
-          f"{median['diffusion_ddim10'] / median['gmp']:.1f}x DDIM-10; GMP through ONNX Runtime {1 / median['gmp[onnxruntime]']:.1f} Hz = "
-          f"{median['diffusion'] / median['gmp[onnxruntime]']:.1f}x DDPM-100, {median['diffusion_ddim10'] / median['gmp[onnxruntime]']:.1f}x DDIM-10)")
+    print(
+        f"({args.calls} calls, batch 1, warm, 1 thread, one call per observation (a strike, or the H x 12 segment); train at 2 threads, batch 16; "
+        f"GMP Freq {1 / median['gmp']:.1f} Hz = {median['diffusion'] / median['gmp']:.1f}x Diffusion Policy (DDPM-100), "
+        f"{median['diffusion_ddim10'] / median['gmp']:.1f}x DDIM-10; GMP through ONNX Runtime {1 / median['gmp[onnxruntime]']:.1f} Hz = "
+        f"{median['diffusion'] / median['gmp[onnxruntime]']:.1f}x DDPM-100, {median['diffusion_ddim10'] / median['gmp[onnxruntime]']:.1f}x DDIM-10)"
+    )
 
 
 if __name__ == "__main__":

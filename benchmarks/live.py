@@ -27,11 +27,11 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import numpy as np
 import torch
 
+from copolicy.params import load_params
 from evaluation.cocreate.perform import reachability
 from evaluation.cocreate.sessions import load_sessions
 from evaluation.evaluate import ControllerSpec
 from evaluation.live import COMMIT_RULES, LiveConfig, SlowedController, run_live, synthesize_seed
-from pipeline.params import load_params
 from pipeline.planner.parsers import UnanchoredParser
 from pipeline.sim.scene import sample_scene
 
@@ -39,7 +39,9 @@ from pipeline.sim.scene import sample_scene
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--checkpoint", action="append", default=[], help="NAME=RUN, e.g. gmp=runs/train/gmp/0 (repeatable)")
-    ap.add_argument("--slowed-expert", action="append", type=float, default=[], help="MS: the expert with calls padded to MS ms (repeatable)")
+    ap.add_argument(
+        "--slowed-expert", action="append", type=float, default=[], help="MS: the expert with calls padded to MS ms (repeatable)"
+    )
     ap.add_argument("--sessions", default="default")
     ap.add_argument("--tempo", type=float, default=120.0)
     ap.add_argument("--json", help="also write every interaction's timeline here")
@@ -57,27 +59,47 @@ def main() -> None:
     sessions = load_sessions(args.sessions).sessions
     parser = UnanchoredParser()
     timelines = []
-    print(f"{'controller':<12s} {'commit':<10s} {'n':>2s} {'latency s':>9s} {'on next beat':>12s} {'beats late':>10s} {'|error| ms':>10s} {'call ms':>7s} {'late start':>10s} {'struck':>7s} {'unheard':>7s}")
+    print(
+        f"{'controller':<12s} {'commit':<10s} {'n':>2s} {'latency s':>9s} {'on next beat':>12s} {'beats late':>10s} {'|error| ms':>10s} {'call ms':>7s} {'late start':>10s} {'struck':>7s} {'unheard':>7s}"
+    )
     for name, build in builders.items():
         controller = build()
         for rule in COMMIT_RULES:
             config = LiveConfig(tempo_bpm=args.tempo, commit=rule)
             rows = []
             for i, session in enumerate(sessions):
-                scene = sample_scene(world.rack, world.randomization, world.sound.detune_cents_max, np.random.default_rng(np.random.SeedSequence([i, 7])))
-                audio, end_s, _ = synthesize_seed(session.seed_notes, session.seed_beats, world, scene, config, np.random.default_rng([i, 11]))
-                result = run_live(controller, parser, session.instruction, audio, world.physics.audio_rate_hz, end_s, world, teleop, scene,
-                                  reachability(world, scene, teleop), config, seed=i)
+                scene = sample_scene(
+                    world.rack, world.randomization, world.sound.detune_cents_max, np.random.default_rng(np.random.SeedSequence([i, 7]))
+                )
+                audio, end_s, _ = synthesize_seed(
+                    session.seed_notes, session.seed_beats, world, scene, config, np.random.default_rng([i, 11])
+                )
+                result = run_live(
+                    controller,
+                    parser,
+                    session.instruction,
+                    audio,
+                    world.physics.audio_rate_hz,
+                    end_s,
+                    world,
+                    teleop,
+                    scene,
+                    reachability(world, scene, teleop),
+                    config,
+                    seed=i,
+                )
                 rows.append(result.timeline)
                 timelines.append({"controller": name, "session": session.id, **result.timeline})
             latencies = [r["latency_s"] for r in rows if r["latency_s"] is not None]
             errors = [abs(n["timing_error_s"]) for r in rows for n in r["notes"] if n["timing_error_s"] is not None]
             notes = [n for r in rows for n in r["notes"]]
             late = np.mean([n["start_s"] - n["command_s"] > 0.01 for n in notes])
-            print(f"{name:<12s} {rule:<10s} {len(rows):2d} {np.mean(latencies) if latencies else float('nan'):9.3f} {np.mean([r['on_next_beat'] for r in rows]):12.2f} "
-                  f"{np.mean([r['beats_after_target'] for r in rows]):10.2f} {np.mean(errors) * 1e3 if errors else float('nan'):10.0f} "
-                  f"{np.median([n['call_latency_s'] for n in notes]) * 1e3:7.0f} {late:10.2f} "
-                  f"{sum(r['notes_struck'] for r in rows):3d}/{sum(len(r['notes']) for r in rows):<3d} {sum(r['seed_notes_missed_by_commit'] for r in rows):7d}")
+            print(
+                f"{name:<12s} {rule:<10s} {len(rows):2d} {np.mean(latencies) if latencies else float('nan'):9.3f} {np.mean([r['on_next_beat'] for r in rows]):12.2f} "
+                f"{np.mean([r['beats_after_target'] for r in rows]):10.2f} {np.mean(errors) * 1e3 if errors else float('nan'):10.0f} "
+                f"{np.median([n['call_latency_s'] for n in notes]) * 1e3:7.0f} {late:10.2f} "
+                f"{sum(r['notes_struck'] for r in rows):3d}/{sum(len(r['notes']) for r in rows):<3d} {sum(r['seed_notes_missed_by_commit'] for r in rows):7d}"
+            )
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(timelines, handle, indent=1)

@@ -32,14 +32,16 @@ import torch
 from pipeline.anchors.bank import AnchorBank
 from pipeline.planner.parsers import AnchoredParser, OpenAIParser, TransformersParser, UnanchoredParser
 from pipeline.planner.request import PlanRequest
+from pipeline.planner.tiny_qwen2vl import make_tiny_qwen2vl
 from pipeline.planner.variation import respond
 from pipeline.sim.config import DIATONIC7
-from pipeline.planner.tiny_qwen2vl import make_tiny_qwen2vl
 
 EXAMPLES = (
     PlanRequest("make it joyful", ("C4", "E4", "G4"), (1.0, 1.0, 2.0), DIATONIC7, occluded=("F4",)),
     PlanRequest("a sad, slow answer", ("A4", "G4", "E4", "D4"), (1.0, 1.0, 1.0, 1.0), DIATONIC7, vibrating=("B4",)),
-    PlanRequest("something playful and bouncy", ("G4", "E4", "G4", "A4", "G4"), (0.5, 0.5, 0.5, 0.5, 1.0), DIATONIC7, occluded=("C4", "D4")),
+    PlanRequest(
+        "something playful and bouncy", ("G4", "E4", "G4", "A4", "G4"), (0.5, 0.5, 0.5, 0.5, 1.0), DIATONIC7, occluded=("C4", "D4")
+    ),
 )
 
 
@@ -56,9 +58,19 @@ def timed(fn, calls: int) -> tuple[float, float]:
 class _Stub(http.server.BaseHTTPRequestHandler):
     def do_POST(self):  # noqa: N802
         self.rfile.read(int(self.headers["Content-Length"]))
-        plan = {"intent": "create", "style": "joyful", "tempo_bpm": 120, "meter": "4/4", "key": "C major", "human_seed": ["C4", "E4", "G4"],
-                "robot_role": "accompaniment", "available_notes": ["C4", "D4", "E4", "G4", "A4", "B4"], "max_latency_ms": 500,
-                "hand_assignment": "alternate", "dynamics": "mf"}
+        plan = {
+            "intent": "create",
+            "style": "joyful",
+            "tempo_bpm": 120,
+            "meter": "4/4",
+            "key": "C major",
+            "human_seed": ["C4", "E4", "G4"],
+            "robot_role": "accompaniment",
+            "available_notes": ["C4", "D4", "E4", "G4", "A4", "B4"],
+            "max_latency_ms": 500,
+            "hand_assignment": "alternate",
+            "dynamics": "mf",
+        }
         body = json.dumps({"choices": [{"message": {"content": json.dumps(plan)}}]}).encode()
         self.send_response(200)
         self.send_header("Content-Length", str(len(body)))
@@ -85,11 +97,13 @@ def main() -> None:
         backends = {
             "anchored": anchored,
             "unanchored": UnanchoredParser(),
-            "transformers (tiny random Qwen2-VL, 64 new tokens)": TransformersParser(make_tiny_qwen2vl(Path(tmp) / "q"), fallback=anchored, bank=bank, max_new_tokens=64),
+            "transformers (tiny random Qwen2-VL, 64 new tokens)": TransformersParser(
+                make_tiny_qwen2vl(Path(tmp) / "q"), fallback=anchored, bank=bank, max_new_tokens=64
+            ),
             "openai (local stub server)": OpenAIParser(f"http://127.0.0.1:{server.server_port}/v1", "stub", fallback=anchored, bank=bank),
         }
         for name, backend in backends.items():
-            med, p90 = timed(lambda: backend.parse(request), args.calls)
+            med, p90 = timed(lambda backend=backend: backend.parse(request), args.calls)
             print(f"parse[{name}]: median {med:.1f} ms, p90 {p90:.1f} ms ({args.calls} warm calls, 1 thread)")
     plan = anchored.parse(request).plan
     med, p90 = timed(lambda: respond(plan, request.seed_notes, request.seed_durations_beats), args.calls)
@@ -98,19 +112,41 @@ def main() -> None:
     cold = []
     for _ in range(3):
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "pipeline.cli", "plan", "--instruction", request.instruction, "--seed-notes",
-                        ",".join(request.seed_notes), "--bank", str(args.bank)], check=True, capture_output=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "copolicy.cli",
+                "plan",
+                "--instruction",
+                request.instruction,
+                "--seed-notes",
+                ",".join(request.seed_notes),
+                "--bank",
+                str(args.bank),
+            ],
+            check=True,
+            capture_output=True,
+        )
         cold.append(time.perf_counter() - start)
     print(f"cold `copolicy plan` (fresh process): median {np.median(cold):.2f} s over 3 runs")
     from pipeline.planner.service import PlanService, make_server
 
     service = make_server(PlanService(anchored, request.instrument), port=0)
     threading.Thread(target=service.serve_forever, daemon=True).start()
-    body = json.dumps({"instruction": request.instruction, "seed_notes": list(request.seed_notes),
-                       "seed_durations_beats": list(request.seed_durations_beats), "occluded": list(request.occluded)}).encode()
+    body = json.dumps(
+        {
+            "instruction": request.instruction,
+            "seed_notes": list(request.seed_notes),
+            "seed_durations_beats": list(request.seed_durations_beats),
+            "occluded": list(request.occluded),
+        }
+    ).encode()
 
     def post() -> None:
-        req = urllib.request.Request(f"http://127.0.0.1:{service.server_address[1]}/plan", data=body, headers={"Content-Type": "application/json"})
+        req = urllib.request.Request(
+            f"http://127.0.0.1:{service.server_address[1]}/plan", data=body, headers={"Content-Type": "application/json"}
+        )
         with urllib.request.urlopen(req, timeout=10) as reply:
             reply.read()
 
@@ -122,9 +158,11 @@ def main() -> None:
         response = respond(parsed.plan, example.seed_notes, example.seed_durations_beats)
         notes = " ".join(f"{n.pitch}@{n.onset_beats:g}{n.hand[0].upper()}" for n in response.plan.notes)
         p = parsed.plan
-        print(f"example {example.instruction!r} seed {' '.join(example.seed_notes)} blocked {list(example.occluded + example.vibrating)}: "
-              f"style {p.style}, {p.tempo_bpm:.0f} BPM {p.meter} {p.key}, role {p.robot_role}, {p.dynamics} -> {response.operation}: {notes} "
-              f"(S_sem {response.scores['S_sem']:.2f} S_mus {response.scores['S_mus']:.2f} S_nov {response.scores['S_nov']:.2f} C_phy {response.scores['C_phy']:.2f})")
+        print(
+            f"example {example.instruction!r} seed {' '.join(example.seed_notes)} blocked {list(example.occluded + example.vibrating)}: "
+            f"style {p.style}, {p.tempo_bpm:.0f} BPM {p.meter} {p.key}, role {p.robot_role}, {p.dynamics} -> {response.operation}: {notes} "
+            f"(S_sem {response.scores['S_sem']:.2f} S_mus {response.scores['S_mus']:.2f} S_nov {response.scores['S_nov']:.2f} C_phy {response.scores['C_phy']:.2f})"
+        )
 
 
 if __name__ == "__main__":

@@ -22,9 +22,9 @@ import time
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
+from copolicy.params import load_params
 from evaluation.cocreate.sessions import load_sessions
 from pipeline.anchors.bank import AnchorBank
-from pipeline.params import load_params
 from pipeline.planner.parsers import AnchoredParser, UnanchoredParser
 from pipeline.speech.evaluate import as_dicts, evaluate_utterances, summarize
 from pipeline.speech.recognize import SpeechRecognizer
@@ -36,10 +36,14 @@ REPORTED_SETS = ("default", "heldout")
 
 def _table(rows: list[dict], title: str) -> None:
     print(f"\n{title}")
-    print(f"{'voice':<13s} {'room':<5s} {'n':>3s} {'intent+style':>12s} {'intent':>7s} {'style':>6s} {'(vocab)':>7s} {'(open)':>6s} {'WER':>5s} {'WER vocab':>9s} {'WER open':>8s} {'open used':>9s}")
+    print(
+        f"{'voice':<13s} {'room':<5s} {'n':>3s} {'intent+style':>12s} {'intent':>7s} {'style':>6s} {'(vocab)':>7s} {'(open)':>6s} {'WER':>5s} {'WER vocab':>9s} {'WER open':>8s} {'open used':>9s}"
+    )
     for r in rows:
-        print(f"{r['voice']:<13s} {str(r['room']):<5s} {r['n']:3d} {r['recovered']:12.2f} {r['intent_recovered']:7.2f} {r['style_recovered']:6.2f} "
-              f"{r['recovered_vocabulary']:7.2f} {r['recovered_open']:6.2f} {r['wer']:5.2f} {r['wer_vocabulary']:9.2f} {r['wer_open']:8.2f} {r['open_share']:9.2f}")
+        print(
+            f"{r['voice']:<13s} {str(r['room']):<5s} {r['n']:3d} {r['recovered']:12.2f} {r['intent_recovered']:7.2f} {r['style_recovered']:6.2f} "
+            f"{r['recovered_vocabulary']:7.2f} {r['recovered_open']:6.2f} {r['wer']:5.2f} {r['wer_vocabulary']:9.2f} {r['wer_open']:8.2f} {r['open_share']:9.2f}"
+        )
 
 
 def main() -> None:
@@ -54,12 +58,22 @@ def main() -> None:
     texts = {name: [s.instruction for s in load_sessions(name).sessions] for name in SELECTION_SETS + REPORTED_SETS}
     recognizer = SpeechRecognizer(args.fallback_below)
     start = time.perf_counter()
-    results = {name: evaluate_utterances(t, VOICES, (False, True), parser, recognizer, params.world.rack.notes) for name, t in texts.items()}
+    results = {
+        name: evaluate_utterances(t, VOICES, (False, True), parser, recognizer, params.world.rack.notes) for name, t in texts.items()
+    }
     n = sum(len(r) for r in results.values())
-    print(f"speech: {n} utterances ({len(VOICES)} voices x dry/room) in {time.perf_counter() - start:.1f} s, planner {parser.name}, fallback below {args.fallback_below:g}")
+    print(
+        f"speech: {n} utterances ({len(VOICES)} voices x dry/room) in {time.perf_counter() - start:.1f} s, planner {parser.name}, fallback below {args.fallback_below:g}"
+    )
     fb = args.fallback_below
-    _table(summarize([r for s in REPORTED_SETS for r in results[s]], fb), f"reported sets {REPORTED_SETS} ({sum(len(texts[s]) for s in REPORTED_SETS)} texts)")
-    _table(summarize([r for s in SELECTION_SETS for r in results[s]], fb), f"selection sets {SELECTION_SETS} ({sum(len(texts[s]) for s in SELECTION_SETS)} texts)")
+    _table(
+        summarize([r for s in REPORTED_SETS for r in results[s]], fb),
+        f"reported sets {REPORTED_SETS} ({sum(len(texts[s]) for s in REPORTED_SETS)} texts)",
+    )
+    _table(
+        summarize([r for s in SELECTION_SETS for r in results[s]], fb),
+        f"selection sets {SELECTION_SETS} ({sum(len(texts[s]) for s in SELECTION_SETS)} texts)",
+    )
     _table(summarize([r for rs in results.values() for r in rs], fb), f"all {sum(len(t) for t in texts.values())} texts")
     if args.fallback_sweep:
         print("\nfallback threshold on the selection sets (recovery, dry / room):")

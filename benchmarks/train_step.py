@@ -22,10 +22,19 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 import torch
 
-from pipeline.params import load_params
+from copolicy.params import load_params
 from training.data import SegmentSamples
-from training.trainer import (_batch_positions, _perception_samples, action_key, augment, build_policy, perception_batch, preprocess, step_loss,
-                              training_stages)
+from training.trainer import (
+    _batch_positions,
+    _perception_samples,
+    action_key,
+    augment,
+    build_policy,
+    perception_batch,
+    preprocess,
+    step_loss,
+    training_stages,
+)
 
 
 def step_batches(config, policy, pre, policy_config, dataset: Path, perception: Path, steps: int) -> list[tuple[dict, dict | None]]:
@@ -33,10 +42,22 @@ def step_batches(config, policy, pre, policy_config, dataset: Path, perception: 
     mode = training_stages(policy_config, config)[0].mode
     views = _perception_samples(policy, perception, config)
     aux = views is not None or getattr(policy_config, "privileged_pose", False)
-    samples = SegmentSamples(dataset, "train", policy_config.horizon, mode, policy_config.observation_delta_indices,
-                             action_key=action_key(policy_config), aux_pose=aux)
-    return [(augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step),
-             perception_batch(views, config, step)) for step in range(steps)]
+    samples = SegmentSamples(
+        dataset,
+        "train",
+        policy_config.horizon,
+        mode,
+        policy_config.observation_delta_indices,
+        action_key=action_key(policy_config),
+        aux_pose=aux,
+    )
+    return [
+        (
+            augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step),
+            perception_batch(views, config, step),
+        )
+        for step in range(steps)
+    ]
 
 
 def time_steps(policy, batches, config) -> float:
@@ -66,16 +87,23 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--steps", type=int, default=8)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--precisions", nargs="+", choices=("fp32", "bf16"), default=["fp32", "bf16"],
-                        help="fp32 alone on a CPU without native bf16, where emulated bf16 takes ~10x longer")
+    parser.add_argument(
+        "--precisions",
+        nargs="+",
+        choices=("fp32", "bf16"),
+        default=["fp32", "bf16"],
+        help="fp32 alone on a CPU without native bf16, where emulated bf16 takes ~10x longer",
+    )
     args = parser.parse_args()
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
     torch.set_num_threads(args.threads)
     base = load_params(args.params).train
     meta = LeRobotDatasetMetadata("copolicy/chime", root=args.dataset)
-    print(f"training step, batch {base.batch_size} + perception {base.perception_batch}, {args.threads} threads, "
-          f"{args.steps} steps x {args.repeats} repeats (median)")
+    print(
+        f"training step, batch {base.batch_size} + perception {base.perception_batch}, {args.threads} threads, "
+        f"{args.steps} steps x {args.repeats} repeats (median)"
+    )
     for name in args.policies:
         config = replace(base, policy=name, threads=args.threads)
         policy, pre, _, policy_config = build_policy(config, meta)

@@ -26,7 +26,22 @@ def session(rng: np.random.Generator, n_notes: int, instrument: Instrument, detu
     """Reference (onset_s, tube) list and the clean audio."""
     tubes = rng.integers(0, len(instrument.notes), n_notes)
     onsets = 0.3 + 0.5 * np.arange(n_notes) + rng.uniform(-0.01, 0.01, n_notes)  # 120 BPM
-    events = [ContactEvent("strike", "left", int(k), -1, float(t), float(t) + 0.004, float(rng.uniform(0.008, 0.03)), (0.0, 0.0, 0.0), float(rng.uniform(0.3, 0.72)), 0.6, False) for k, t in zip(tubes, onsets)]
+    events = [
+        ContactEvent(
+            "strike",
+            "left",
+            int(k),
+            -1,
+            float(t),
+            float(t) + 0.004,
+            float(rng.uniform(0.008, 0.03)),
+            (0.0, 0.0, 0.0),
+            float(rng.uniform(0.3, 0.72)),
+            0.6,
+            False,
+        )
+        for k, t in zip(tubes, onsets)
+    ]
     freqs = np.array(instrument.fundamentals_hz) * 2 ** (detune_cents / 1200)
     audio = synthesize(events, freqs, (), float(onsets[-1]) + 0.5, SoundConfig(noise_rms=0.0, hum_rms=0.0), RATE, rng)
     return list(zip(onsets.tolist(), tubes.tolist())), audio, freqs
@@ -41,7 +56,11 @@ def match(reference: list[tuple[float, int]], detected: list) -> list[tuple[int,
     """Greedy one-to-one onset matching within the tolerance: (reference index, detected note)."""
     used, pairs = set(), []
     for i, (t, _) in enumerate(reference):
-        best = min((j for j in range(len(detected)) if j not in used and abs(detected[j].onset_s - t) <= TOLERANCE_S), key=lambda j: abs(detected[j].onset_s - t), default=None)
+        best = min(
+            (j for j in range(len(detected)) if j not in used and abs(detected[j].onset_s - t) <= TOLERANCE_S),
+            key=lambda j: abs(detected[j].onset_s - t),
+            default=None,
+        )
         if best is not None:
             used.add(best)
             pairs.append((i, detected[best]))
@@ -73,7 +92,13 @@ def run(trials: int, n_notes: int, snr_db: float, seed: int) -> dict:
                 correct += 1
                 cents.append(abs(1200 * np.log2(note.frequency_hz / freqs[tube])))
     f1 = 2 * tp / (2 * tp + fp + fn) if tp else 0.0
-    return {"onset_f1": f1, "note_accuracy": correct / total, "cents_mean": float(np.mean(cents)) if cents else float("nan"), "cents_p95": float(np.percentile(cents, 95)) if cents else float("nan"), "s_per_audio_s": compute / audio_s}
+    return {
+        "onset_f1": f1,
+        "note_accuracy": correct / total,
+        "cents_mean": float(np.mean(cents)) if cents else float("nan"),
+        "cents_p95": float(np.percentile(cents, 95)) if cents else float("nan"),
+        "s_per_audio_s": compute / audio_s,
+    }
 
 
 def main() -> None:
@@ -85,8 +110,10 @@ def main() -> None:
     for label, n_notes in (("single strikes", 1), ("8-note sequences, 120 BPM", 8)):
         for snr in (20.0, 10.0, 0.0):
             r = run(args.trials, n_notes, snr, args.seed)
-            print(f"{label:27s} SNR {snr:4.0f} dB: onset F1 {r['onset_f1']:.3f}, note accuracy {r['note_accuracy']:.3f}, "
-                  f"|cents| mean {r['cents_mean']:.2f} p95 {r['cents_p95']:.2f}, {r['s_per_audio_s']:.4f} s per audio s ({args.trials} trials, seed {args.seed})")
+            print(
+                f"{label:27s} SNR {snr:4.0f} dB: onset F1 {r['onset_f1']:.3f}, note accuracy {r['note_accuracy']:.3f}, "
+                f"|cents| mean {r['cents_mean']:.2f} p95 {r['cents_p95']:.2f}, {r['s_per_audio_s']:.4f} s per audio s ({args.trials} trials, seed {args.seed})"
+            )
 
 
 if __name__ == "__main__":

@@ -25,9 +25,9 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 import torch
 
+from copolicy.params import load_params
 from evaluation.rollout import run_trial
 from evaluation.scenarios import expand, load_suite
-from pipeline.params import load_params
 
 # (part, (file suffix, function name)) of the functions whose inclusive time is reported
 PARTS = (
@@ -70,9 +70,9 @@ def profile(world, teleop, scenarios, controller, rollout) -> tuple[list[dict], 
 
 def timed_rows(world, teleop, scenarios, controller, rollout, shared: bool) -> tuple[list[dict], float]:
     """(rows, s/trial) without the profiler, each world with its own renderer or all sharing one."""
+    from evaluation.rollout import scenario_world
     from pipeline.sim.render import SharedRenderer
     from pipeline.sim.world import ChimeWorld
-    from evaluation.rollout import scenario_world
 
     template = ChimeWorld(scenario_world(world, scenarios[0]), scenarios[0].scene, scenarios[0].distractors).model
     rows = []
@@ -115,10 +115,17 @@ def main() -> None:
             print(f"{part:<26}{seconds:>10.4f}{seconds / per_trial:>8.1%}")
         print(f"{'rest':<26}{per_trial - accounted:>10.4f}{(per_trial - accounted) / per_trial:>8.1%}")
         print(f"{'total (profiled)':<26}{per_trial:>10.4f}")
-        print(f"no profiler: own renderer {own_per_trial:.4f} s/trial ({1 / own_per_trial:.2f} trials/s on one core), "
-              f"shared renderer {shared_per_trial:.4f} s/trial ({1 / shared_per_trial:.2f} trials/s); identical metrics: {same}")
-        report["controllers"][name] = {"parts_s": parts, "profiled_s_per_trial": per_trial, "own_renderer_s_per_trial": own_per_trial,
-                                       "shared_renderer_s_per_trial": shared_per_trial, "identical_metrics": same}
+        print(
+            f"no profiler: own renderer {own_per_trial:.4f} s/trial ({1 / own_per_trial:.2f} trials/s on one core), "
+            f"shared renderer {shared_per_trial:.4f} s/trial ({1 / shared_per_trial:.2f} trials/s); identical metrics: {same}"
+        )
+        report["controllers"][name] = {
+            "parts_s": parts,
+            "profiled_s_per_trial": per_trial,
+            "own_renderer_s_per_trial": own_per_trial,
+            "shared_renderer_s_per_trial": shared_per_trial,
+            "identical_metrics": same,
+        }
     print(json.dumps(report))
 
 

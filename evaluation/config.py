@@ -40,7 +40,6 @@ class EvaluateConfig:
                 raise ValueError(f"evaluate.{name} must be >= 1, got {getattr(self, name)}")
 
 
-
 @dataclass(frozen=True)
 class CocreateConfig:
     """params.yaml `cocreate`: the planner x policy grid, the checkpoints and the rating panel."""
@@ -57,7 +56,9 @@ class CocreateConfig:
     max_sessions_per_kind: int | None = None  # smoke runs
     bootstrap: int = 2000
     controls: tuple[str, ...] = CONTROLS  # validity controls rendered for every planned session (evaluation.cocreate.controls)
-    validity_sessions: tuple[str, ...] = ()  # more session sets whose sessions get the controls only (a calibration study); the checks pool them
+    validity_sessions: tuple[
+        str, ...
+    ] = ()  # more session sets whose sessions get the controls only (a calibration study); the checks pool them
 
     def __post_init__(self) -> None:
         if self.raters < 1 or self.workers < 1:
@@ -65,7 +66,9 @@ class CocreateConfig:
         if set(self.controls) - set(CONTROLS):
             raise ValueError(f"cocreate.controls: unknown {sorted(set(self.controls) - set(CONTROLS))}; expected any of {list(CONTROLS)}")
         if self.sessions in self.validity_sessions:
-            raise ValueError(f"cocreate.validity_sessions: {self.sessions!r} is the study's own session set (its controls are always in the checks)")
+            raise ValueError(
+                f"cocreate.validity_sessions: {self.sessions!r} is the study's own session set (its controls are always in the checks)"
+            )
         unknown = set(self.planners) - {"anchored", "unanchored"}
         if unknown:
             raise ValueError(f"cocreate.planners: unknown {sorted(unknown)}; expected anchored, unanchored")
@@ -88,5 +91,6 @@ class LadderConfig:
 
     def __post_init__(self) -> None:
         if self.consistency_scenes < 1 or self.near_shift_m < 0:
-            raise ValueError(f"ladder.consistency_scenes must be >= 1 and near_shift_m >= 0, got {self.consistency_scenes}, {self.near_shift_m}")
-
+            raise ValueError(
+                f"ladder.consistency_scenes must be >= 1 and near_shift_m >= 0, got {self.consistency_scenes}, {self.near_shift_m}"
+            )

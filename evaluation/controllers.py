@@ -9,8 +9,6 @@ implement `begin` and `act` and pass the object to `evaluation.rollout.run_trial
 
 from __future__ import annotations
 
-import json
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -25,10 +23,9 @@ from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.ik import ArmIK
 from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, TeleopConfig, home_pose, strike_timing
 from pipeline.teleop.strike import StrikeRenderer, StrikeTarget
+from training.checkpoints import load_checkpoint
 from training.data import AUX_POSE_KEY, AUX_SCALES, rack_pose_target
 from training.policies.segment_config import REFINE_LEAD_S
-from training.registry import policy_spec
-from training.trainer import RUN_INFO
 
 
 @dataclass(frozen=True)
@@ -48,44 +45,6 @@ class Controller(Protocol):
     def act(self, observation: Observation) -> np.ndarray: ...
 
 
-class CheckpointError(ValueError):
-    """A checkpoint directory is missing a file or does not match the requested policy."""
-
-
-def model_dir_of(checkpoint: Path | str) -> Path:
-    """`<run>/model` for a training run directory, or the directory itself if it holds a model."""
-    checkpoint = Path(checkpoint)
-    model_dir = checkpoint / "model" if (checkpoint / "model").is_dir() else checkpoint
-    for name in ("config.json", "model.safetensors", RUN_INFO):
-        if not (model_dir / name).is_file():
-            raise CheckpointError(f"{model_dir}: no {name}; expected a `copolicy train` output (its model/ folder)")
-    return model_dir
-
-
-def checked_checkpoint(checkpoint: Path | str, policy: str | None = None):
-    """(model dir, copolicy_policy.json contents, registry spec) after checking the files and that
-    `policy` (default: the trained one) is a variant of the trained policy. Loads no weights."""
-    model_dir = model_dir_of(checkpoint)
-    info = json.loads((model_dir / RUN_INFO).read_text())
-    spec = policy_spec(policy or info["policy"])
-    if spec.trained_as != info["policy"]:
-        raise CheckpointError(f"{model_dir}: trained as {info['policy']!r}; policy {spec.name!r} needs a {spec.trained_as!r} checkpoint")
-    return model_dir, info, spec
-
-
-def _load_config(config_cls, model_dir: Path):
-    """`config_cls.from_pretrained(model_dir)` without its litter: LeRobot 0.4.4 re-serialises the
-    config to a `NamedTemporaryFile(delete=False)` it never removes (one `/tmp/tmp*.json` per load,
-    thousands per evaluation), so the load runs with the temp directory pointed at a scratch one
-    that is removed afterwards."""
-    with tempfile.TemporaryDirectory(prefix="copolicy-config-") as scratch:
-        saved, tempfile.tempdir = tempfile.tempdir, scratch
-        try:
-            return config_cls.from_pretrained(model_dir)
-        finally:
-            tempfile.tempdir = saved
-
-
 class PolicyController:
     """A trained checkpoint: LeRobot config + safetensors weights + the saved processors.
     `policy` may name a registry variant of the trained policy (e.g. diffusion_ddim10).
@@ -99,22 +58,9 @@ class PolicyController:
     return the rest of the last rendering without a forward pass."""
 
     def __init__(self, checkpoint: Path | str, policy: str | None = None, device: str = "cpu", teleop: TeleopConfig | None = None):
-        from lerobot.configs.policies import PreTrainedConfig
-        from lerobot.processor import PolicyProcessorPipeline
-        from lerobot.processor.converters import policy_action_to_transition, transition_to_policy_action
-
-        model_dir, info, spec = checked_checkpoint(checkpoint, policy)
-        _, policy_cls, _ = spec.make()  # imports (and so registers) the config class
-        config = _load_config(PreTrainedConfig, model_dir)
-        for key, value in spec.inference_overrides.items():
-            setattr(config, key, value)
-        config.device = device
-        self.policy = policy_cls.from_pretrained(model_dir, config=config)
-        self.policy.eval()
-        overrides = {"device_processor": {"device": device}}
-        self.pre = PolicyProcessorPipeline.from_pretrained(model_dir, config_filename="policy_preprocessor.json", overrides=overrides)
-        self.post = PolicyProcessorPipeline.from_pretrained(model_dir, config_filename="policy_postprocessor.json",
-                                                            to_transition=policy_action_to_transition, to_output=transition_to_policy_action)
+        loaded = load_checkpoint(checkpoint, policy, device)
+        self.policy, self.pre, self.post = loaded.policy, loaded.pre, loaded.post
+        config, info, spec = loaded.config, loaded.info, loaded.spec
         self.name, self.mode, self.seed = spec.name, info["mode"], info["seed"]
         self.action_space = getattr(config, "action_space", "joints")
         self.teleop = teleop or TeleopConfig()
@@ -185,7 +131,7 @@ class PolicyController:
         if self._plan is None or onset >= REFINE_LEAD_S:
             self._plan = self._render_strike(self.predict(observation), self._first_onset_s)
         tick = int(round((self._first_onset_s - onset) / self._dt))
-        return self._plan[min(tick, len(self._plan) - 1):]
+        return self._plan[min(tick, len(self._plan) - 1) :]
 
     def render(self, output: np.ndarray, observation: Observation) -> np.ndarray:
         """The (T, 12) joint targets of a `predict` output: joints as they are, a strike rendered
@@ -197,7 +143,9 @@ class PolicyController:
     def _render_strike(self, output: np.ndarray, onset_s: float) -> np.ndarray:
         """(H, 12) rad: the strike vector `output` (1, 8) from the home pose, contact `onset_s` after its first tick."""
         if self._renderer is None:
-            raise RuntimeError(f"{self.name}: a strike-space policy needs begin(world, scenario) before act() (it renders with the arm model)")
+            raise RuntimeError(
+                f"{self.name}: a strike-space policy needs begin(world, scenario) before act() (it renders with the arm model)"
+            )
         target = StrikeTarget.from_vector(output[0])
         return self._renderer.segment(target, onset_s, sum(self.teleop.approach_s) / 2.0, self.teleop.horizon_steps)
 
@@ -217,7 +165,9 @@ class ExpertController:
 
     def begin(self, world: ChimeWorld, scenario) -> None:
         self._operator = ScriptedOperator(world, self.teleop, np.random.default_rng([scenario.seed, 11]))
-        self._plan = NotePlan((Note(scenario.target_note, 0.0, 1.0, scenario.velocity, scenario.hand),), scenario.tempo_bpm, "4/4", scenario.onset_s)
+        self._plan = NotePlan(
+            (Note(scenario.target_note, 0.0, 1.0, scenario.velocity, scenario.hand),), scenario.tempo_bpm, "4/4", scenario.onset_s
+        )
 
     def act(self, observation: Observation) -> np.ndarray:
         """The planned segment; if no clean strike exists (possible for co-creation notes whose

@@ -19,16 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partials
-from pipeline.sim.config import WorldConfig
-from pipeline.sim.render import SharedRenderer
-from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import TeleopConfig
+from evaluation.config import EvaluateConfig
 from evaluation.metrics import latency_summary, striking_metrics
 from evaluation.perturbed_expert import ExpertPerturbation, PerturbedExpertController
-from evaluation.config import EvaluateConfig, RolloutConfig
-from evaluation.rollout import run_trial, scenario_world
+from evaluation.rollout import scenario_world
 from evaluation.scenarios import Scenario
+from evaluation.trial_worker import init_worker, release_renderer, run_one
+from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partials
+from pipeline.sim.config import WorldConfig
+from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.operator import TeleopConfig
 
 
 @dataclass(frozen=True)
@@ -53,50 +53,11 @@ class ControllerSpec:
         """Check the checkpoint files and the variant without loading weights (before any worker starts)."""
         if self.kind == "expert":
             return
-        from evaluation.controllers import checked_checkpoint
+        from training.checkpoints import checked_checkpoint
 
         if not self.checkpoint:
             raise ValueError(f"controller spec: a policy needs a checkpoint, got {self}")
         checked_checkpoint(self.checkpoint, self.policy)
-
-
-_WORKER: dict = {}
-
-
-def _init_worker(spec: ControllerSpec, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, threads: int) -> None:
-    """Per-process state; the controller is built on the first trial, so a failure there reaches
-    the parent through the result instead of making the pool respawn workers forever."""
-    import torch
-
-    torch.set_num_threads(threads)
-    _WORKER.update(spec=spec, controller=None, renderer=None, world=world, teleop=teleop, rollout=rollout)
-
-
-def _worker_renderer(scenario: Scenario) -> SharedRenderer:
-    """The process's one GL context (made on its first trial; ~0.1 s saved on every later one)."""
-    if _WORKER["renderer"] is None:
-        world = _WORKER["world"]
-        template = ChimeWorld(scenario_world(world, scenario), scenario.scene, scenario.distractors).model
-        _WORKER["renderer"] = SharedRenderer(template, world.camera.height, world.camera.width)
-    return _WORKER["renderer"]
-
-
-def _release_renderer() -> None:
-    """Close this process's shared GL context, if it made one (a later trial makes a new one)."""
-    if _WORKER.get("renderer") is not None:
-        _WORKER["renderer"].close()
-        _WORKER["renderer"] = None
-
-
-def _run_one(scenario: Scenario) -> tuple[dict, np.ndarray]:
-    import torch
-
-    if _WORKER["controller"] is None:
-        _WORKER["controller"] = _WORKER["spec"].build(_WORKER["teleop"])
-    torch.manual_seed(scenario.seed % 2**31)  # stochastic samplers (diffusion) are seeded per trial
-    row, audio, _ = run_trial(_WORKER["world"], _WORKER["teleop"], scenario, _WORKER["controller"], _WORKER["rollout"],
-                              renderer=_worker_renderer(scenario))
-    return row, audio
 
 
 def _trial_path(out: Path, index: int) -> Path:
@@ -114,7 +75,9 @@ def _load_done(out: Path, scenarios: list[Scenario]) -> dict[int, dict]:
         except json.JSONDecodeError as exc:
             raise ValueError(f"{path}: unreadable finished-trial file ({exc}); delete it to re-run trial {s.index}") from None
         if row.get("trial") != s.index or row.get("seed") != s.seed:
-            raise ValueError(f"{path}: belongs to another scenario list (trial {row.get('trial')}, seed {row.get('seed')}); use a fresh --out")
+            raise ValueError(
+                f"{path}: belongs to another scenario list (trial {row.get('trial')}, seed {row.get('seed')}); use a fresh --out"
+            )
         done[s.index] = row
     return done
 
@@ -128,7 +91,9 @@ def _save_trial(out: Path, row: dict, audio: np.ndarray, sample_rate: int, save_
     atomic_write_json(_trial_path(out, row["trial"]), row)
 
 
-def measure_latency(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig, teleop: TeleopConfig, config: EvaluateConfig) -> dict:
+def measure_latency(
+    spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig, teleop: TeleopConfig, config: EvaluateConfig
+) -> dict:
     """Post-command latency of `act` (batch 1, warm, `config.threads` threads, this process only)."""
     import torch
 
@@ -145,7 +110,13 @@ def measure_latency(spec: ControllerSpec, scenarios: list[Scenario], world: Worl
             w = ChimeWorld(scenario_world(world, s), s.scene, s.distractors)
             worlds.append((w, s))
             w.reset(home_pose(teleop))
-            observations.append(Observation(w.render(), w.joint_positions(), environment_state(s.target_tube, s.velocity, s.onset_s, s.constraints, np.array([0.0]))[0]))
+            observations.append(
+                Observation(
+                    w.render(),
+                    w.joint_positions(),
+                    environment_state(s.target_tube, s.velocity, s.onset_s, s.constraints, np.array([0.0]))[0],
+                )
+            )
         for k in range(config.latency_calls + config.latency_warmup):
             w, s = worlds[k % len(worlds)]
             controller.begin(w, s)
@@ -160,8 +131,16 @@ def measure_latency(spec: ControllerSpec, scenarios: list[Scenario], world: Worl
     return {**latency_summary(times, config.threads), "parameters": controller.parameters}
 
 
-def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig, teleop: TeleopConfig, out: Path | str,
-             config: EvaluateConfig = EvaluateConfig(), progress: bool = True, extra: dict | None = None) -> dict:
+def evaluate(
+    spec: ControllerSpec,
+    scenarios: list[Scenario],
+    world: WorldConfig,
+    teleop: TeleopConfig,
+    out: Path | str,
+    config: EvaluateConfig = EvaluateConfig(),
+    progress: bool = True,
+    extra: dict | None = None,
+) -> dict:
     """Run (or resume) every trial, write trials.parquet / metrics.json under `out`; returns the metrics."""
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -187,12 +166,14 @@ def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig
             results = ray_results(config.ray_address, spec, world, teleop, config.rollout, config.threads, todo, config.ray_chunk)
             pool = None
         elif config.workers == 1:
-            _init_worker(spec, world, teleop, config.rollout, config.threads)
-            results = map(_run_one, todo)
+            init_worker(spec, world, teleop, config.rollout, config.threads)
+            results = map(run_one, todo)
             pool = None
         else:
-            pool = multiprocessing.get_context("spawn").Pool(min(config.workers, len(todo)), _init_worker, (spec, world, teleop, config.rollout, config.threads))
-            results = pool.imap(_run_one, todo)
+            pool = multiprocessing.get_context("spawn").Pool(
+                min(config.workers, len(todo)), init_worker, (spec, world, teleop, config.rollout, config.threads)
+            )
+            results = pool.imap(run_one, todo)
         try:
             for row, audio in results:
                 _save_trial(out, row, audio, sample_rate, config.save_audio)
@@ -203,15 +184,19 @@ def evaluate(spec: ControllerSpec, scenarios: list[Scenario], world: WorldConfig
                 pool.close()
                 pool.join()
             else:  # trials ran in this process (or on Ray): release its GL context
-                _release_renderer()
+                release_renderer()
     bar.close()
     rows = [done[s.index] for s in scenarios]
     with atomic_open(out / "trials.parquet", "wb") as handle:
         pq.write_table(pa.Table.from_pylist(rows), handle)
     metrics = {
-        "controller": rows[0]["controller"], "suite": scenarios[0].suite, **(extra or {}),
+        "controller": rows[0]["controller"],
+        "suite": scenarios[0].suite,
+        **(extra or {}),
         **striking_metrics(rows, config.bootstrap),
-        "by_group": {g: striking_metrics([r for r in rows if r["group"] == g], config.bootstrap) for g in dict.fromkeys(r["group"] for r in rows)},
+        "by_group": {
+            g: striking_metrics([r for r in rows if r["group"] == g], config.bootstrap) for g in dict.fromkeys(r["group"] for r in rows)
+        },
         "latency": measure_latency(spec, scenarios, world, teleop, config),
     }
     atomic_write_json(out / "metrics.json", metrics)

@@ -18,18 +18,22 @@ from pathlib import Path
 
 import numpy as np
 
+from evaluation.config import EvaluateConfig, LadderConfig
+from evaluation.perturbed_expert import ExpertPerturbation
 from pipeline.atomic import atomic_open, atomic_write_json
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.operator import TeleopConfig
-from evaluation.config import EvaluateConfig, LadderConfig
-from evaluation.perturbed_expert import ExpertPerturbation
 
 
 def expert_rungs(config: LadderConfig) -> list[ExpertPerturbation]:
     """The reference rungs in order: expert, rack errors, joint offsets, camera-blind, blind."""
-    return ([ExpertPerturbation()] + [ExpertPerturbation(rack_error_m=e) for e in config.rack_errors_m]
-            + [ExpertPerturbation(joint_offset_rad=s) for s in config.joint_offsets_rad]
-            + ([ExpertPerturbation(camera_blind=True)] if config.camera_blind else []) + ([ExpertPerturbation(blind=True)] if config.blind else []))
+    return (
+        [ExpertPerturbation()]
+        + [ExpertPerturbation(rack_error_m=e) for e in config.rack_errors_m]
+        + [ExpertPerturbation(joint_offset_rad=s) for s in config.joint_offsets_rad]
+        + ([ExpertPerturbation(camera_blind=True)] if config.camera_blind else [])
+        + ([ExpertPerturbation(blind=True)] if config.blind else [])
+    )
 
 
 @dataclass(frozen=True)
@@ -53,7 +57,9 @@ def demonstration_consistency(world: WorldConfig, teleop: TeleopConfig, config: 
     for _ in range(config.consistency_scenes):
         scene = sample_scene(world.rack, calm, 0.0, rng)
         direction = rng.normal(size=3)
-        near = dataclasses.replace(scene, rack_offset_m=tuple(np.asarray(scene.rack_offset_m) + config.near_shift_m * direction / np.linalg.norm(direction)))
+        near = dataclasses.replace(
+            scene, rack_offset_m=tuple(np.asarray(scene.rack_offset_m) + config.near_shift_m * direction / np.linalg.norm(direction))
+        )
         tube, arm, mode = int(rng.integers(len(world.rack.notes))), str(rng.choice(["left", "right"])), str(rng.choice(list(teleop.modes)))
         plans = []
         for s in (scene, near):
@@ -62,27 +68,44 @@ def demonstration_consistency(world: WorldConfig, teleop: TeleopConfig, config: 
                 plans.append(ScriptedOperator(w, teleop, np.random.default_rng(rng.integers(2**32))).plan_strike(tube, arm, mode, 0.5))
         if any(p is None for p in plans):
             continue
-        gap = float(np.abs(np.concatenate([plans[0].solved.q_pre - plans[1].solved.q_pre, plans[0].solved.q_through - plans[1].solved.q_through])).max())
+        gap = float(
+            np.abs(
+                np.concatenate([plans[0].solved.q_pre - plans[1].solved.q_pre, plans[0].solved.q_through - plans[1].solved.q_through])
+            ).max()
+        )
         gaps.append(gap)
         per_mode.setdefault(mode, []).append(gap)
     if not gaps:
         raise RuntimeError("demonstration consistency: no feasible strike in any sampled scene")
-    return {"n": len(gaps), "near_shift_m": config.near_shift_m, "strike_jitter": teleop.strike_jitter,
-            "median_rad": float(np.median(gaps)), "p90_rad": float(np.percentile(gaps, 90)), "max_rad": float(np.max(gaps)),
-            "per_mode_median_rad": {m: float(np.median(v)) for m, v in sorted(per_mode.items())}}
+    return {
+        "n": len(gaps),
+        "near_shift_m": config.near_shift_m,
+        "strike_jitter": teleop.strike_jitter,
+        "median_rad": float(np.median(gaps)),
+        "p90_rad": float(np.percentile(gaps, 90)),
+        "max_rad": float(np.max(gaps)),
+        "per_mode_median_rad": {m: float(np.median(v)) for m, v in sorted(per_mode.items())},
+    }
 
 
 def _reads_the_scene(checkpoint: str) -> bool:
     """True for a privileged_pose checkpoint (a reference that perceives the recorded rack pose)."""
     import json
 
-    from evaluation.controllers import model_dir_of
+    from training.checkpoints import model_dir_of
 
     return bool(json.loads((model_dir_of(checkpoint) / "config.json").read_text()).get("privileged_pose", False))
 
 
-def run_ladder(out: Path | str, world: WorldConfig, teleop: TeleopConfig, evaluate_config: EvaluateConfig, config: LadderConfig = LadderConfig(),
-               policies: tuple[PolicyRung, ...] = (), progress: bool = True) -> dict:
+def run_ladder(
+    out: Path | str,
+    world: WorldConfig,
+    teleop: TeleopConfig,
+    evaluate_config: EvaluateConfig,
+    config: LadderConfig = LadderConfig(),
+    policies: tuple[PolicyRung, ...] = (),
+    progress: bool = True,
+) -> dict:
     """Every rung on the same scenarios (resumable: each rung is an `evaluate` output folder)."""
     from evaluation.evaluate import ControllerSpec, evaluate
     from evaluation.scenarios import expand, load_suite
@@ -91,14 +114,33 @@ def run_ladder(out: Path | str, world: WorldConfig, teleop: TeleopConfig, evalua
     suite = load_suite(config.suite)
     scenarios = expand(suite, world, teleop, config.trials)
     rows = []
-    specs = [(p.name, ControllerSpec("expert", perturbation=p if p != ExpertPerturbation() else None), "reference") for p in expert_rungs(config)]
-    specs += [(p.name, ControllerSpec("policy", p.checkpoint, p.policy), "privileged" if _reads_the_scene(p.checkpoint) else "policy") for p in policies]
+    specs = [
+        (p.name, ControllerSpec("expert", perturbation=p if p != ExpertPerturbation() else None), "reference") for p in expert_rungs(config)
+    ]
+    specs += [
+        (p.name, ControllerSpec("policy", p.checkpoint, p.policy), "privileged" if _reads_the_scene(p.checkpoint) else "policy")
+        for p in policies
+    ]
     for name, spec, kind in specs:
         metrics = evaluate(spec, scenarios, world, teleop, out / name, evaluate_config, progress=progress)
-        rows.append({"rung": name, "kind": kind, "n": metrics["n"], "acc_a": metrics["acc_a"], "acc": metrics["acc"],
-                     "reasons": metrics.get("reasons", {}), "labels": metrics.get("labels", {})})
-    result = {"suite": suite.name, "suite_seed": suite.seed, "trials": len(scenarios), "rungs": rows,
-              "consistency": demonstration_consistency(world, teleop, config)}
+        rows.append(
+            {
+                "rung": name,
+                "kind": kind,
+                "n": metrics["n"],
+                "acc_a": metrics["acc_a"],
+                "acc": metrics["acc"],
+                "reasons": metrics.get("reasons", {}),
+                "labels": metrics.get("labels", {}),
+            }
+        )
+    result = {
+        "suite": suite.name,
+        "suite_seed": suite.seed,
+        "trials": len(scenarios),
+        "rungs": rows,
+        "consistency": demonstration_consistency(world, teleop, config),
+    }
     atomic_write_json(out / "ladder.json", result)
     with atomic_open(out / "ladder.md", "w") as handle:
         handle.write(ladder_markdown(result))
@@ -106,14 +148,22 @@ def run_ladder(out: Path | str, world: WorldConfig, teleop: TeleopConfig, evalua
 
 
 def ladder_markdown(result: dict) -> str:
-    lines = [f"Learnability ladder: suite `{result['suite']}` (seed {result['suite_seed']}), n = {result['trials']} trials per rung, "
-             "Acc_a mean [bootstrap 95% CI].", "", "| rung | kind | Acc_a | main failures |", "|---|---|---|---|"]
+    lines = [
+        f"Learnability ladder: suite `{result['suite']}` (seed {result['suite_seed']}), n = {result['trials']} trials per rung, "
+        "Acc_a mean [bootstrap 95% CI].",
+        "",
+        "| rung | kind | Acc_a | main failures |",
+        "|---|---|---|---|",
+    ]
     for r in result["rungs"]:
         a = r["acc_a"]
         fails = ", ".join(f"{k} {v}" for k, v in sorted(r["reasons"].items(), key=lambda kv: -kv[1]) if k != "ok")[:80]
         lines.append(f"| {r['rung']} | {r['kind']} | {a['mean']:.2f} [{a['ci95'][0]:.2f}, {a['ci95'][1]:.2f}] | {fails or '—'} |")
     c = result["consistency"]
-    lines += ["", f"Demonstration consistency (strike_jitter {c['strike_jitter']}): the operator's (q_pre, q_through) waypoints for the same "
-              f"tube, arm and mode in scenes {c['near_shift_m'] * 1000:g} mm apart differ by a median {c['median_rad']:.4f} rad "
-              f"(p90 {c['p90_rad']:.4f}, max {c['max_rad']:.4f}; max over joints, n = {c['n']})."]
+    lines += [
+        "",
+        f"Demonstration consistency (strike_jitter {c['strike_jitter']}): the operator's (q_pre, q_through) waypoints for the same "
+        f"tube, arm and mode in scenes {c['near_shift_m'] * 1000:g} mm apart differ by a median {c['median_rad']:.4f} rad "
+        f"(p90 {c['p90_rad']:.4f}, max {c['max_rad']:.4f}; max over joints, n = {c['n']}).",
+    ]
     return "\n".join(lines) + "\n"

@@ -30,6 +30,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from evaluation.cocreate.perform import NOTE_LEAD_S, _shift, human_events, synthesize_clip
+from evaluation.config import RolloutConfig
+from evaluation.rollout import run_trial
+from evaluation.scenarios import Scenario
 from pipeline.music.instrument import Instrument
 from pipeline.music.transcribe import transcribe
 from pipeline.planner.request import PlanRequest
@@ -40,10 +44,6 @@ from pipeline.sim.contacts import ContactEvent
 from pipeline.sim.scene import Scene
 from pipeline.teleop.demo import tempo_limit_bpm
 from pipeline.teleop.operator import TeleopConfig
-from evaluation.cocreate.perform import NOTE_LEAD_S, _shift, human_events, synthesize_clip
-from evaluation.config import RolloutConfig
-from evaluation.rollout import run_trial
-from evaluation.scenarios import Scenario
 
 COMMIT_RULES = ("anticipate", "end")
 WARM_UP_INDEX = 9999  # the scenario index (noise stream) of the warm-up call
@@ -55,7 +55,9 @@ class LiveConfig:
     lead_in_s: float = 0.5  # beat 0 of the grid (the human's first note when the seed is synthesised)
     chunk_s: float = 0.05  # the seed audio arrives in chunks of this length
     commit: str = "anticipate"  # one of COMMIT_RULES
-    commit_margin_s: float | None = None  # time reserved for transcription + planning after the commit; None: 1.5x their warm-up time + 20 ms
+    commit_margin_s: float | None = (
+        None  # time reserved for transcription + planning after the commit; None: 1.5x their warm-up time + 20 ms
+    )
     on_beat_tolerance_s: float = 0.05  # |first contact - target beat| within this: "on the next beat"
 
     def __post_init__(self) -> None:
@@ -105,8 +107,9 @@ class SlowedController:
         return segment
 
 
-def synthesize_seed(notes: tuple[str, ...], beats: tuple[float, ...], world_config: WorldConfig, scene: Scene, config: LiveConfig,
-                    rng: np.random.Generator) -> tuple[np.ndarray, float, list[ContactEvent]]:
+def synthesize_seed(
+    notes: tuple[str, ...], beats: tuple[float, ...], world_config: WorldConfig, scene: Scene, config: LiveConfig, rng: np.random.Generator
+) -> tuple[np.ndarray, float, list[ContactEvent]]:
     """(audio, seed end s, events) of the human playing `notes` (durations `beats`) from beat 0."""
     onsets = config.lead_in_s + np.concatenate([[0.0], np.cumsum(beats)[:-1]]) * config.beat_s
     events = human_events(notes, list(onsets), world_config.rack.notes)
@@ -115,21 +118,61 @@ def synthesize_seed(notes: tuple[str, ...], beats: tuple[float, ...], world_conf
     return audio, end_s, events
 
 
-def _scenario(k: int, seed: int, world_config: WorldConfig, teleop: TeleopConfig, scene: Scene, reachable: dict, pitch: str, hand: str | None,
-              velocity: float, lead_s: float, tempo: float) -> Scenario:
+def _scenario(
+    k: int,
+    seed: int,
+    world_config: WorldConfig,
+    teleop: TeleopConfig,
+    scene: Scene,
+    reachable: dict,
+    pitch: str,
+    hand: str | None,
+    velocity: float,
+    lead_s: float,
+    tempo: float,
+) -> Scenario:
     rack = world_config.rack.notes
     target = rack.index(pitch)
     hand = hand or ("left" if target >= len(rack) / 2 else "right")
     other = "right" if hand == "left" else "left"
     if not reachable[hand][target] and reachable[other][target]:  # the robot's own kinematics: the arm that can reach the tube
         hand = other
-    constraints = estimate_constraints(len(rack), reachable, scene.occluded, scene.vibrating_tubes, hand, tempo_limit_bpm(teleop, world_config.physics.control_hz))
-    return Scenario("live", "note", k, int(np.random.SeedSequence([seed, k]).generate_state(1)[0]), rack, scene, (), target, hand, velocity, lead_s, tempo, constraints, "")
+    constraints = estimate_constraints(
+        len(rack), reachable, scene.occluded, scene.vibrating_tubes, hand, tempo_limit_bpm(teleop, world_config.physics.control_hz)
+    )
+    return Scenario(
+        "live",
+        "note",
+        k,
+        int(np.random.SeedSequence([seed, k]).generate_state(1)[0]),
+        rack,
+        scene,
+        (),
+        target,
+        hand,
+        velocity,
+        lead_s,
+        tempo,
+        constraints,
+        "",
+    )
 
 
-def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_rate: int, seed_end_s: float, world_config: WorldConfig,
-             teleop: TeleopConfig, scene: Scene, reachable: dict[str, list[bool]], config: LiveConfig = LiveConfig(), seed: int = 0,
-             rollout: RolloutConfig = RolloutConfig()) -> LiveResult:
+def run_live(
+    controller,
+    parser,
+    instruction: str,
+    seed_audio: np.ndarray,
+    seed_rate: int,
+    seed_end_s: float,
+    world_config: WorldConfig,
+    teleop: TeleopConfig,
+    scene: Scene,
+    reachable: dict[str, list[bool]],
+    config: LiveConfig = LiveConfig(),
+    seed: int = 0,
+    rollout: RolloutConfig = RolloutConfig(),
+) -> LiveResult:
     """Run one interaction. `seed_audio` (n,) at `seed_rate` Hz holds the human's seed on the grid
     of `config` (beat 0 at `lead_in_s`), ending at `seed_end_s`. Times in the timeline are seconds
     on the interaction's clock (0 = the first sample of the seed audio)."""
@@ -139,12 +182,21 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
     target_s = config.next_beat_after(seed_end_s)
     # Sound check (before the human plays, as a loaded policy is warmed up): one strike of a playable
     # tube; its call latency and the lag of the mallet's touch sensor behind the planned contact.
-    playable = [i for i in range(len(rack)) if (reachable["left"][i] or reachable["right"][i]) and i not in scene.occluded and i not in scene.vibrating_tubes]
+    playable = [
+        i
+        for i in range(len(rack))
+        if (reachable["left"][i] or reachable["right"][i]) and i not in scene.occluded and i not in scene.vibrating_tubes
+    ]
     if not playable:
         raise ValueError("live: no tube of the scene is playable (every one is occluded, vibrating or out of reach)")
     check = playable[len(playable) // 2]
-    warm, warm_audio, _ = run_trial(world_config, teleop, _scenario(WARM_UP_INDEX, seed, world_config, teleop, scene, reachable, rack[check], None, 0.5,
-                                                                    NOTE_LEAD_S, config.tempo_bpm), controller, rollout)
+    warm, warm_audio, _ = run_trial(
+        world_config,
+        teleop,
+        _scenario(WARM_UP_INDEX, seed, world_config, teleop, scene, reachable, rack[check], None, 0.5, NOTE_LEAD_S, config.tempo_bpm),
+        controller,
+        rollout,
+    )
     call_estimate_s = float(warm["first_call_latency_s"])
     lag_s = float(np.clip(warm["strike_time_s"] - NOTE_LEAD_S, 0.0, lead_min / 2)) if warm["strike_time_s"] >= 0 else 0.0
     warm_request = PlanRequest("play a short answer", (rack[0], rack[-1]), (1.0, 1.0), rack)
@@ -177,8 +229,18 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
     seed_notes = tuple(n.note for n in heard)
     durations = tuple(max(n.duration_beats, 0.25) for n in heard)
     unreachable = tuple(n for i, n in enumerate(rack) if not (reachable["left"][i] or reachable["right"][i]))
-    parsed = parser.parse(PlanRequest(instruction, seed_notes, durations, rack, tuple(rack[i] for i in scene.occluded),
-                                      tuple(rack[i] for i in scene.vibrating_tubes), unreachable, config.tempo_bpm))
+    parsed = parser.parse(
+        PlanRequest(
+            instruction,
+            seed_notes,
+            durations,
+            rack,
+            tuple(rack[i] for i in scene.occluded),
+            tuple(rack[i] for i in scene.vibrating_tubes),
+            unreachable,
+            config.tempo_bpm,
+        )
+    )
     response = respond(parsed.plan, seed_notes, durations).plan
     plan_s = time.perf_counter() - start
     ready_s = commit_s + transcribe_s + plan_s
@@ -191,19 +253,36 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
         lead_s = float(np.clip(planned_s - lag_s - ready_s - call_estimate_s, lead_min, lead_max)) if k == 0 else NOTE_LEAD_S
         command_s = planned_s - lag_s - lead_s  # the motion's start, aimed so that the strike, lag included, sounds at planned_s
         call_s = max(command_s - call_estimate_s, calls_free_s)  # issued the sound check's latency ahead
-        row, _, events = run_trial(world_config, teleop, _scenario(k, seed, world_config, teleop, scene, reachable, note.pitch, note.hand,
-                                                                   note.velocity, lead_s, config.tempo_bpm), controller, rollout)
+        row, _, events = run_trial(
+            world_config,
+            teleop,
+            _scenario(k, seed, world_config, teleop, scene, reachable, note.pitch, note.hand, note.velocity, lead_s, config.tempo_bpm),
+            controller,
+            rollout,
+        )
         calls_free_s = call_s + float(row["first_call_latency_s"])
         starts_s = max(command_s, calls_free_s)  # the segment runs at its command time, or once the call has returned
         robot_events += [_shift(e, starts_s) for e in events]
         contact_s = starts_s + row["strike_time_s"] if row["strike_time_s"] >= 0 else None
         if contact_s is not None and row["first_tube"] >= 0:
             robot_notes.append((rack[row["first_tube"]], contact_s, note.velocity))
-        rows.append({"note": k, "pitch": note.pitch, "beats_after_first": note.onset_beats - first_beats, "planned_s": planned_s,
-                     "command_s": command_s, "call_s": call_s, "call_latency_s": float(row["first_call_latency_s"]), "start_s": starts_s,
-                     "contact_s": contact_s,
-                     "timing_error_s": None if contact_s is None else contact_s - planned_s, "success": bool(row["success"]),
-                     "reason": row["reason"], "struck": rack[row["first_tube"]] if row["first_tube"] >= 0 else None})
+        rows.append(
+            {
+                "note": k,
+                "pitch": note.pitch,
+                "beats_after_first": note.onset_beats - first_beats,
+                "planned_s": planned_s,
+                "command_s": command_s,
+                "call_s": call_s,
+                "call_latency_s": float(row["first_call_latency_s"]),
+                "start_s": starts_s,
+                "contact_s": contact_s,
+                "timing_error_s": None if contact_s is None else contact_s - planned_s,
+                "success": bool(row["success"]),
+                "reason": row["reason"],
+                "struck": rack[row["first_tube"]] if row["first_tube"] >= 0 else None,
+            }
+        )
     robot = synthesize_clip(robot_events, world_config, scene, seed_end_s, np.random.default_rng([seed, 98]))
     rate = world_config.physics.audio_rate_hz
     human = _resample(seed_audio, seed_rate, rate)
@@ -214,17 +293,34 @@ def run_live(controller, parser, instruction: str, seed_audio: np.ndarray, seed_
     first_contact = rows[0]["contact_s"]
     errors = [abs(r["timing_error_s"]) for r in rows if r["timing_error_s"] is not None]
     timeline = {
-        "tempo_bpm": config.tempo_bpm, "beat_s": config.beat_s, "commit_rule": config.commit, "chunk_s": config.chunk_s,
-        "seed_end_s": seed_end_s, "target_beat_s": target_s, "commit_s": commit_s, "commit_planned_s": want_commit,
-        "seed_notes_heard_at_commit": list(seed_notes), "seed_notes_heard_in_all": [n.note for n in whole_seed],
+        "tempo_bpm": config.tempo_bpm,
+        "beat_s": config.beat_s,
+        "commit_rule": config.commit,
+        "chunk_s": config.chunk_s,
+        "seed_end_s": seed_end_s,
+        "target_beat_s": target_s,
+        "commit_s": commit_s,
+        "commit_planned_s": want_commit,
+        "seed_notes_heard_at_commit": list(seed_notes),
+        "seed_notes_heard_in_all": [n.note for n in whole_seed],
         "seed_notes_missed_by_commit": max(0, len(whole_seed) - len(heard)),
-        "transcribe_ms": transcribe_s * 1e3, "plan_ms": plan_s * 1e3, "policy_call_estimate_ms": call_estimate_s * 1e3, "sound_check_lag_s": lag_s, "commit_margin_s": margin_s, "ready_s": ready_s,
-        "first_planned_s": first_s, "first_onset_s": first_contact,
+        "transcribe_ms": transcribe_s * 1e3,
+        "plan_ms": plan_s * 1e3,
+        "policy_call_estimate_ms": call_estimate_s * 1e3,
+        "sound_check_lag_s": lag_s,
+        "commit_margin_s": margin_s,
+        "ready_s": ready_s,
+        "first_planned_s": first_s,
+        "first_onset_s": first_contact,
         "latency_s": None if first_contact is None else first_contact - seed_end_s,
         "beats_after_target": round((first_s - target_s) / config.beat_s),
         "on_next_beat": first_contact is not None and abs(first_contact - target_s) <= config.on_beat_tolerance_s,
-        "mean_abs_timing_error_s": float(np.mean(errors)) if errors else None, "notes_struck": sum(r["success"] for r in rows),
-        "plan": parsed.plan.to_dict(), "response": response.to_dict(), "backend": parsed.backend, "notes": rows,
+        "mean_abs_timing_error_s": float(np.mean(errors)) if errors else None,
+        "notes_struck": sum(r["success"] for r in rows),
+        "plan": parsed.plan.to_dict(),
+        "response": response.to_dict(),
+        "backend": parsed.backend,
+        "notes": rows,
     }
     return LiveResult(audio, rate, timeline, [(n.note, n.onset_s) for n in whole_seed], robot_notes)
 
@@ -252,7 +348,9 @@ def write_midi(path, human: list[tuple[str, float]], robot: list[tuple[str, floa
     for name, notes in (("human", [(p, t, 0.5) for p, t in human]), ("robot", robot)):
         inst = pretty_midi.Instrument(program=TUBULAR_BELLS, name=name)
         for pitch, t, velocity in notes:
-            inst.notes.append(pretty_midi.Note(velocity=int(round(20 + 107 * velocity)), pitch=note_to_midi(pitch), start=t, end=t + beat_s))
+            inst.notes.append(
+                pretty_midi.Note(velocity=int(round(20 + 107 * velocity)), pitch=note_to_midi(pitch), start=t, end=t + beat_s)
+            )
         midi.instruments.append(inst)
     with atomic_open(path, "wb") as handle:
         midi.write(handle)

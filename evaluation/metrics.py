@@ -79,5 +79,11 @@ def paired_acc_difference(rows_a: list[dict], rows_b: list[dict], n_boot: int = 
 def latency_summary(latencies_s: list[float], threads: int) -> dict:
     x = np.asarray(latencies_s, dtype=np.float64)
     median = float(np.median(x))
-    return {"calls": len(x), "threads": threads, "median_ms": median * 1e3, "p90_ms": float(np.percentile(x, 90)) * 1e3, "freq_hz": 1.0 / median,
-            "samples_ms": [float(v) * 1e3 for v in x]}
+    return {
+        "calls": len(x),
+        "threads": threads,
+        "median_ms": median * 1e3,
+        "p90_ms": float(np.percentile(x, 90)) * 1e3,
+        "freq_hz": 1.0 / median,
+        "samples_ms": [float(v) * 1e3 for v in x],
+    }

@@ -27,10 +27,14 @@ path as a closed-loop trial, and is compared with the demonstrated segment tau: 
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from pipeline.sim.config import WorldConfig
+    from pipeline.teleop.operator import TeleopConfig
 
 
 def striking_arm(segment: np.ndarray) -> str:
@@ -52,8 +56,13 @@ def compare_segments(predicted: list[np.ndarray], demonstrated: list[np.ndarray]
     demo_variance = float(demo.var(0).sum())
     sensitivity = float(np.sqrt(pred.var(0).sum() / demo_variance)) if demo_variance > 0 else float("nan")
     agree = [striking_arm(p) == striking_arm(d) for p, d in zip(pred, demo)]
-    return {"n": len(pred), "steps": steps, "rmse_rad": {"median": float(np.median(rmse)), "mean": float(rmse.mean()), "per_sample": rmse.round(5).tolist()},
-            "input_sensitivity": sensitivity, "arm_agreement": float(np.mean(agree))}
+    return {
+        "n": len(pred),
+        "steps": steps,
+        "rmse_rad": {"median": float(np.median(rmse)), "mean": float(rmse.mean()), "per_sample": rmse.round(5).tolist()},
+        "input_sensitivity": sensitivity,
+        "arm_agreement": float(np.mean(agree)),
+    }
 
 
 def touch_error_m(tip_touch_m: np.ndarray, world, tube: int) -> float:
@@ -74,35 +83,46 @@ def predicted_touch_mm(output: np.ndarray, world, tube: int) -> float:
 LEAD_BINS_S = (0.3, 0.4, 0.5, 0.6, 0.7, 1.0)
 
 
-def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", max_samples: int | None = None, policy: str | None = None,
-             params=None, approach: bool = False) -> dict:
+def openloop(
+    checkpoint: Path | str,
+    dataset: Path | str,
+    split: str = "val",
+    max_samples: int | None = None,
+    policy: str | None = None,
+    world_config: WorldConfig | None = None,
+    teleop: TeleopConfig | None = None,
+    approach: bool = False,
+) -> dict:
     """Predict every keyframe sample of `split` with the checkpoint; returns `compare_segments` + provenance.
-    A strike-space checkpoint renders its strikes with the arms of `params.world` (default params),
+    A strike-space checkpoint renders its strikes with the arms of `world_config` (default: WorldConfig()),
     in a world at the nominal scene (the renderer reads only the arm model)."""
-    import torch
-    from tqdm import tqdm
-
     import json
 
     import pyarrow.parquet as pq
+    import torch
+    from tqdm import tqdm
 
     from evaluation.controllers import Observation, PolicyController
     from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
-    from pipeline.params import load_params
+    from pipeline.sim.config import WorldConfig
     from pipeline.sim.scene import Scene
     from pipeline.sim.world import ChimeWorld
-    from pipeline.teleop.operator import home_pose
+    from pipeline.teleop.operator import TeleopConfig, home_pose
     from training.data import SegmentSamples
 
-    params = params or load_params(None)
-    controller = PolicyController(checkpoint, policy, teleop=params.teleop)
+    world_config, teleop = world_config or WorldConfig(), teleop or TeleopConfig()
+    controller = PolicyController(checkpoint, policy, teleop=teleop)
     strike = controller.action_space == "strike"
     samples = SegmentSamples(dataset, split, controller.horizon, "keyframe")
     read_outs = bool(controller.read_out_keys)
-    side = {int(r["episode_index"]): r for r in pq.read_table(samples.root / "meta" / "copolicy_episodes.parquet").to_pylist()} if strike or read_outs else {}
+    side = (
+        {int(r["episode_index"]): r for r in pq.read_table(samples.root / "meta" / "copolicy_episodes.parquet").to_pylist()}
+        if strike or read_outs
+        else {}
+    )
     count = len(samples) if max_samples is None else min(max_samples, len(samples))
     predicted, demonstrated, touch_mm, read_errors = [], [], [], []
-    with ChimeWorld(params.world, Scene.nominal(len(params.world.rack.notes))) as world:
+    with ChimeWorld(world_config, Scene.nominal(len(world_config.rack.notes))) as world:
         for i in tqdm(range(count), desc=f"openloop {controller.name}", unit="sample", leave=False):
             sample = samples.batch([i])
             frame = (sample[IMAGE_KEY][0].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
@@ -118,25 +138,34 @@ def openloop(checkpoint: Path | str, dataset: Path | str, split: str = "val", ma
             if read_outs:
                 read_errors.append(read_out_errors(controller.read_outs(observation), scene))
             if strike:  # where the predicted touch point is, in the sample's recorded scene
-                with ChimeWorld(params.world, Scene.from_dict(scene)) as recorded:
-                    recorded.reset(home_pose(params.teleop))
+                with ChimeWorld(world_config, Scene.from_dict(scene)) as recorded:
+                    recorded.reset(home_pose(teleop))
                     touch_mm.append(predicted_touch_mm(output, recorded, int(row["target_tube"])))
     result = {"checkpoint": str(checkpoint), "policy": controller.name, "split": split, **compare_segments(predicted, demonstrated)}
     if strike:
         signed = np.array(touch_mm)
         errors = np.abs(signed)
-        result["touch_error_mm"] = {"median": float(np.median(errors)), "p90": float(np.percentile(errors, 90)), "per_sample": errors.round(3).tolist(),
-                                    "inside_share": float(np.mean(signed < 0.0)), "signed_p10_p50_p90": np.percentile(signed, [10, 50, 90]).round(3).tolist()}
+        result["touch_error_mm"] = {
+            "median": float(np.median(errors)),
+            "p90": float(np.percentile(errors, 90)),
+            "per_sample": errors.round(3).tolist(),
+            "inside_share": float(np.mean(signed < 0.0)),
+            "signed_p10_p50_p90": np.percentile(signed, [10, 50, 90]).round(3).tolist(),
+        }
     if read_errors:
         result["perception"] = {name: float(np.median([e[name] for e in read_errors])) for name in read_errors[0]}
     if approach:
         if not strike:
-            raise ValueError(f"{checkpoint}: the approach diagnostic needs a strike-space checkpoint, got action space {controller.action_space!r}")
-        result["touch_error_by_lead_mm"] = approach_touch_errors(controller, dataset, split, max_samples, params, side)
+            raise ValueError(
+                f"{checkpoint}: the approach diagnostic needs a strike-space checkpoint, got action space {controller.action_space!r}"
+            )
+        result["touch_error_by_lead_mm"] = approach_touch_errors(controller, dataset, split, max_samples, world_config, teleop, side)
     return result
 
 
-def approach_touch_errors(controller, dataset: Path | str, split: str, max_episodes: int | None, params, side: dict) -> dict:
+def approach_touch_errors(
+    controller, dataset: Path | str, split: str, max_episodes: int | None, world_config: WorldConfig, teleop: TeleopConfig, side: dict
+) -> dict:
     """{"<lo>-<hi>s": {"median": mm, "n": frames}} over `LEAD_BINS_S`: the touch error of the
     strike predicted from each approach frame of the split's first `max_episodes` episodes."""
     import json
@@ -158,8 +187,8 @@ def approach_touch_errors(controller, dataset: Path | str, split: str, max_episo
     errors: dict[str, list[float]] = {f"{lo:.1f}-{hi:.1f}s": [] for lo, hi in zip(LEAD_BINS_S[:-1], LEAD_BINS_S[1:])}
     for episode in episodes:
         row = side[episode]
-        with ChimeWorld(params.world, Scene.from_dict(json.loads(row["scene_json"]))) as recorded:
-            recorded.reset(home_pose(params.teleop))
+        with ChimeWorld(world_config, Scene.from_dict(json.loads(row["scene_json"]))) as recorded:
+            recorded.reset(home_pose(teleop))
             for i in np.flatnonzero((batch["episode_index"] == episode).numpy()):
                 frame = (batch[IMAGE_KEY][i].permute(1, 2, 0) * 255.0).round().to(torch.uint8).numpy()
                 env = batch[ENV_KEY][i].numpy()
@@ -180,44 +209,12 @@ def read_out_errors(read_outs: dict[str, np.ndarray], scene: dict) -> dict[str, 
     errors = {}
     if AUX_POSE_KEY in read_outs:
         rack = read_outs[AUX_POSE_KEY] - np.array([*scene["rack_offset_m"], scene["rack_yaw_deg"]])
-        errors.update(rack_horizontal_mm=float(np.hypot(rack[0], rack[1]) * 1000), rack_height_mm=float(abs(rack[2]) * 1000), rack_yaw_deg=float(abs(rack[3])))
+        errors.update(
+            rack_horizontal_mm=float(np.hypot(rack[0], rack[1]) * 1000),
+            rack_height_mm=float(abs(rack[2]) * 1000),
+            rack_yaw_deg=float(abs(rack[3])),
+        )
     if AUX_CAMERA_KEY in read_outs:
         camera = np.abs(read_outs[AUX_CAMERA_KEY] - np.array([*scene["camera_offset_m"], *scene["camera_lookat_offset_m"]])) * 1000
         errors.update(camera_position_mm=float(camera[:3].mean()), camera_lookat_mm=float(camera[3:].mean()))
     return errors
-
-
-def register(sub: argparse._SubParsersAction) -> None:
-    o = sub.add_parser("openloop", help="open-loop check of a checkpoint against the demonstrations of a split",
-                       description="Predict each keyframe sample's segment and report joint RMSE (rad), input sensitivity and "
-                       "striking-arm agreement against the demonstration (evaluation/openloop.py).")
-    o.add_argument("--checkpoint", type=Path, required=True)
-    o.add_argument("--policy", help="registry variant of the checkpoint's policy, e.g. diffusion_ddim10")
-    o.add_argument("--dataset", type=Path, default=Path("datasets/chime"))
-    o.add_argument("--split", default="val")
-    o.add_argument("--samples", type=int, help="only the first N samples of the split")
-    o.add_argument("--threads", type=int, default=1, help="torch threads")
-    o.add_argument("--approach", action="store_true", help="strike space: also the touch error of predictions from every approach frame, by lead time")
-    o.add_argument("--out", type=Path, help="write the metrics JSON here")
-    o.set_defaults(handler=run_openloop)
-
-
-def run_openloop(args: argparse.Namespace) -> int:
-    import torch
-
-    from pipeline.atomic import atomic_write_json
-
-    torch.set_num_threads(args.threads)
-    from pipeline.params import params_from_args
-
-    result = openloop(args.checkpoint, args.dataset, args.split, args.samples, args.policy, params_from_args(args), args.approach)
-    if args.out:
-        atomic_write_json(args.out, result)
-    print(f"openloop: {result['policy']} on {args.split} (n={result['n']}): joint RMSE median {result['rmse_rad']['median']:.3f} rad, "
-          f"input sensitivity {result['input_sensitivity']:.2f}, striking arm agrees {result['arm_agreement']:.0%}"
-          + (f", touch point {result['touch_error_mm']['median']:.1f} mm from the tube (median)" if "touch_error_mm" in result else "")
-          + (", read-out " + ", ".join(f"{k} {v:.2f}" for k, v in result["perception"].items()) if "perception" in result else "")
-          + ("; touch point by lead time " + ", ".join(f"{k} {v['median']:.1f} mm (n={v['n']})" for k, v in result["touch_error_by_lead_mm"].items())
-             if "touch_error_by_lead_mm" in result else "")
-          + (f" -> {args.out}" if args.out else ""))
-    return 0

@@ -19,12 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from evaluation.controllers import ExpertController, Observation
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.mjcf import camera_pose
 from pipeline.sim.scene import tube_lengths_m
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.operator import InfeasibleStrike, TeleopConfig, home_pose
-from evaluation.controllers import ExpertController, Observation
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,9 @@ class ExpertPerturbation:
 
     def __post_init__(self) -> None:
         if self.rack_error_m < 0 or self.joint_offset_rad < 0:
-            raise ValueError(f"perturbation sizes must be >= 0, got rack_error_m={self.rack_error_m}, joint_offset_rad={self.joint_offset_rad}")
+            raise ValueError(
+                f"perturbation sizes must be >= 0, got rack_error_m={self.rack_error_m}, joint_offset_rad={self.joint_offset_rad}"
+            )
 
     @property
     def name(self) -> str:
@@ -57,11 +59,15 @@ class ExpertPerturbation:
             return dataclasses.replace(scene, rack_offset_m=(0.0, 0.0, 0.0), rack_yaw_deg=0.0)
         if self.camera_blind:
             offset, yaw = rack_seen_from_nominal_camera(scene, world)
-            return dataclasses.replace(scene, rack_offset_m=offset, rack_yaw_deg=yaw, camera_offset_m=(0.0, 0.0, 0.0), camera_lookat_offset_m=(0.0, 0.0, 0.0))
+            return dataclasses.replace(
+                scene, rack_offset_m=offset, rack_yaw_deg=yaw, camera_offset_m=(0.0, 0.0, 0.0), camera_lookat_offset_m=(0.0, 0.0, 0.0)
+            )
         if self.rack_error_m:
             angle = float(rng.uniform(0.0, 2.0 * math.pi))
             x, y, z = scene.rack_offset_m
-            return dataclasses.replace(scene, rack_offset_m=(x + self.rack_error_m * math.cos(angle), y + self.rack_error_m * math.sin(angle), z))
+            return dataclasses.replace(
+                scene, rack_offset_m=(x + self.rack_error_m * math.cos(angle), y + self.rack_error_m * math.sin(angle), z)
+            )
         return scene
 
 

@@ -2,7 +2,7 @@
 
 The trials of one `evaluate` call are cut into chunks of `ray_chunk`; each chunk is a Ray task
 (1 CPU) that builds the controller and one shared renderer in its worker and runs
-`evaluation.evaluate._run_one` on every trial, exactly as a local worker process does: each
+`evaluation.trial_worker.run_one` on every trial, exactly as a local worker process does: each
 trial seeds torch from its scenario, so the rows and audio do not depend on where or in which
 order a trial ran (tested against the local run). The driver writes each finished trial as it
 arrives, so an interrupted run resumes like a local one.
@@ -20,7 +20,7 @@ import os
 import pickle
 import sys
 import tempfile
-from typing import Iterator
+from collections.abc import Iterator
 
 from pipeline.ray_cluster import connect
 
@@ -31,13 +31,13 @@ def _run_chunk(payload: bytes) -> list:
         base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(tempfile.gettempdir(), "copolicy-numba")
         os.environ["NUMBA_CACHE_DIR"] = os.path.join(base, f"ray-{os.getpid()}")
     spec, world, teleop, rollout, threads, chunk = pickle.loads(payload)
-    from evaluation import evaluate as local
+    from evaluation.trial_worker import init_worker, release_renderer, run_one
 
-    local._init_worker(spec, world, teleop, rollout, threads)
+    init_worker(spec, world, teleop, rollout, threads)
     try:
-        return [local._run_one(s) for s in chunk]
+        return [run_one(s) for s in chunk]
     finally:
-        local._release_renderer()
+        release_renderer()
 
 
 def ray_results(address: str, spec, world, teleop, rollout, threads: int, todo: list, chunk: int) -> Iterator[tuple]:
@@ -46,7 +46,7 @@ def ray_results(address: str, spec, world, teleop, rollout, threads: int, todo: 
 
     connect(address)
     task = ray.remote(num_cpus=1, max_retries=1)(_run_chunk)
-    pending = [task.remote(pickle.dumps((spec, world, teleop, rollout, threads, todo[i:i + chunk]))) for i in range(0, len(todo), chunk)]
+    pending = [task.remote(pickle.dumps((spec, world, teleop, rollout, threads, todo[i : i + chunk]))) for i in range(0, len(todo), chunk)]
     while pending:
         ready, pending = ray.wait(pending, num_returns=1)
         yield from ray.get(ready[0])

@@ -9,6 +9,11 @@ import time
 
 import numpy as np
 
+from evaluation.config import RolloutConfig
+from evaluation.controllers import Controller, Observation
+from evaluation.errors import error_label
+from evaluation.scenarios import Scenario
+from evaluation.strike_mode import classify_mode, travel_yaw_deg
 from pipeline.dataset.layout import environment_state
 from pipeline.music.instrument import Instrument
 from pipeline.music.transcribe import transcribe
@@ -21,11 +26,6 @@ from pipeline.sim.render import SharedRenderer
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.clearance import segment_distance
 from pipeline.teleop.operator import TeleopConfig, home_pose
-from evaluation.config import RolloutConfig
-from evaluation.controllers import Controller, Observation
-from evaluation.errors import error_label
-from evaluation.scenarios import Scenario
-from evaluation.strike_mode import classify_mode, travel_yaw_deg
 
 
 class _Tracker:
@@ -42,7 +42,10 @@ class _Tracker:
         pos = {a: self.world.data.geom_xpos[g].copy() for a, g in self.geoms.items()}
         self.positions.append(pos)
         for tube in range(self.world.n_tubes):
-            d = segment_distance(pos[self.arm], self.world.tube_axis_point(tube, 0.0), self.world.tube_axis_point(tube, 1.0)) - self.clearance
+            d = (
+                segment_distance(pos[self.arm], self.world.tube_axis_point(tube, 0.0), self.world.tube_axis_point(tube, 1.0))
+                - self.clearance
+            )
             self.min_rack_distance_m = min(self.min_rack_distance_m, d)
 
     def travel(self, arm: str, t_s: float, dt: float) -> np.ndarray:
@@ -56,8 +59,14 @@ def scenario_world(world: WorldConfig, scenario: Scenario) -> WorldConfig:
     return dataclasses.replace(world, rack=dataclasses.replace(world.rack, notes=scenario.notes))
 
 
-def run_trial(world_config: WorldConfig, teleop: TeleopConfig, scenario: Scenario, controller: Controller,
-              config: RolloutConfig = RolloutConfig(), renderer: SharedRenderer | None = None) -> tuple[dict, np.ndarray, list]:
+def run_trial(
+    world_config: WorldConfig,
+    teleop: TeleopConfig,
+    scenario: Scenario,
+    controller: Controller,
+    config: RolloutConfig = RolloutConfig(),
+    renderer: SharedRenderer | None = None,
+) -> tuple[dict, np.ndarray, list]:
     """(per-trial row, audio (n,) float32 at the configured rate, contact events). Latencies in
     seconds. `renderer`: one GL context shared by the trials of a process (the same pixels)."""
     wc = scenario_world(world_config, scenario)
@@ -72,7 +81,9 @@ def run_trial(world_config: WorldConfig, teleop: TeleopConfig, scenario: Scenari
         last = home_pose(teleop)
         for tick in range(H + config.tail_ticks):
             if tick < H and not queue:
-                env = environment_state(scenario.target_tube, scenario.velocity, scenario.onset_s, scenario.constraints, np.array([tick * dt]))[0]
+                env = environment_state(
+                    scenario.target_tube, scenario.velocity, scenario.onset_s, scenario.constraints, np.array([tick * dt])
+                )[0]
                 observation = Observation(world.render(), world.joint_positions(), env)
                 start = time.perf_counter()
                 segment = np.asarray(controller.act(observation), dtype=np.float64)
@@ -90,7 +101,9 @@ def run_trial(world_config: WorldConfig, teleop: TeleopConfig, scenario: Scenari
         rack_rotation = world.rack_rotation()
     outcome = assess_strike(events, scenario.target_tube, wc.contacts)
     duration = (H + config.tail_ticks) * dt
-    audio = synthesize(events, freqs, scenario.scene.vibrating, duration, wc.sound, wc.physics.audio_rate_hz, np.random.default_rng([scenario.seed, 5]))
+    audio = synthesize(
+        events, freqs, scenario.scene.vibrating, duration, wc.sound, wc.physics.audio_rate_hz, np.random.default_rng([scenario.seed, 5])
+    )
     heard = transcribe(audio, wc.physics.audio_rate_hz, scenario.tempo_bpm, Instrument(scenario.notes, tuple(float(f) for f in freqs)))
     played = [n for n in heard if n.onset_s >= config.listen_after_s]
     detected = played[0].frequency_hz if played else None
@@ -102,17 +115,28 @@ def run_trial(world_config: WorldConfig, teleop: TeleopConfig, scenario: Scenari
         mode = classify_mode(yaw, first.contact_fraction, first.approach_speed_mps)
     row = {
         **scenario.to_row(),
-        "controller": controller.name, "mode": controller.mode,
-        "success": outcome.success, "reason": outcome.reason, "first_tube": outcome.first_tube, "arm_used": outcome.arm,
-        "impulse_ns": outcome.impulse_ns, "strike_time_s": outcome.strike_time_s,
+        "controller": controller.name,
+        "mode": controller.mode,
+        "success": outcome.success,
+        "reason": outcome.reason,
+        "first_tube": outcome.first_tube,
+        "arm_used": outcome.arm,
+        "impulse_ns": outcome.impulse_ns,
+        "strike_time_s": outcome.strike_time_s,
         "timing_error_s": outcome.strike_time_s - scenario.onset_s if outcome.strike_time_s >= 0 else float("nan"),
-        "heard_notes": [n.note for n in heard], "detected_hz": float("nan") if detected is None else float(detected),
+        "heard_notes": [n.note for n in heard],
+        "detected_hz": float("nan") if detected is None else float(detected),
         "target_hz": float(freqs[scenario.target_tube]),
-        "acc_a": float(outcome.success), "acc_t": float(acc_t), "acc_product": float(outcome.success) * float(acc_t),
+        "acc_a": float(outcome.success),
+        "acc_t": float(acc_t),
+        "acc_product": float(outcome.success) * float(acc_t),
         "label": error_label(outcome, scenario.target_tube, scenario.hand, tracker.min_rack_distance_m, config.approach_m),
-        "min_rack_distance_m": tracker.min_rack_distance_m, "realised_mode": mode,
+        "min_rack_distance_m": tracker.min_rack_distance_m,
+        "realised_mode": mode,
         "first_contact_s": first.t_end_s - first.t_start_s if first is not None else float("nan"),  # > max_dwell_s: a push
-        "calls": len(latencies), "first_call_latency_s": latencies[0], "total_call_latency_s": float(sum(latencies)),
+        "calls": len(latencies),
+        "first_call_latency_s": latencies[0],
+        "total_call_latency_s": float(sum(latencies)),
         "n_events": len(events),
     }
     return row, audio, events

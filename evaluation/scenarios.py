@@ -86,7 +86,7 @@ class Suite:
             if p.hand is not None and p.hand not in ARMS:
                 raise ConfigError(f"suite {self.name!r}: scenarios[{p.index}].hand must be one of {ARMS}, got {p.hand!r}")
 
-    def limited(self, max_trials_per_group: int | None) -> "Suite":
+    def limited(self, max_trials_per_group: int | None) -> Suite:
         """The same suite with at most `max_trials_per_group` trials per group (smoke runs)."""
         if max_trials_per_group is None:
             return self
@@ -127,21 +127,34 @@ class Scenario:
         return data
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Scenario":
+    def from_dict(cls, data: dict) -> Scenario:
         values = dict(data)
         values["notes"] = tuple(values["notes"])
         values["scene"] = Scene.from_dict(values["scene"])
-        values["distractors"] = tuple(Distractor(d["shape"], tuple(d["position_m"]), tuple(d["size_m"]), tuple(d["rgba"])) for d in values["distractors"])
+        values["distractors"] = tuple(
+            Distractor(d["shape"], tuple(d["position_m"]), tuple(d["size_m"]), tuple(d["rgba"])) for d in values["distractors"]
+        )
         values["constraints"] = np.asarray(values["constraints"], dtype=np.float32)
         return cls(**values)
 
     def to_row(self) -> dict:
         return {
-            "suite": self.suite, "group": self.group, "trial": self.index, "seed": self.seed, "notes": list(self.notes),
-            "target_tube": self.target_tube, "target_note": self.target_note, "hand": self.hand, "velocity": self.velocity,
-            "onset_s": self.onset_s, "tempo_bpm": self.tempo_bpm, "expert_mode": self.expert_mode,
-            "scene_json": json.dumps(self.scene.to_dict()), "distractors_json": json.dumps([d.to_dict() for d in self.distractors]),
-            "occluded": list(self.scene.occluded), "vibrating": list(self.scene.vibrating_tubes),
+            "suite": self.suite,
+            "group": self.group,
+            "trial": self.index,
+            "seed": self.seed,
+            "notes": list(self.notes),
+            "target_tube": self.target_tube,
+            "target_note": self.target_note,
+            "hand": self.hand,
+            "velocity": self.velocity,
+            "onset_s": self.onset_s,
+            "tempo_bpm": self.tempo_bpm,
+            "expert_mode": self.expert_mode,
+            "scene_json": json.dumps(self.scene.to_dict()),
+            "distractors_json": json.dumps([d.to_dict() for d in self.distractors]),
+            "occluded": list(self.scene.occluded),
+            "vibrating": list(self.scene.vibrating_tubes),
         }
 
 
@@ -204,18 +217,26 @@ def _draw_scene(config: WorldConfig, group: SuiteGroup, pin: PinnedScenario | No
         vibrating = _tubes(pin.vibrating, notes, f"{pin.index}.vibrating")
         if vibrating is not None:
             swing = rng.uniform(*config.randomization.vibration_deg, len(vibrating))
-            changes["vibrating"] = tuple(Vibration(t, float(a), float(rng.uniform(0, 180)), float(rng.uniform(0, 2 * np.pi))) for t, a in zip(vibrating, swing))
+            changes["vibrating"] = tuple(
+                Vibration(t, float(a), float(rng.uniform(0, 180)), float(rng.uniform(0, 2 * np.pi))) for t, a in zip(vibrating, swing)
+            )
     return dataclasses.replace(scene, **changes)
 
 
-def _plan_target(world: ChimeWorld, operator: ScriptedOperator, scene: Scene, pin: PinnedScenario | None, rng: np.random.Generator, velocity: float) -> tuple[int, StrikePlan]:
+def _plan_target(
+    world: ChimeWorld, operator: ScriptedOperator, scene: Scene, pin: PinnedScenario | None, rng: np.random.Generator, velocity: float
+) -> tuple[int, StrikePlan]:
     notes = world.config.rack.notes
     if pin is not None and pin.target is not None:
         if pin.target not in notes:
             raise ConfigError(f"scenario {pin.index}.target: {pin.target!r} is not a note of the rack {list(notes)}")
         order = [notes.index(pin.target)]
     else:
-        playable = [i for i in range(world.n_tubes) if i not in scene.occluded and i not in scene.vibrating_tubes and any(operator.reachable(i, a) for a in ARMS)]
+        playable = [
+            i
+            for i in range(world.n_tubes)
+            if i not in scene.occluded and i not in scene.vibrating_tubes and any(operator.reachable(i, a) for a in ARMS)
+        ]
         order = [int(i) for i in rng.permutation(playable)]
     arms = (pin.hand,) if pin is not None and pin.hand is not None else ARMS
     for target in order:
@@ -252,10 +273,33 @@ def expand(suite: Suite, world: WorldConfig, teleop: TeleopConfig, max_trials: i
                 except InfeasibleStrike as exc:
                     raise InfeasibleStrike(f"suite {suite.name!r} trial {index} (group {group.name!r}): {exc}") from None
                 reachable = {arm: [operator.reachable(i, arm) for i in range(w.n_tubes)] for arm in ARMS}
-            constraints = estimate_constraints(len(config.rack.notes), reachable, scene.occluded, scene.vibrating_tubes, strike.arm, tempo_limit_bpm(teleop, config.physics.control_hz))
+            constraints = estimate_constraints(
+                len(config.rack.notes),
+                reachable,
+                scene.occluded,
+                scene.vibrating_tubes,
+                strike.arm,
+                tempo_limit_bpm(teleop, config.physics.control_hz),
+            )
             seed_value = int(pin.seed) if pin is not None and pin.seed is not None else int(seed_seq.generate_state(1)[0])
-            out.append(Scenario(suite.name, group.name, index, seed_value, tuple(config.rack.notes), scene, distractors, target, strike.arm,
-                                velocity, onset, tempo, constraints, strike.mode))
+            out.append(
+                Scenario(
+                    suite.name,
+                    group.name,
+                    index,
+                    seed_value,
+                    tuple(config.rack.notes),
+                    scene,
+                    distractors,
+                    target,
+                    strike.arm,
+                    velocity,
+                    onset,
+                    tempo,
+                    constraints,
+                    strike.mode,
+                )
+            )
             index += 1
     return out
 
@@ -267,8 +311,17 @@ def write_scenarios(path: Path | str, suite: Suite, scenarios: list[Scenario]) -
     """The expanded suite as one JSON file (what `copolicy evaluate --scenarios` reads)."""
     from pipeline.atomic import atomic_write_json
 
-    atomic_write_json(Path(path), {"format": SCENARIOS_FORMAT, "suite": suite.name, "seed": suite.seed, "description": suite.description,
-                                   "groups": [dataclasses.asdict(g) for g in suite.groups], "scenarios": [s.to_dict() for s in scenarios]})
+    atomic_write_json(
+        Path(path),
+        {
+            "format": SCENARIOS_FORMAT,
+            "suite": suite.name,
+            "seed": suite.seed,
+            "description": suite.description,
+            "groups": [dataclasses.asdict(g) for g in suite.groups],
+            "scenarios": [s.to_dict() for s in scenarios],
+        },
+    )
 
 
 def read_scenarios(path: Path | str) -> tuple[str, list[Scenario]]:
@@ -281,7 +334,9 @@ def read_scenarios(path: Path | str) -> tuple[str, list[Scenario]]:
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{path}: not valid JSON ({exc})") from None
     if not isinstance(data, dict) or data.get("format") != SCENARIOS_FORMAT:
-        raise ConfigError(f"{path}: expected format {SCENARIOS_FORMAT!r}, got {data.get('format') if isinstance(data, dict) else type(data).__name__!r}")
+        raise ConfigError(
+            f"{path}: expected format {SCENARIOS_FORMAT!r}, got {data.get('format') if isinstance(data, dict) else type(data).__name__!r}"
+        )
     out = []
     for i, item in enumerate(data["scenarios"]):
         try:

@@ -65,8 +65,10 @@ def seed_scene(rows: list[dict]) -> SeedScene:
     missing = np.argwhere(np.isnan(acc_a))
     if len(missing):
         i, j = missing[0]
-        raise ValueError(f"training seed {seeds[i]} has no trial {scenes[j]} ({len(missing)} (seed, scene) cells missing): "
-                         "every seed of a method must run the same scenes")
+        raise ValueError(
+            f"training seed {seeds[i]} has no trial {scenes[j]} ({len(missing)} (seed, scene) cells missing): "
+            "every seed of a method must run the same scenes"
+        )
     return SeedScene(seeds, scenes, acc_a, acc_t)
 
 
@@ -117,13 +119,18 @@ def method_summary(data: SeedScene, n_boot: int = 2000, seed: int = 0) -> dict:
     p_b = _resampled(data.acc, rows, cols)
     a, t = data.acc_a.mean(), data.acc_t.mean()
     return {
-        "n_seeds": k, "n_scenes": m, "n": k * m, "seed_variance": k > 1,
+        "n_seeds": k,
+        "n_scenes": m,
+        "n": k * m,
+        "seed_variance": k > 1,
         "acc_a": _estimate(a, a_b).as_dict(),
         "acc_t": _estimate(t, t_b).as_dict(),
         "acc": _estimate(_acc(a, t), _acc(a_b, t_b)).as_dict(),
         "acc_trial_mean": _estimate(data.acc.mean(), p_b).as_dict(),
-        "per_seed": [{"seed": s, "acc_a": float(data.acc_a[i].mean()), "acc": float(_acc(data.acc_a[i].mean(), data.acc_t[i].mean()))}
-                     for i, s in enumerate(data.seeds)],
+        "per_seed": [
+            {"seed": s, "acc_a": float(data.acc_a[i].mean()), "acc": float(_acc(data.acc_a[i].mean(), data.acc_t[i].mean()))}
+            for i, s in enumerate(data.seeds)
+        ],
     }
 
 
@@ -134,7 +141,9 @@ def _common(a: SeedScene, b: SeedScene) -> tuple[SeedScene, SeedScene]:
     return a.restrict(shared), b.restrict(shared)
 
 
-def _difference_boots(a: SeedScene, b: SeedScene, rng: np.random.Generator, n_boot: int, resample_seeds: bool, resample_scenes: bool) -> np.ndarray:
+def _difference_boots(
+    a: SeedScene, b: SeedScene, rng: np.random.Generator, n_boot: int, resample_seeds: bool, resample_scenes: bool
+) -> np.ndarray:
     """(B,) Acc(a) - Acc(b) over resamples: scenes shared (paired), each method's seeds on their own."""
     (ka, m), kb = a.acc_a.shape, b.acc_a.shape[0]
     cols = _indices(rng, n_boot, m) if resample_scenes else None
@@ -144,8 +153,9 @@ def _difference_boots(a: SeedScene, b: SeedScene, rng: np.random.Generator, n_bo
         return np.full(n_boot, _acc(a.acc_a.mean(), a.acc_t.mean()) - _acc(b.acc_a.mean(), b.acc_t.mean()))
     if cols is None:  # seeds only: every resample keeps all scenes
         cols = np.broadcast_to(np.arange(m), (n_boot, m))
-    return (_acc(_resampled(a.acc_a, rows_a, cols), _resampled(a.acc_t, rows_a, cols))
-            - _acc(_resampled(b.acc_a, rows_b, cols), _resampled(b.acc_t, rows_b, cols)))
+    return _acc(_resampled(a.acc_a, rows_a, cols), _resampled(a.acc_t, rows_a, cols)) - _acc(
+        _resampled(b.acc_a, rows_b, cols), _resampled(b.acc_t, rows_b, cols)
+    )
 
 
 def probability_of_improvement(a: SeedScene, b: SeedScene) -> float:
@@ -179,17 +189,22 @@ def paired_difference(a: SeedScene, b: SeedScene, n_boot: int = 2000, seed: int 
     scenes_only = float(np.var(_difference_boots(a, b, rng, n_boot, False, True)))
     poi = _estimate(probability_of_improvement(a, b), _poi_boots(a, b, rng, min(n_boot, 500)))
     return {
-        **both.as_dict(), "n_scenes": a.acc.shape[1], "seeds_a": list(a.seeds), "seeds_b": list(b.seeds),
+        **both.as_dict(),
+        "n_scenes": a.acc.shape[1],
+        "seeds_a": list(a.seeds),
+        "seeds_b": list(b.seeds),
         "n_pairs": a.acc.shape[1] * min(a.acc.shape[0], b.acc.shape[0]),
         "seed_variance": a.acc.shape[0] > 1 or b.acc.shape[0] > 1,
-        "var_seeds": seeds_only, "var_scenes": scenes_only,
+        "var_seeds": seeds_only,
+        "var_scenes": scenes_only,
         "p_improvement": poi.as_dict(),
         "resolves_at": resolving_design(value, seeds_only, scenes_only, min(a.acc.shape[0], b.acc.shape[0]), a.acc.shape[1]),
     }
 
 
-def resolving_design(delta: float, var_seeds: float, var_scenes: float, seeds: int, scenes: int,
-                     max_seeds: int = 100, max_scenes: int = 100_000) -> dict:
+def resolving_design(
+    delta: float, var_seeds: float, var_scenes: float, seeds: int, scenes: int, max_seeds: int = 100, max_scenes: int = 100_000
+) -> dict:
     """How many training seeds (per method) and scenes would put a true difference of `delta` outside
     zero's 95 % CI with 80 % power, from the variance of the estimate measured with `seeds` seeds
     and `scenes` scenes: Var(k, m) ~ var_seeds x seeds / k + var_scenes x scenes / m.
@@ -214,13 +229,20 @@ def resolving_design(delta: float, var_seeds: float, var_scenes: float, seeds: i
     if delta != 0 and seed_term / seeds < target:
         m = scene_term / (target - seed_term / seeds) if scene_term > 0 else 1.0
         scenes_at_seeds = max(1, math.ceil(m)) if m <= max_scenes else None
-    return {"delta": float(delta), "resolved_now": bool(delta != 0 and var(seeds, scenes) <= target), "seed_term_known": var_seeds > 0,
-            "seeds_at_scenes": seeds_needed(scenes), "scenes": scenes, "scenes_at_seeds": scenes_at_seeds, "seeds": seeds,
-            "seeds_at_5x_scenes": seeds_needed(5 * scenes)}
+    return {
+        "delta": float(delta),
+        "resolved_now": bool(delta != 0 and var(seeds, scenes) <= target),
+        "seed_term_known": var_seeds > 0,
+        "seeds_at_scenes": seeds_needed(scenes),
+        "scenes": scenes,
+        "scenes_at_seeds": scenes_at_seeds,
+        "seeds": seeds,
+        "seeds_at_5x_scenes": seeds_needed(5 * scenes),
+    }
 
 
 def verdict(ci95: tuple[float, float] | list[float], direction: int = 1) -> str:
-    """"reproduces" if the CI lies on the claimed side of zero (`direction` +1: a > b), "does not
+    """ "reproduces" if the CI lies on the claimed side of zero (`direction` +1: a > b), "does not
     reproduce" if it lies on the other side, else "unresolved at this n"."""
     low, high = (direction * c for c in ci95)
     low, high = min(low, high), max(low, high)

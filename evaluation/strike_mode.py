@@ -5,7 +5,7 @@ Rules, in order: height < 0.41 -> high, height > 0.61 -> low (the modes aim at 0
 0.72 of the length); yaw > 15 deg -> swing_left, yaw < -15 deg -> swing_right (aims +-28 deg);
 approach speed < 0.55 m/s -> tap, else front. The speed threshold lies between the measured
 expert approach speeds of tap (0.26-0.43 m/s) and front (0.73-0.80 m/s) strikes at velocities
-0.3-0.8, driven through the arms' strike reflex (session 9; before it, 0.35 and 0.52 m/s).
+0.3-0.8, driven through the arms' strike reflex (E-032; before it, 0.35 and 0.52 m/s).
 """
 
 from __future__ import annotations

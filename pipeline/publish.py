@@ -39,7 +39,9 @@ def push_dataset_to_hub(root: Path | str, repo_id: str, endpoint: str | None = N
             from huggingface_hub import constants
 
             if constants.ENDPOINT.rstrip("/") != endpoint.rstrip("/"):
-                raise RuntimeError(f"huggingface_hub was imported with endpoint {constants.ENDPOINT}; set HF_ENDPOINT={endpoint} before starting")
+                raise RuntimeError(
+                    f"huggingface_hub was imported with endpoint {constants.ENDPOINT}; set HF_ENDPOINT={endpoint} before starting"
+                )
         os.environ["HF_ENDPOINT"] = endpoint
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 

@@ -5,7 +5,9 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 # One numba cache per pytest-xdist worker: workers compiling librosa's kernels into one fresh
 # cache directory at the same time crashed a worker (segfault) in CI.
-os.environ["NUMBA_CACHE_DIR"] = os.path.join(os.environ.get("NUMBA_CACHE_DIR", os.path.join(".cache", "numba")), os.environ.get("PYTEST_XDIST_WORKER", "main"))
+os.environ["NUMBA_CACHE_DIR"] = os.path.join(
+    os.environ.get("NUMBA_CACHE_DIR", os.path.join(".cache", "numba")), os.environ.get("PYTEST_XDIST_WORKER", "main")
+)
 
 import pytest
 
@@ -86,7 +88,12 @@ def tiny_checkpoint(built_dataset, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("ckpt") / "gmp"
     small = {"image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64}
-    train(built_dataset[0], out, TrainConfig(steps=2, batch_size=2, val_every=2, checkpoint_every=2, threads=1, overrides=small), progress=False)
+    train(
+        built_dataset[0],
+        out,
+        TrainConfig(steps=2, batch_size=2, val_every=2, checkpoint_every=2, threads=1, overrides=small),
+        progress=False,
+    )
     return out
 
 
@@ -129,9 +136,27 @@ def ray_head():
     saved = {k: os.environ.get(k) for k in ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN_PATH")}
     os.environ.update(RAY_AUTH_MODE="token", RAY_AUTH_TOKEN_PATH=str(token))
     log = (temp_dir / "head.log").open("w")
-    head = subprocess.Popen([str(Path(sys.executable).parent / "ray"), "start", "--head", "--block", "--node-ip-address", "127.0.0.1",
-                             "--port", str(port), "--num-cpus", "2", "--include-dashboard", "false", "--disable-usage-stats",
-                             "--temp-dir", str(temp_dir)], stdout=log, stderr=subprocess.STDOUT)
+    head = subprocess.Popen(
+        [
+            str(Path(sys.executable).parent / "ray"),
+            "start",
+            "--head",
+            "--block",
+            "--node-ip-address",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--num-cpus",
+            "2",
+            "--include-dashboard",
+            "false",
+            "--disable-usage-stats",
+            "--temp-dir",
+            str(temp_dir),
+        ],
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
     address = f"127.0.0.1:{port}"
     try:
         for _ in range(300):  # the head takes a few seconds to come up (minutes on a loaded machine)

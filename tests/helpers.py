@@ -57,7 +57,9 @@ def fit(policy, batch: dict, steps: int, lr: float = 1e-3) -> list[float]:
     return losses
 
 
-def make_study(tmp_path, conditions: tuple[str, ...], clips_per_condition: int, raters: list[str], seed: int, seconds: float = 0.1, brief: str = ""):
+def make_study(
+    tmp_path, conditions: tuple[str, ...], clips_per_condition: int, raters: list[str], seed: int, seconds: float = 0.1, brief: str = ""
+):
     """A rating study under `tmp_path / "study"` from decaying-tone clips whose source file names
     reveal their condition (so the tests can check the study hides it)."""
     import soundfile as sf

@@ -28,6 +28,6 @@ def random_shift(images: Tensor, pad: int, generator: torch.Generator) -> Tensor
     t, c, h, w = frames.shape[1:]
     padded = F.pad(frames.reshape(b, t * c, h, w), (pad, pad, pad, pad), mode="replicate")
     offsets = torch.randint(0, 2 * pad + 1, (b, 2), generator=generator)
-    out = torch.stack([padded[i, :, y:y + h, x:x + w] for i, (y, x) in enumerate(offsets.tolist())])
+    out = torch.stack([padded[i, :, y : y + h, x : x + w] for i, (y, x) in enumerate(offsets.tolist())])
     out = out.reshape(b, t, c, h, w)
     return out if timed else out[:, 0]

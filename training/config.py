@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-
 PRECISIONS = ("auto", "fp32", "bf16")
 
 

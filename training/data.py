@@ -49,8 +49,10 @@ class PerceptionSamples:
             raise EmptySplitError(f"{root}: the perception set has no scenes (params perception.scenes is 0)")
         self.image_key = image_key
         self.frames = torch.from_numpy(frames).permute(0, 3, 1, 2).contiguous()  # (N, 3, H, W) uint8
-        self.targets = {AUX_POSE_KEY: torch.stack([rack_pose_target(s) for s in scenes]),
-                        AUX_CAMERA_KEY: torch.stack([camera_pose_target(s) for s in scenes])}
+        self.targets = {
+            AUX_POSE_KEY: torch.stack([rack_pose_target(s) for s in scenes]),
+            AUX_CAMERA_KEY: torch.stack([camera_pose_target(s) for s in scenes]),
+        }
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -88,9 +90,19 @@ class SegmentSamples:
     subsets, for the data-scaling curve.
     """
 
-    def __init__(self, root: Path | str, split: str, horizon: int, mode: str, observation_indices: list[int] | None = None,
-                 video_backend: str = "pyav", action_key: str = "action", aux_pose: bool = False, refine_lead_s: float = REFINE_LEAD_S,
-                 percent: int = 100):
+    def __init__(
+        self,
+        root: Path | str,
+        split: str,
+        horizon: int,
+        mode: str,
+        observation_indices: list[int] | None = None,
+        video_backend: str = "pyav",
+        action_key: str = "action",
+        aux_pose: bool = False,
+        refine_lead_s: float = REFINE_LEAD_S,
+        percent: int = 100,
+    ):
         from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
 
         root = Path(root)

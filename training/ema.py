@@ -50,8 +50,11 @@ def ema_schedule(train_decay: float, policy_config) -> EMASchedule:
     recipe), else the run's constant `train.ema_decay` (0 = off)."""
     power = float(getattr(policy_config, "ema_power", 0.0) or 0.0)
     if power > 0:
-        return EMASchedule(power=power, inv_gamma=float(getattr(policy_config, "ema_inv_gamma", 1.0)),
-                           max_decay=float(getattr(policy_config, "ema_max_decay", 0.9999)))
+        return EMASchedule(
+            power=power,
+            inv_gamma=float(getattr(policy_config, "ema_inv_gamma", 1.0)),
+            max_decay=float(getattr(policy_config, "ema_max_decay", 0.9999)),
+        )
     return EMASchedule(decay=train_decay)
 
 

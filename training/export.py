@@ -70,15 +70,25 @@ def export_graph(policy, path: Path | str, config: ExportConfig = ExportConfig()
     Raises (and removes the file) above `config.tolerance`."""
     head = type(getattr(policy, "head", None)).__name__
     if head not in EXPORTABLE_HEADS or getattr(policy.config, "privileged_pose", False):
-        raise ValueError(f"{policy.name} is not a one-pass image policy (head {head}); export supports gmp*, bc_* and gp2e "
-                         "checkpoints, not diffusion or the privileged reference")
+        raise ValueError(
+            f"{policy.name} is not a one-pass image policy (head {head}); export supports gmp*, bc_* and gp2e "
+            "checkpoints, not diffusion or the privileged reference"
+        )
     graph = ChunkGraph(policy).eval()
     inputs = verification_inputs(policy, config.verify_samples, config.seed)
     fastpath = torch.backends.mha.get_fastpath_enabled()
     torch.backends.mha.set_fastpath_enabled(False)  # the fused transformer-encoder kernel (eval mode) has no ONNX form
     try:
-        torch.onnx.export(graph, tuple(x[:1] for x in inputs), str(path), input_names=list(INPUT_NAMES), output_names=[OUTPUT_NAME],
-                          dynamic_axes={name: {0: "batch"} for name in (*INPUT_NAMES, OUTPUT_NAME)}, opset_version=config.opset, dynamo=False)
+        torch.onnx.export(
+            graph,
+            tuple(x[:1] for x in inputs),
+            str(path),
+            input_names=list(INPUT_NAMES),
+            output_names=[OUTPUT_NAME],
+            dynamic_axes={name: {0: "batch"} for name in (*INPUT_NAMES, OUTPUT_NAME)},
+            opset_version=config.opset,
+            dynamo=False,
+        )
     finally:
         torch.backends.mha.set_fastpath_enabled(fastpath)
     with torch.no_grad():
@@ -94,21 +104,25 @@ def export_graph(policy, path: Path | str, config: ExportConfig = ExportConfig()
 def export_onnx(checkpoint: Path | str, out: Path | str, config: ExportConfig = ExportConfig()) -> dict:
     """Export `checkpoint` (a run or model directory) to the directory `out` (replaced
     atomically; nothing is written if verification fails); returns `export.json`'s content."""
-    from evaluation.controllers import PolicyController, model_dir_of
+    from training.checkpoints import load_checkpoint
 
-    controller = PolicyController(checkpoint)
-    model_dir = model_dir_of(checkpoint)
+    loaded = load_checkpoint(checkpoint)
+    model_dir = loaded.model_dir
     with atomic_directory(out) as tmp:
         try:
-            error, shapes = export_graph(controller.policy, tmp / ONNX_FILE, config)
+            error, shapes = export_graph(loaded.policy, tmp / ONNX_FILE, config)
         except (ValueError, RuntimeError) as exc:
             raise type(exc)(f"{checkpoint}: {exc}; nothing written") from None
         for pattern in PROCESSOR_GLOBS:
             for file in model_dir.glob(pattern):
                 shutil.copy2(file, tmp / file.name)
         info = {
-            "policy": controller.name, "checkpoint": str(model_dir), "format": "onnx", "opset": config.opset,
-            "inputs": {name: shapes[name] for name in INPUT_NAMES}, "output": {OUTPUT_NAME: shapes[OUTPUT_NAME]},
+            "policy": loaded.spec.name,
+            "checkpoint": str(model_dir),
+            "format": "onnx",
+            "opset": config.opset,
+            "inputs": {name: shapes[name] for name in INPUT_NAMES},
+            "output": {OUTPUT_NAME: shapes[OUTPUT_NAME]},
             "inputs_are": "normalised by policy_preprocessor (image in [0, 1]); the output is unnormalised by policy_postprocessor",
             "verified": {"samples": config.verify_samples, "seed": config.seed, "max_abs_error": error, "tolerance": config.tolerance},
         }

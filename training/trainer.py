@@ -27,8 +27,8 @@ from tqdm import tqdm
 from pipeline.atomic import atomic_open, atomic_write_json
 from training.augment import random_shift
 from training.config import TrainConfig
-from training.ema import WeightAverage, ema_schedule
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
+from training.ema import WeightAverage, ema_schedule
 from training.policies.segment_config import MODES, TrainingStage
 from training.registry import policy_spec
 
@@ -41,12 +41,14 @@ ACTION_BATCH_KEY = "action"
 
 def _lr_lambda(warmup: int, total: int, stages: tuple[TrainingStage, ...]):
     """Linear warm-up, cosine decay to 5 % of the peak, times the current stage's lr_scale."""
+
     def f(step: int) -> float:
         scale = stage_at(stages, step).lr_scale
         if step < warmup:
             return scale * (step + 1) / warmup
         progress = (step - warmup) / max(1, total - warmup)
         return scale * (0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(1.0, progress))))
+
     return f
 
 
@@ -72,8 +74,10 @@ def build_policy(config: TrainConfig, meta):
     policy_config = config_cls(device=config.device, push_to_hub=False, input_features=inputs, output_features=outputs, **values)
     key = action_key(policy_config)
     if key not in features:
-        raise ValueError(f"{meta.root}: the dataset has no {key!r} feature for {config.policy} (action_space "
-                         f"{getattr(policy_config, 'action_space', 'joints')!r}); rebuild it with `copolicy build`")
+        raise ValueError(
+            f"{meta.root}: the dataset has no {key!r} feature for {config.policy} (action_space "
+            f"{getattr(policy_config, 'action_space', 'joints')!r}); rebuild it with `copolicy build`"
+        )
     if training_mode(policy_config, config) == "refine" and getattr(policy_config, "action_space", "joints") != "strike":
         raise ValueError(f"{config.policy}: mode 'refine' re-renders a strike; it needs a strike-space policy")
     policy_config.output_features = {"action": features[key]}  # the learned target is fed to the policy as `action`
@@ -120,7 +124,7 @@ def preprocess(pre, raw: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
 def native_bf16(device: str) -> bool:
     """Whether `device` computes bf16 natively: a CUDA GPU that supports it, or a CPU with
     AVX512-BF16 or AMX tiles. Without them (e.g. an AVX2-only CPU) bf16 autocast is emulated and
-    a GMP training step measured ~10x slower than fp32 (README row 44)."""
+    a GMP training step measured ~10x slower than fp32 (E-044)."""
     kind = torch.device(device).type
     if kind == "cuda":
         return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
@@ -272,8 +276,10 @@ def _perception_samples(policy, perception: Path | str | None, config: TrainConf
         print(f"train: {config.policy} has no auxiliary read-out; train.perception_batch is ignored", file=sys.stderr)
         return None
     if perception is None:
-        raise ValueError(f"train.perception_batch is {config.perception_batch}: pass the perception set (--perception DIR, "
-                         "written by `copolicy perception`)")
+        raise ValueError(
+            f"train.perception_batch is {config.perception_batch}: pass the perception set (--perception DIR, "
+            "written by `copolicy perception`)"
+        )
     return PerceptionSamples(perception, policy.image_key)
 
 
@@ -292,10 +298,16 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     key = action_key(policy_config)
     privileged = getattr(policy_config, "privileged_pose", False)
     aux = privileged or getattr(policy_config, "aux_pose_weight", 0.0) > 0 or getattr(policy_config, "aux_camera_weight", 0.0) > 0
-    train_samples = {m: SegmentSamples(dataset, "train", policy_config.horizon, m, obs_indices, action_key=key, aux_pose=aux, percent=config.train_percent)
-                     for m in dict.fromkeys(s.mode for s in stages)}
+    train_samples = {
+        m: SegmentSamples(
+            dataset, "train", policy_config.horizon, m, obs_indices, action_key=key, aux_pose=aux, percent=config.train_percent
+        )
+        for m in dict.fromkeys(s.mode for s in stages)
+    }
     try:  # the val loss is the policy's loss alone (no auxiliary term) unless the pose is its input
-        val_samples = SegmentSamples(dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices, action_key=key, aux_pose=privileged)
+        val_samples = SegmentSamples(
+            dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices, action_key=key, aux_pose=privileged
+        )
     except EmptySplitError as exc:  # tiny datasets (e.g. the smoke profile) may have no val scene
         print(f"train: {exc}; training without validation loss", file=sys.stderr)
         val_samples = None
@@ -349,15 +361,42 @@ def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: b
     policy.save_pretrained(model_dir)
     pre.save_pretrained(model_dir)
     post.save_pretrained(model_dir)
-    atomic_write_json(model_dir / RUN_INFO, {"policy": config.policy, "mode": mode, "seed": config.seed, "steps": config.steps, "overrides": dict(config.overrides), "stages": [asdict(s) for s in stages]})
+    atomic_write_json(
+        model_dir / RUN_INFO,
+        {
+            "policy": config.policy,
+            "mode": mode,
+            "seed": config.seed,
+            "steps": config.steps,
+            "overrides": dict(config.overrides),
+            "stages": [asdict(s) for s in stages],
+        },
+    )
     vals = [r["val_loss"] for r in curve if "val_loss" in r]
     metrics = {
-        "policy": config.policy, "seed": config.seed, "steps": config.steps, "batch_size": config.batch_size, "mode": mode, "stages": [s.name for s in stages],
-        "final_train_loss": curve[-1]["train_loss"], "final_val_loss": vals[-1] if vals else None, "best_val_loss": min(vals) if vals else None,
-        "parameters": sum(p.numel() for p in policy.parameters()), "train_samples": {m: len(v) for m, v in train_samples.items()},
-        "perception_scenes": len(perception_samples) if perception_samples is not None else 0, "val_samples": len(val_samples) if val_samples is not None else 0,
-        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None, "wall_s": seconds, "threads": config.threads, "device": config.device, "channels_last": channels_last, "precision": resolved_precision(config), "precision_requested": config.precision,
-        "ema": {"decay": schedule.decay, "power": schedule.power, "inv_gamma": schedule.inv_gamma, "max_decay": schedule.max_decay} if ema is not None else None,
+        "policy": config.policy,
+        "seed": config.seed,
+        "steps": config.steps,
+        "batch_size": config.batch_size,
+        "mode": mode,
+        "stages": [s.name for s in stages],
+        "final_train_loss": curve[-1]["train_loss"],
+        "final_val_loss": vals[-1] if vals else None,
+        "best_val_loss": min(vals) if vals else None,
+        "parameters": sum(p.numel() for p in policy.parameters()),
+        "train_samples": {m: len(v) for m, v in train_samples.items()},
+        "perception_scenes": len(perception_samples) if perception_samples is not None else 0,
+        "val_samples": len(val_samples) if val_samples is not None else 0,
+        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None,
+        "wall_s": seconds,
+        "threads": config.threads,
+        "device": config.device,
+        "channels_last": channels_last,
+        "precision": resolved_precision(config),
+        "precision_requested": config.precision,
+        "ema": {"decay": schedule.decay, "power": schedule.power, "inv_gamma": schedule.inv_gamma, "max_decay": schedule.max_decay}
+        if ema is not None
+        else None,
     }
     atomic_write_json(out / "metrics.json", metrics)
     buffer = io.StringIO()

@@ -25,11 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from evaluation.cocreate.features import seed_key
+from evaluation.config import CONTROLS
 from pipeline.music.pitch import note_to_midi
 from pipeline.music.plan import NotePlan
 from pipeline.sim.contacts import ContactEvent
-from evaluation.cocreate.features import seed_key
-from evaluation.config import CONTROLS
 
 CONTROL_PREFIX = "control:"  # condition policy field of a control clip: "control:<name>"
 OFF_BEAT_S = 0.15
@@ -60,7 +60,9 @@ def _wrong_key(planned: list[ControlNote], available: tuple[str, ...], scale: se
     return out
 
 
-def _flail(planned: list[ControlNote], available: tuple[str, ...], span_s: tuple[float, float], rng: np.random.Generator) -> list[ControlNote]:
+def _flail(
+    planned: list[ControlNote], available: tuple[str, ...], span_s: tuple[float, float], rng: np.random.Generator
+) -> list[ControlNote]:
     n = len(planned)
     start, end = span_s
     for _ in range(1000):
@@ -72,8 +74,14 @@ def _flail(planned: list[ControlNote], available: tuple[str, ...], span_s: tuple
     return [ControlNote(float(t), str(rng.choice(available)), 0.5) for t in onsets]
 
 
-def control_notes(name: str, response: NotePlan, seed_notes: tuple[str, ...], seed_beats: tuple[float, ...], available: tuple[str, ...],
-                  rng: np.random.Generator) -> list[ControlNote]:
+def control_notes(
+    name: str,
+    response: NotePlan,
+    seed_notes: tuple[str, ...],
+    seed_beats: tuple[float, ...],
+    available: tuple[str, ...],
+    rng: np.random.Generator,
+) -> list[ControlNote]:
     """The robot part of control `name` for one planned session; `available` are the tubes the
     planner could use (never occluded, vibrating or unreachable ones)."""
     if name not in CONTROLS:
@@ -102,5 +110,20 @@ def control_notes(name: str, response: NotePlan, seed_notes: tuple[str, ...], se
 
 def clean_strikes(notes: list[ControlNote], rack_notes: tuple[str, ...]) -> list[ContactEvent]:
     """Clean strikes (mid-height) of `notes`; impulse proportional to velocity around a mezzo strike."""
-    return [ContactEvent("strike", "", rack_notes.index(c.pitch), -1, c.onset_s, c.onset_s + STRIKE_S, CLEAN_IMPULSE_NS * max(c.velocity, 0.1) / 0.5,
-                         (0.0, 0.0, 0.0), 0.5, 0.6, False) for c in notes if c.pitch in rack_notes]
+    return [
+        ContactEvent(
+            "strike",
+            "",
+            rack_notes.index(c.pitch),
+            -1,
+            c.onset_s,
+            c.onset_s + STRIKE_S,
+            CLEAN_IMPULSE_NS * max(c.velocity, 0.1) / 0.5,
+            (0.0, 0.0, 0.0),
+            0.5,
+            0.6,
+            False,
+        )
+        for c in notes
+        if c.pitch in rack_notes
+    ]

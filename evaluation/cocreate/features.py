@@ -44,8 +44,23 @@ from pipeline.music.pitch import note_to_midi
 from pipeline.planner.parsers import estimate_key
 from pipeline.planner.variation import FEATURE_SCALES, MELODIC_WEIGHT, STYLE_TARGETS, _edit_distance, _lcs
 
-FEATURES = ("style_match", "novelty", "copy", "overlap", "motif", "rhythm", "timing", "variety", "cadence", "tonal", "key_fit", "smoothness",
-            "fullness", "interleave", "consonance")
+FEATURES = (
+    "style_match",
+    "novelty",
+    "copy",
+    "overlap",
+    "motif",
+    "rhythm",
+    "timing",
+    "variety",
+    "cadence",
+    "tonal",
+    "key_fit",
+    "smoothness",
+    "fullness",
+    "interleave",
+    "consonance",
+)
 HUMAN_MATCH_S = 0.08
 CONSONANT = {0, 3, 4, 7, 8, 9}  # semitones mod 12
 RHYTHM_TOLERANCE_S = 0.06
@@ -117,7 +132,9 @@ def features(robot: list[tuple[float, str]], brief) -> dict[str, float]:
     slope = float(np.polyfit(np.arange(len(steps)), steps, 1)[0]) if len(steps) > 1 else 0.0
     synco = float(np.mean([abs(b - round(b)) > 0.15 for b in beats]))
     observed = (len(steps) / span_beats, float(leaps.mean()), float(np.mean(steps)) / max(len(brief.instrument) - 1, 1), slope, synco)
-    style_match = 1.0 - float(np.mean([min(1.0, abs(a - b) / s) for a, b, s in zip(observed, STYLE_TARGETS[brief.intended_style], FEATURE_SCALES)]))
+    style_match = 1.0 - float(
+        np.mean([min(1.0, abs(a - b) / s) for a, b, s in zip(observed, STYLE_TARGETS[brief.intended_style], FEATURE_SCALES)])
+    )
 
     grid = min(min(brief.seed_beats) / 2.0, 0.5)
     deviation_s = np.abs(beats / grid - np.round(beats / grid)) * grid * beat_s
@@ -152,7 +169,9 @@ def features(robot: list[tuple[float, str]], brief) -> dict[str, float]:
         "cadence": _stability(last_pc, tonic, major) * float(timing_each[-1]),
         "tonal": float(np.mean([note_to_midi(n) % 12 in triad for n in on_beat])),
         "key_fit": float(np.mean([note_to_midi(n) % 12 in scale for n in names])),
-        "smoothness": float(np.mean([MELODIC_WEIGHT.get(min(abs(b - a), 6), 0.2) for a, b in zip(steps, steps[1:])])) if len(steps) > 1 else 0.5,
+        "smoothness": float(np.mean([MELODIC_WEIGHT.get(min(abs(b - a), 6), 0.2) for a, b in zip(steps, steps[1:])]))
+        if len(steps) > 1
+        else 0.5,
         "fullness": float(min(1.0, len(steps) / 2.0 / (span_beats / brief.meter_beats))),
         "interleave": interleave,
         "consonance": consonance,

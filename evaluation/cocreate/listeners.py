@@ -14,12 +14,12 @@ min(1, overlap / 0.45). A listener first asks whether it hears an answer at all:
 less of it), related to the seed but not a replay of it (novelty). A drone, a scatter or a
 playback is not rescued by being in key, steady or full. Known limit: relation is judged at pitch
 level, so the seed restated a step higher (a sequence: new pitches, the seed's intervals) passes
-the gate only through the pitches it shares; a restatement term was tried and dropped (README,
+the gate only through the pitches it shares; a restatement term was tried and dropped (docs/study.md,
 *Listener validity*: on the diatonic rack the `wrong_key` control is often such a restatement). Each listener draws
 its own weights (Dirichlet around AXIS_WEIGHTS, concentration 20), bias ~ N(0, 6) points and
 noise sd ~ U(4, 10) points from the panel seed; every draw is written to the study's panel.json.
 AXIS_WEIGHTS and the gate were chosen on the validity controls (`evaluation.cocreate.controls`) of
-the default and held-out sessions (session 10; README, *Listener validity*), confirmed on the
+the default and held-out sessions (2026-12-16; docs/study.md, *Listener validity*), confirmed on the
 untouched check and check2 sessions, and are checked on every study (`evaluation.cocreate.validity`).
 """
 
@@ -29,9 +29,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from evaluation.cocreate.features import HUMAN_MATCH_S
 from pipeline.music.instrument import Instrument
 from pipeline.music.transcribe import TranscriberConfig, transcribe
-from evaluation.cocreate.features import HUMAN_MATCH_S
 
 AXES_BY_KIND = {"semantic": ("intent", "novelty", "coherence"), "concerto": ("complementarity", "novelty", "coherence")}
 AXIS_WEIGHTS = {
@@ -93,8 +93,18 @@ class Listener:
     def rate(self, feats: dict[str, float], kind: str, rng: np.random.Generator) -> dict[str, float]:
         """Axis -> score in [0, 100] for a clip with features `feats` (`evaluation.cocreate.features`)."""
         gate = answer_gate(feats)
-        return {axis: float(np.clip(feats["fullness"] * self.bias + 100.0 * gate * sum(w * feats[f] for f, w in self.weights[axis].items()) + rng.normal(0.0, self.noise_sd), 0.0, 100.0))
-                for axis in AXES_BY_KIND[kind]}
+        return {
+            axis: float(
+                np.clip(
+                    feats["fullness"] * self.bias
+                    + 100.0 * gate * sum(w * feats[f] for f, w in self.weights[axis].items())
+                    + rng.normal(0.0, self.noise_sd),
+                    0.0,
+                    100.0,
+                )
+            )
+            for axis in AXES_BY_KIND[kind]
+        }
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -15,6 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from evaluation.cocreate.controls import ControlNote, clean_strikes
+from evaluation.config import RolloutConfig
+from evaluation.rollout import run_trial
+from evaluation.scenarios import Scenario
 from pipeline.music.plan import NotePlan
 from pipeline.sim.audio import synthesize
 from pipeline.sim.config import WorldConfig
@@ -25,10 +29,6 @@ from pipeline.sim.scene import Scene, tube_frequencies_hz
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.demo import tempo_limit_bpm
 from pipeline.teleop.operator import ScriptedOperator, TeleopConfig, home_pose
-from evaluation.cocreate.controls import ControlNote, clean_strikes
-from evaluation.config import RolloutConfig
-from evaluation.rollout import run_trial
-from evaluation.scenarios import Scenario
 
 NOTE_LEAD_S = 0.75  # planned contact time within each note's trial (inside the demonstrations' 0.65-0.9 s)
 
@@ -46,12 +46,32 @@ def human_events(notes: tuple[str, ...], onsets_s: list[float], rack_notes: tupl
 
 
 def _shift(event: ContactEvent, dt: float) -> ContactEvent:
-    return ContactEvent(event.kind, event.arm, event.tube, event.other, event.t_start_s + dt, event.t_end_s + dt, event.impulse_ns,
-                        event.point_m, event.contact_fraction, event.approach_speed_mps, event.muted)
+    return ContactEvent(
+        event.kind,
+        event.arm,
+        event.tube,
+        event.other,
+        event.t_start_s + dt,
+        event.t_end_s + dt,
+        event.impulse_ns,
+        event.point_m,
+        event.contact_fraction,
+        event.approach_speed_mps,
+        event.muted,
+    )
 
 
-def perform(controller, world_config: WorldConfig, teleop: TeleopConfig, scene: Scene, response: NotePlan, human: list[ContactEvent],
-            reachable: dict[str, list[bool]], seed: int, rollout: RolloutConfig = RolloutConfig()) -> tuple[np.ndarray, list[dict]]:
+def perform(
+    controller,
+    world_config: WorldConfig,
+    teleop: TeleopConfig,
+    scene: Scene,
+    response: NotePlan,
+    human: list[ContactEvent],
+    reachable: dict[str, list[bool]],
+    seed: int,
+    rollout: RolloutConfig = RolloutConfig(),
+) -> tuple[np.ndarray, list[dict]]:
     """(clip audio (n,) float32, one row per response note). `response.lead_in_s` places beat 0."""
     rack = world_config.rack.notes
     events = list(human)
@@ -59,20 +79,56 @@ def perform(controller, world_config: WorldConfig, teleop: TeleopConfig, scene: 
     for k, note in enumerate(response.notes):
         target = rack.index(note.pitch)
         hand = note.hand or ("left" if target >= len(rack) / 2 else "right")
-        constraints = estimate_constraints(len(rack), reachable, scene.occluded, scene.vibrating_tubes, hand, tempo_limit_bpm(teleop, world_config.physics.control_hz))
-        scenario = Scenario("cocreate", "note", k, int(np.random.SeedSequence([seed, k]).generate_state(1)[0]), rack, scene, (), target, hand,
-                            note.velocity, NOTE_LEAD_S, response.tempo_bpm, constraints, "")
+        constraints = estimate_constraints(
+            len(rack), reachable, scene.occluded, scene.vibrating_tubes, hand, tempo_limit_bpm(teleop, world_config.physics.control_hz)
+        )
+        scenario = Scenario(
+            "cocreate",
+            "note",
+            k,
+            int(np.random.SeedSequence([seed, k]).generate_state(1)[0]),
+            rack,
+            scene,
+            (),
+            target,
+            hand,
+            note.velocity,
+            NOTE_LEAD_S,
+            response.tempo_bpm,
+            constraints,
+            "",
+        )
         row, _, note_events = run_trial(world_config, teleop, scenario, controller, rollout)
         planned_s = response.onset_s(note)
         events += [_shift(e, planned_s - NOTE_LEAD_S) for e in note_events]
-        rows.append({"note": k, "pitch": note.pitch, "hand": hand, "planned_s": planned_s, "success": row["success"], "reason": row["reason"],
-                     "timing_error_s": row["timing_error_s"], "label": row["label"], "first_call_latency_s": row["first_call_latency_s"]})
+        rows.append(
+            {
+                "note": k,
+                "pitch": note.pitch,
+                "hand": hand,
+                "planned_s": planned_s,
+                "success": row["success"],
+                "reason": row["reason"],
+                "timing_error_s": row["timing_error_s"],
+                "label": row["label"],
+                "first_call_latency_s": row["first_call_latency_s"],
+            }
+        )
     return synthesize_clip(events, world_config, scene, response.lead_in_s, np.random.default_rng([seed, 99])), rows
 
 
-def synthesize_clip(events: list[ContactEvent], world_config: WorldConfig, scene: Scene, lead_in_s: float, rng: np.random.Generator) -> np.ndarray:
+def synthesize_clip(
+    events: list[ContactEvent], world_config: WorldConfig, scene: Scene, lead_in_s: float, rng: np.random.Generator
+) -> np.ndarray:
     """The heard clip (n,) float32: one synthesis of every contact in `scene`, until 0.5 s after
     the last contact ends (at least after the lead-in)."""
     end = max([e.t_end_s for e in events] + [lead_in_s]) + 0.5
-    return synthesize(events, tube_frequencies_hz(world_config.rack, scene), scene.vibrating, end, world_config.sound, world_config.physics.audio_rate_hz, rng)
-
+    return synthesize(
+        events,
+        tube_frequencies_hz(world_config.rack, scene),
+        scene.vibrating,
+        end,
+        world_config.sound,
+        world_config.physics.audio_rate_hz,
+        rng,
+    )

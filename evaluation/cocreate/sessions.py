@@ -55,7 +55,7 @@ class SessionSet:
         if not ids or len(set(ids)) != len(ids):
             raise ConfigError(f"session set {self.name!r}: sessions must be non-empty with unique ids, got {ids}")
 
-    def limited(self, per_kind: int | None) -> "SessionSet":
+    def limited(self, per_kind: int | None) -> SessionSet:
         """At most `per_kind` sessions of each kind (smoke runs), file order kept."""
         if per_kind is None:
             return self

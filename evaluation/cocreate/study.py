@@ -24,23 +24,29 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.atomic import atomic_open, atomic_write_json
-from pipeline.sim.config import WorldConfig
-from pipeline.sim.scene import Scene, Vibration, sample_scene, tube_frequencies_hz
-from pipeline.teleop.operator import TeleopConfig
+from evaluation.cocreate.controls import CONTROL_PREFIX, clean_strikes, control_notes
 from evaluation.cocreate.features import features
 from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, make_panel, robot_part
-from evaluation.cocreate.controls import CONTROL_PREFIX, clean_strikes, control_notes
 from evaluation.cocreate.perform import human_events, perform, reachability, synthesize_clip
 from evaluation.cocreate.sessions import Session, SessionSet, load_sessions
 from evaluation.cocreate.validity import validity_summary
 from evaluation.config import CONTROLS, CocreateConfig, RolloutConfig
+from pipeline.atomic import atomic_open, atomic_write_json
+from pipeline.sim.config import WorldConfig
+from pipeline.sim.scene import Scene, Vibration, sample_scene, tube_frequencies_hz
+from pipeline.teleop.operator import TeleopConfig
 
 PROXY_SOURCE = "proxy:computational-listeners-v1"
 CALIBRATION_STUDY = "validity_study"
-POLICY_LABELS = {"gmp": "GMP (ours)", "diffusion": "Diffusion Policy", "bc_resnet": "BC (RH20T-style)", "bc_tokens": "DROID-adapted BC",
-                 "gp2e": "ManiSkill2-1st (GP2E)", "expert": "scripted expert (reference)",
-                 **{f"{CONTROL_PREFIX}{c}": f"control: {c}" for c in CONTROLS}}
+POLICY_LABELS = {
+    "gmp": "GMP (ours)",
+    "diffusion": "Diffusion Policy",
+    "bc_resnet": "BC (RH20T-style)",
+    "bc_tokens": "DROID-adapted BC",
+    "gp2e": "ManiSkill2-1st (GP2E)",
+    "expert": "scripted expert (reference)",
+    **{f"{CONTROL_PREFIX}{c}": f"control: {c}" for c in CONTROLS},
+}
 
 
 @dataclass(frozen=True)
@@ -68,10 +74,26 @@ def session_scene(world: WorldConfig, sessions: SessionSet, i: int, session: Ses
     for name in (*session.occluded, *session.vibrating):
         if name not in notes:
             raise ValueError(f"session {session.id!r}: {name} is not a tube of the rack {list(notes)}")
-    vib = tuple(Vibration(notes.index(n), float(rng.uniform(*world.randomization.vibration_deg)), float(rng.uniform(0, 180)), float(rng.uniform(0, 2 * np.pi)))
-                for n in session.vibrating)
-    return Scene(scene.rack_offset_m, scene.rack_yaw_deg, scene.light_intensity, scene.light_offset_m, scene.camera_offset_m,
-                 scene.camera_lookat_offset_m, tuple(sorted(notes.index(n) for n in session.occluded)), vib, scene.detune_cents)
+    vib = tuple(
+        Vibration(
+            notes.index(n),
+            float(rng.uniform(*world.randomization.vibration_deg)),
+            float(rng.uniform(0, 180)),
+            float(rng.uniform(0, 2 * np.pi)),
+        )
+        for n in session.vibrating
+    )
+    return Scene(
+        scene.rack_offset_m,
+        scene.rack_yaw_deg,
+        scene.light_intensity,
+        scene.light_offset_m,
+        scene.camera_offset_m,
+        scene.camera_lookat_offset_m,
+        tuple(sorted(notes.index(n) for n in session.occluded)),
+        vib,
+        scene.detune_cents,
+    )
 
 
 def _parser(name: str, bank_dir: Path, anchors_config):
@@ -95,7 +117,9 @@ def human_part(session: Session, bar_beats: float, response_start_beats: float, 
     return human
 
 
-def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig, planners: tuple[str, ...], bank_dir: Path, anchors_config) -> list[PlannedSession]:
+def plan_sessions(
+    sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig, planners: tuple[str, ...], bank_dir: Path, anchors_config
+) -> list[PlannedSession]:
     from pipeline.music.plan import NotePlan
     from pipeline.planner.request import PlanRequest
     from pipeline.planner.variation import _beats_per_bar, respond
@@ -115,7 +139,9 @@ def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig
             recognizer = recognizer or SpeechRecognizer()
             speech = transcribe_file(session.instruction_audio, recognizer).to_dict()
             instruction = speech["text"]
-        request = PlanRequest(instruction, session.seed_notes, session.seed_beats, notes, session.occluded, session.vibrating, unreachable, session.tempo_bpm)
+        request = PlanRequest(
+            instruction, session.seed_notes, session.seed_beats, notes, session.occluded, session.vibrating, unreachable, session.tempo_bpm
+        )
         for name, parser in parsers.items():
             parsed = parser.parse(request)
             response = respond(parsed.plan, session.seed_notes, session.seed_beats).plan
@@ -124,14 +150,28 @@ def plan_sessions(sessions: SessionSet, world: WorldConfig, teleop: TeleopConfig
             bar = _beats_per_bar(response.meter)
             start_beats = min(n.onset_beats for n in response.notes)
             human = human_part(session, bar, start_beats, max(n.onset_beats + n.duration_beats for n in response.notes))
-            out.append(PlannedSession(session, i, scene, reach, name, response.to_dict(), tuple(n for n, _ in human),
-                                      tuple(sessions.lead_in_s + b * beat_s for _, b in human), sessions.lead_in_s + start_beats * beat_s, bar, parsed.plan.to_dict(), speech))
+            out.append(
+                PlannedSession(
+                    session,
+                    i,
+                    scene,
+                    reach,
+                    name,
+                    response.to_dict(),
+                    tuple(n for n, _ in human),
+                    tuple(sessions.lead_in_s + b * beat_s for _, b in human),
+                    sessions.lead_in_s + start_beats * beat_s,
+                    bar,
+                    parsed.plan.to_dict(),
+                    speech,
+                )
+            )
     return out
 
 
 def _clip_stem(out: Path, policy: str, planned: PlannedSession) -> Path:
     if policy.startswith(CONTROL_PREFIX):
-        return out / "clips" / "control" / policy[len(CONTROL_PREFIX):] / planned.planner / planned.session.id
+        return out / "clips" / "control" / policy[len(CONTROL_PREFIX) :] / planned.planner / planned.session.id
     return out / "clips" / policy / planned.planner / planned.session.id
 
 
@@ -166,7 +206,12 @@ def _perform_policy(job: _Job) -> int:
         seed = int(np.random.SeedSequence([planned.index, len(planned.planner)]).generate_state(1)[0])
         torch.manual_seed(seed % 2**31)
         audio, rows = perform(controller, job.world, job.teleop, planned.scene, response, human, planned.reachable, seed, job.rollout)
-        _write_clip(stem, audio, job.world.physics.audio_rate_hz, {"policy": job.policy, "planner": planned.planner, "session": planned.session.id, "notes": rows})
+        _write_clip(
+            stem,
+            audio,
+            job.world.physics.audio_rate_hz,
+            {"policy": job.policy, "planner": planned.planner, "session": planned.session.id, "notes": rows},
+        )
         written += 1
     return written
 
@@ -184,7 +229,9 @@ def _write_clip(stem: Path, audio: np.ndarray, sample_rate: int, info: dict) -> 
 def available_tubes(planned: PlannedSession, rack_notes: tuple[str, ...]) -> tuple[str, ...]:
     """Tubes the planner could use in this session: reachable by an arm, neither occluded nor vibrating."""
     blocked = set(planned.session.occluded) | set(planned.session.vibrating)
-    return tuple(n for k, n in enumerate(rack_notes) if (planned.reachable["left"][k] or planned.reachable["right"][k]) and n not in blocked)
+    return tuple(
+        n for k, n in enumerate(rack_notes) if (planned.reachable["left"][k] or planned.reachable["right"][k]) and n not in blocked
+    )
 
 
 def render_controls(planned: list[PlannedSession], controls: tuple[str, ...], world: WorldConfig, out: Path) -> None:
@@ -202,16 +249,36 @@ def render_controls(planned: list[PlannedSession], controls: tuple[str, ...], wo
                 continue
             rng = np.random.default_rng([p.index, CONTROLS.index(name), len(p.planner)])
             notes = control_notes(name, response, p.session.seed_notes, p.session.seed_beats, available_tubes(p, rack), rng)
-            audio = synthesize_clip(human + clean_strikes(notes, rack), world, p.scene, response.lead_in_s, np.random.default_rng([p.index, 99]))
-            _write_clip(stem, audio, world.physics.audio_rate_hz, {"policy": f"{CONTROL_PREFIX}{name}", "planner": p.planner, "session": p.session.id,
-                                                                   "robot_part": [asdict(n) for n in notes]})
+            audio = synthesize_clip(
+                human + clean_strikes(notes, rack), world, p.scene, response.lead_in_s, np.random.default_rng([p.index, 99])
+            )
+            _write_clip(
+                stem,
+                audio,
+                world.physics.audio_rate_hz,
+                {
+                    "policy": f"{CONTROL_PREFIX}{name}",
+                    "planner": p.planner,
+                    "session": p.session.id,
+                    "robot_part": [asdict(n) for n in notes],
+                },
+            )
 
 
 def brief_of(planned: PlannedSession, world: WorldConfig) -> Brief:
-    return Brief(planned.session.kind, planned.session.intended_style, planned.session.seed_notes, planned.session.seed_beats, planned.response["tempo_bpm"],
-                 planned.meter_beats,
-                 planned.response_start_s, planned.human_notes, planned.human_onsets_s, world.rack.notes,
-                 tuple(float(f) for f in tube_frequencies_hz(world.rack, planned.scene)))
+    return Brief(
+        planned.session.kind,
+        planned.session.intended_style,
+        planned.session.seed_notes,
+        planned.session.seed_beats,
+        planned.response["tempo_bpm"],
+        planned.meter_beats,
+        planned.response_start_s,
+        planned.human_notes,
+        planned.human_onsets_s,
+        world.rack.notes,
+        tuple(float(f) for f in tube_frequencies_hz(world.rack, planned.scene)),
+    )
 
 
 def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
@@ -226,7 +293,7 @@ def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
     cache: dict[str, dict] = {}
     assignments = sorted(pq.read_table(study / ASSIGNMENTS_FILE).to_pylist(), key=lambda a: (a["rater_id"], a["position"]))
     rows = []
-    t0 = dt.datetime(2026, 1, 1, tzinfo=dt.timezone.utc)
+    t0 = dt.datetime(2026, 1, 1, tzinfo=dt.UTC)
     for listener in panel:
         rng = np.random.default_rng([panel_seed, int(listener.rater_id.split("-")[1])])
         for a in (x for x in assignments if x["rater_id"] == listener.rater_id):
@@ -236,10 +303,18 @@ def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
                 audio, sr = load_audio(study / clip["audio_path"])
                 cache[a["clip_id"]] = features(robot_part(audio, sr, brief), brief)
             for axis, score in listener.rate(cache[a["clip_id"]], brief.kind, rng).items():
-                rows.append({"rater_id": listener.rater_id, "clip_id": a["clip_id"], "axis": axis, "score": round(score, 2),
-                             "time": t0 + dt.timedelta(seconds=a["position"]), "source": PROXY_SOURCE})
+                rows.append(
+                    {
+                        "rater_id": listener.rater_id,
+                        "clip_id": a["clip_id"],
+                        "axis": axis,
+                        "score": round(score, 2),
+                        "time": t0 + dt.timedelta(seconds=a["position"]),
+                        "source": PROXY_SOURCE,
+                    }
+                )
     append_ratings(study, rows, where="computational panel")
-    return [l.to_dict() for l in panel]
+    return [listener.to_dict() for listener in panel]
 
 
 def _calibration_ratings(study: Path) -> tuple[list[dict], dict[str, str]]:
@@ -250,7 +325,11 @@ def _calibration_ratings(study: Path) -> tuple[list[dict], dict[str, str]]:
     from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
 
     condition_of = {f"{study.name}/{r['clip_id']}": r["condition"] for r in pq.read_table(study / KEY_FILE).to_pylist()}
-    rows = [{**r, "clip_id": f"{study.name}/{r['clip_id']}"} for r in pq.read_table(study / RATINGS_FILE).to_pylist() if r["source"] == PROXY_SOURCE]
+    rows = [
+        {**r, "clip_id": f"{study.name}/{r['clip_id']}"}
+        for r in pq.read_table(study / RATINGS_FILE).to_pylist()
+        if r["source"] == PROXY_SOURCE
+    ]
     return rows, condition_of
 
 
@@ -271,9 +350,21 @@ def summarize_study(study: Path, n_boot: int, seed: int, calibration: Path | Non
         if len(scores):
             mean, low, high = bootstrap_mean_ci(scores, n_boot, seed)
             policy, planner, kind = condition.split("|")
-            averages.append({"condition": condition, "policy": policy, "planner": planner, "kind": kind, "axis": "AVG", "mean": mean, "ci_low": low, "ci_high": high,
-                             "n_ratings": len(scores), "n_clips": sum(1 for c in condition_of.values() if c == condition),
-                             "n_raters": len({r["rater_id"] for r in ratings if condition_of[r["clip_id"]] == condition})})
+            averages.append(
+                {
+                    "condition": condition,
+                    "policy": policy,
+                    "planner": planner,
+                    "kind": kind,
+                    "axis": "AVG",
+                    "mean": mean,
+                    "ci_low": low,
+                    "ci_high": high,
+                    "n_ratings": len(scores),
+                    "n_clips": sum(1 for c in condition_of.values() if c == condition),
+                    "n_raters": len({r["rater_id"] for r in ratings if condition_of[r["clip_id"]] == condition}),
+                }
+            )
     for c in cells:
         c["policy"], c["planner"], c["kind"] = c["condition"].split("|")
     sources = sorted({r["source"] for r in ratings})
@@ -313,11 +404,14 @@ def _clip_spec(out: Path, policy: str, planned: PlannedSession, world: WorldConf
     stem = _clip_stem(out, policy, planned)
     info = json.loads(stem.with_suffix(".json").read_text())
     brief = {**asdict(brief_of(planned, world)), "session": planned.session.id}
-    return ClipSpec(str(stem.with_suffix(".flac")), info["duration_s"], f"{policy}|{planned.planner}|{planned.session.kind}", json.dumps(brief))
+    return ClipSpec(
+        str(stem.with_suffix(".flac")), info["duration_s"], f"{policy}|{planned.planner}|{planned.session.kind}", json.dumps(brief)
+    )
 
 
-def _calibration_study(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfig, bank_dir: Path, anchors_config, study_ids: set[str],
-                       out: Path) -> Path | None:
+def _calibration_study(
+    config: CocreateConfig, world: WorldConfig, teleop: TeleopConfig, bank_dir: Path, anchors_config, study_ids: set[str], out: Path
+) -> Path | None:
     """The controls of every `config.validity_sessions` session (planned like the study's), as their
     own blinded study rated by the same panel; None when there are no such sets."""
     import shutil
@@ -326,8 +420,13 @@ def _calibration_study(config: CocreateConfig, world: WorldConfig, teleop: Teleo
 
     if not config.validity_sessions:
         return None
-    planned = [p for name in config.validity_sessions
-               for p in plan_sessions(load_sessions(name).limited(config.max_sessions_per_kind), world, teleop, config.planners, bank_dir, anchors_config)]
+    planned = [
+        p
+        for name in config.validity_sessions
+        for p in plan_sessions(
+            load_sessions(name).limited(config.max_sessions_per_kind), world, teleop, config.planners, bank_dir, anchors_config
+        )
+    ]
     shared = sorted({p.session.id for p in planned} & study_ids)
     if shared:
         raise ValueError(f"cocreate.validity_sessions: sessions {shared} are also in the study's set {config.sessions!r}")
@@ -341,8 +440,16 @@ def _calibration_study(config: CocreateConfig, world: WorldConfig, teleop: Teleo
     return study
 
 
-def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, bank_dir: Path, anchors_config,
-                 out: Path, progress: bool = True) -> dict:
+def run_cocreate(
+    config: CocreateConfig,
+    world: WorldConfig,
+    teleop: TeleopConfig,
+    rollout: RolloutConfig,
+    bank_dir: Path,
+    anchors_config,
+    out: Path,
+    progress: bool = True,
+) -> dict:
     from tqdm import tqdm
 
     from pipeline.ratings.study import append_ratings, create_study
@@ -351,7 +458,19 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
     out = Path(out)
     sessions = load_sessions(config.sessions).limited(config.max_sessions_per_kind)
     planned = plan_sessions(sessions, world, teleop, config.planners, bank_dir, anchors_config)
-    atomic_write_json(out / "plans.json", [{"session": p.session.id, "planner": p.planner, "plan": p.plan, "response": p.response, **({"instruction_speech": p.speech} if p.speech else {})} for p in planned])
+    atomic_write_json(
+        out / "plans.json",
+        [
+            {
+                "session": p.session.id,
+                "planner": p.planner,
+                "plan": p.plan,
+                "response": p.response,
+                **({"instruction_speech": p.speech} if p.speech else {}),
+            }
+            for p in planned
+        ],
+    )
     jobs = []
     for policy in config.policies:
         checkpoint = None
@@ -375,7 +494,11 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
         import shutil
 
         shutil.rmtree(study)
-    clips = [_clip_spec(out, policy, p, world) for policy in [job.policy for job in jobs] + [f"{CONTROL_PREFIX}{c}" for c in config.controls] for p in planned]
+    clips = [
+        _clip_spec(out, policy, p, world)
+        for policy in [job.policy for job in jobs] + [f"{CONTROL_PREFIX}{c}" for c in config.controls]
+        for p in planned
+    ]
     create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)] + list(config.human_raters), config.panel_seed)
     atomic_write_json(out / "panel.json", {"source": PROXY_SOURCE, "listeners": rate_study(study, config.raters, config.panel_seed)})
     if kept:
@@ -386,10 +509,29 @@ def run_cocreate(config: CocreateConfig, world: WorldConfig, teleop: TeleopConfi
     for job in jobs:
         for p in planned:
             info = json.loads(_clip_stem(out, job.policy, p).with_suffix(".json").read_text())
-            executions.append({"policy": job.policy, "planner": p.planner, "kind": p.session.kind, "session": p.session.id,
-                               "notes": len(info["notes"]), "struck_ok": sum(n["success"] for n in info["notes"])})
-    summary.update({"proxy": True, "raters": config.raters, "panel_seed": config.panel_seed, "checkpoint_seed": config.checkpoint_seed,
-                    "sessions": [s.id for s in sessions.sessions], "validity_sessions": list(config.validity_sessions), "axes_by_kind": AXES_BY_KIND, "executions": executions,
-                    "policy_labels": POLICY_LABELS, "controls": list(config.controls)})
+            executions.append(
+                {
+                    "policy": job.policy,
+                    "planner": p.planner,
+                    "kind": p.session.kind,
+                    "session": p.session.id,
+                    "notes": len(info["notes"]),
+                    "struck_ok": sum(n["success"] for n in info["notes"]),
+                }
+            )
+    summary.update(
+        {
+            "proxy": True,
+            "raters": config.raters,
+            "panel_seed": config.panel_seed,
+            "checkpoint_seed": config.checkpoint_seed,
+            "sessions": [s.id for s in sessions.sessions],
+            "validity_sessions": list(config.validity_sessions),
+            "axes_by_kind": AXES_BY_KIND,
+            "executions": executions,
+            "policy_labels": POLICY_LABELS,
+            "controls": list(config.controls),
+        }
+    )
     atomic_write_json(out / "summary.json", summary)
     return summary

@@ -48,7 +48,7 @@ def control_cells(ratings: list[dict], condition_of: dict[str, str], n_boot: int
     for r in ratings:
         policy = condition_of[r["clip_id"]].split("|")[0]
         if policy.startswith(CONTROL_PREFIX):
-            scores.setdefault((policy[len(CONTROL_PREFIX):], AXIS_GROUPS[r["axis"]]), []).append(r["score"])
+            scores.setdefault((policy[len(CONTROL_PREFIX) :], AXIS_GROUPS[r["axis"]]), []).append(r["score"])
     cells = {}
     for (control, group), values in scores.items():
         mean, low, high = bootstrap_mean_ci(np.array(values), n_boot, seed)
@@ -58,8 +58,11 @@ def control_cells(ratings: list[dict], condition_of: dict[str, str], n_boot: int
 
 def _above(cells, better: str, worse: str, group: str) -> Check:
     a, b = cells[(better, group)], cells[(worse, group)]
-    return Check(f"{group}: {better} > {worse}", a.ci_low > b.ci_high,
-                 f"{a.mean:.1f} [{a.ci_low:.1f}, {a.ci_high:.1f}] vs {b.mean:.1f} [{b.ci_low:.1f}, {b.ci_high:.1f}]")
+    return Check(
+        f"{group}: {better} > {worse}",
+        a.ci_low > b.ci_high,
+        f"{a.mean:.1f} [{a.ci_low:.1f}, {a.ci_high:.1f}] vs {b.mean:.1f} [{b.ci_low:.1f}, {b.ci_high:.1f}]",
+    )
 
 
 def checks(cells: dict[tuple[str, str], ControlCell]) -> list[Check]:
@@ -75,7 +78,11 @@ def checks(cells: dict[tuple[str, str], ControlCell]) -> list[Check]:
         for group in ("answer", "novelty", "coherence"):
             if (control, group) in cells:
                 cell = cells[(control, group)]
-                out.append(Check(f"{group}: {control} <= {limit:g}", cell.mean <= limit, f"{cell.mean:.1f} [{cell.ci_low:.1f}, {cell.ci_high:.1f}]"))
+                out.append(
+                    Check(
+                        f"{group}: {control} <= {limit:g}", cell.mean <= limit, f"{cell.mean:.1f} [{cell.ci_low:.1f}, {cell.ci_high:.1f}]"
+                    )
+                )
     return out
 
 
@@ -86,5 +93,8 @@ def validity_summary(ratings: list[dict], condition_of: dict[str, str], n_boot: 
         return {"cells": [], "checks": [], "passed": None}
     results = checks(cells)
     order = {c: i for i, c in enumerate(CONTROLS)}
-    return {"cells": [asdict(c) for c in sorted(cells.values(), key=lambda c: (order[c.control], c.group))],
-            "checks": [asdict(c) for c in results], "passed": all(c.passed for c in results)}
+    return {
+        "cells": [asdict(c) for c in sorted(cells.values(), key=lambda c: (order[c.control], c.group))],
+        "checks": [asdict(c) for c in results],
+        "passed": all(c.passed for c in results),
+    }

@@ -62,14 +62,29 @@ def difference_claim(data: RunData, claim: str, paper: str, a: str, b: str, suit
     """Claim "Acc(a) > Acc(b) on `suite`"; "not run" when either row is missing."""
     d = difference(data, a, b, suite, n_boot)
     if d is None:
-        return Claim(claim, paper, "not run", None, "–", "–", "not run in this profile",
-                     note=f"needs evaluations of {LABEL_OF.get(a, a)} and {LABEL_OF.get(b, b)} on suite {suite}")
+        return Claim(
+            claim,
+            paper,
+            "not run",
+            None,
+            "–",
+            "–",
+            "not run in this profile",
+            note=f"needs evaluations of {LABEL_OF.get(a, a)} and {LABEL_OF.get(b, b)} on suite {suite}",
+        )
     result = verdict(d["ci95"])
     poi = d["p_improvement"]
-    return Claim(claim, paper, f"ΔAcc {d['mean']:+.3f}", tuple(d["ci95"]), f"{d['n_scenes']} scenes × seeds {_seeds(d['seeds_a'])} vs {_seeds(d['seeds_b'])}",
-                 f"{poi['mean']:.2f} [{poi['ci95'][0]:.2f}, {poi['ci95'][1]:.2f}]", result,
-                 _resolution(d) if result == "unresolved at this n" else "",
-                 "" if d["seed_variance"] else "one training seed a side: the CI covers scenes only")
+    return Claim(
+        claim,
+        paper,
+        f"ΔAcc {d['mean']:+.3f}",
+        tuple(d["ci95"]),
+        f"{d['n_scenes']} scenes × seeds {_seeds(d['seeds_a'])} vs {_seeds(d['seeds_b'])}",
+        f"{poi['mean']:.2f} [{poi['ci95'][0]:.2f}, {poi['ci95'][1]:.2f}]",
+        result,
+        _resolution(d) if result == "unresolved at this n" else "",
+        "" if d["seed_variance"] else "one training seed a side: the CI covers scenes only",
+    )
 
 
 def latency_samples(data: RunData, row: str, suite: str) -> np.ndarray:
@@ -85,12 +100,21 @@ def speed_claim(data: RunData, n_boot: int, seed: int = 0, suite: str = "default
         return Claim(claim, paper, "not run", None, "–", "–", "not run in this profile")
     rng = np.random.default_rng(seed)
     ratio = float(np.median(dp) / np.median(gmp))
-    boots = np.median(dp[rng.integers(0, len(dp), (n_boot, len(dp)))], axis=1) / np.median(gmp[rng.integers(0, len(gmp), (n_boot, len(gmp)))], axis=1)
+    boots = np.median(dp[rng.integers(0, len(dp), (n_boot, len(dp)))], axis=1) / np.median(
+        gmp[rng.integers(0, len(gmp), (n_boot, len(gmp)))], axis=1
+    )
     low, high = float(np.quantile(boots, 0.025)), float(np.quantile(boots, 0.975))
     result = "reproduces" if low >= 18.0 else "does not reproduce" if high < 18.0 else "unresolved at this n"
-    return Claim(claim, paper, f"{ratio:.1f}× ({1000 / np.median(gmp):.1f} vs {1000 / np.median(dp):.2f} Hz)", (low, high),
-                 f"{len(gmp)} vs {len(dp)} timed calls", "–", result,
-                 note="both in eager PyTorch, 1 thread, batch 1, warm, each in its own evaluation stage; the strike rendering (IK) is inside both calls")
+    return Claim(
+        claim,
+        paper,
+        f"{ratio:.1f}× ({1000 / np.median(gmp):.1f} vs {1000 / np.median(dp):.2f} Hz)",
+        (low, high),
+        f"{len(gmp)} vs {len(dp)} timed calls",
+        "–",
+        result,
+        note="both in eager PyTorch, 1 thread, batch 1, warm, each in its own evaluation stage; the strike rendering (IK) is inside both calls",
+    )
 
 
 def scaling_claim(data: RunData, n_boot: int, baseline: str = "bc_resnet", seed: int = 0) -> Claim:
@@ -121,26 +145,53 @@ def scaling_claim(data: RunData, n_boot: int, baseline: str = "bc_resnet", seed:
     value = float(gains(None))
     boots = gains(np.random.default_rng(seed).integers(0, n, (n_boot, n)))
     ci = (float(np.quantile(boots, 0.025)), float(np.quantile(boots, 0.975)))
-    return Claim(claim, paper, f"gain difference {value:+.3f} ({low_share} % → 100 %)", ci, f"{n} scenes × seed {{{points[('gmp', 100)].seed}}}", "–",
-                 verdict(ci), note="one training seed a point: the CI covers scenes only")
+    return Claim(
+        claim,
+        paper,
+        f"gain difference {value:+.3f} ({low_share} % → 100 %)",
+        ci,
+        f"{n} scenes × seed {{{points[('gmp', 100)].seed}}}",
+        "–",
+        verdict(ci),
+        note="one training seed a point: the CI covers scenes only",
+    )
 
 
 def cocreation_claims(data: RunData) -> list[Claim]:
     """The study's own claim rows (`evaluation.cocreate.claims`, in summary.json), if any."""
     out = []
     for c in (data.cocreate or {}).get("claims", []):
-        out.append(Claim(c["claim"], c["paper"], f"Δ {c['mean']:+.1f}", tuple(c["ci95"]), f"{c['n_pairs']} paired sessions × planners", "–",
-                         verdict(c["ci95"]), note=c["source"]))
+        out.append(
+            Claim(
+                c["claim"],
+                c["paper"],
+                f"Δ {c['mean']:+.1f}",
+                tuple(c["ci95"]),
+                f"{c['n_pairs']} paired sessions × planners",
+                "–",
+                verdict(c["ci95"]),
+                note=c["source"],
+            )
+        )
     return out
 
 
 def claims_table(data: RunData, n_boot: int) -> list[Claim]:
     rows = [difference_claim(data, "GMP Acc > Diffusion Policy Acc", "0.69 vs 0.56", "gmp", "diffusion", "default", n_boot)]
-    for key, paper in (("bc_resnet", "0.69 vs 0.51"), ("bc_tokens", "0.69 vs 0.47"), ("gp2e", "0.69 vs 0.44 (ManiSkill2-1st)"), ("act", "not in the paper")):
+    for key, paper in (
+        ("bc_resnet", "0.69 vs 0.51"),
+        ("bc_tokens", "0.69 vs 0.47"),
+        ("gp2e", "0.69 vs 0.44 (ManiSkill2-1st)"),
+        ("act", "not in the paper"),
+    ):
         rows.append(difference_claim(data, f"GMP Acc > {LABEL_OF[key]} Acc", paper, "gmp", key, "default", n_boot))
     rows.append(speed_claim(data, n_boot))
-    for key, name, paper in (("gmp_no_swin", "Swin stage", "ΔAcc 0.32"), ("gmp_no_densenet", "DenseNet block", "ΔAcc 0.27"),
-                             ("gmp_no_gsa", "GSA", "ΔAcc 0.21"), ("gmp_mse", "mixture head (MSE instead)", "ΔAcc 0.16")):
+    for key, name, paper in (
+        ("gmp_no_swin", "Swin stage", "ΔAcc 0.32"),
+        ("gmp_no_densenet", "DenseNet block", "ΔAcc 0.27"),
+        ("gmp_no_gsa", "GSA", "ΔAcc 0.21"),
+        ("gmp_mse", "mixture head (MSE instead)", "ΔAcc 0.16"),
+    ):
         rows.append(difference_claim(data, f"Removing the {name} lowers Acc", paper, "gmp", key, "ablation", n_boot))
     rows.append(scaling_claim(data, n_boot))
     return rows + cocreation_claims(data)

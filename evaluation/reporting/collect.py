@@ -82,11 +82,15 @@ def read_training(root: Path) -> tuple[dict[str, list[dict]], dict[str, dict[int
     return metrics, curves
 
 
+def scaling_run_name(policy: str, percent: int) -> str:
+    """Directory name of one data-scaling point under runs/scaling and runs/eval_scaling (dvc.yaml's pattern)."""
+    return f"{policy}-{percent}"
+
+
 def read_scaling(scaling_root: Path, splits_path: Path, scaling, evals: list[EvalRun]) -> list[ScalingPoint]:
     """The points `scaling` (params `data_scaling`) names: `<scaling_root>/<policy>-<percent>/` (a
     `copolicy evaluate --checkpoint` output) and, for 100 %, the evaluation row `<policy>`'s run of
     `scaling.seed`; demonstrations counted from the dataset's `meta/splits.json` as the trainer cuts them."""
-    from pipeline.params import scaling_run_name
     from training.data import subset_size
 
     n_train = len(_read_json(Path(splits_path))["episodes"]["train"])
@@ -96,18 +100,33 @@ def read_scaling(scaling_root: Path, splits_path: Path, scaling, evals: list[Eva
             run_dir = Path(scaling_root) / scaling_run_name(policy, percent)
             trials_path = run_dir / "trials.parquet"
             if not trials_path.exists():
-                raise FileNotFoundError(f"{trials_path}: missing (data_scaling point {policy} at {percent} %); run `dvc repro evaluate_scaling`")
-            points.append(ScalingPoint(policy, percent, subset_size(n_train, percent), scaling.seed, scaling.suite, pq.read_table(trials_path).to_pylist()))
+                raise FileNotFoundError(
+                    f"{trials_path}: missing (data_scaling point {policy} at {percent} %); run `dvc repro evaluate_scaling`"
+                )
+            points.append(
+                ScalingPoint(
+                    policy, percent, subset_size(n_train, percent), scaling.seed, scaling.suite, pq.read_table(trials_path).to_pylist()
+                )
+            )
         full = [e for e in evals if e.row == policy and e.suite == scaling.suite and e.seed == scaling.seed]
         if not full:
-            raise FileNotFoundError(f"no evaluation of row {policy!r} on suite {scaling.suite!r} with seed {scaling.seed} (the data-scaling 100 % point); "
-                                    f"run `dvc repro evaluate@{policy}`")
+            raise FileNotFoundError(
+                f"no evaluation of row {policy!r} on suite {scaling.suite!r} with seed {scaling.seed} (the data-scaling 100 % point); "
+                f"run `dvc repro evaluate@{policy}`"
+            )
         points.append(ScalingPoint(policy, 100, n_train, scaling.seed, scaling.suite, full[0].trials))
     return points
 
 
-def read_all(eval_root: Path, cocreate_root: Path | None, train_root: Path | None, ladder_root: Path | None = None,
-             scaling_root: Path | None = None, splits_path: Path | None = None, scaling=None) -> RunData:
+def read_all(
+    eval_root: Path,
+    cocreate_root: Path | None,
+    train_root: Path | None,
+    ladder_root: Path | None = None,
+    scaling_root: Path | None = None,
+    splits_path: Path | None = None,
+    scaling=None,
+) -> RunData:
     """Everything the report reads; the data-scaling curve when `scaling` (params `data_scaling`) names policies."""
     data = RunData(evals=read_evals(eval_root))
     if not data.evals:

@@ -61,8 +61,16 @@ def planner_gain(rows: list[dict], labels: dict[str, str], path: Path) -> Path:
             a, u = by.get((p, "anchored")), by.get((p, "unanchored"))
             gains.append(a[kind][3]["mean"] - u[kind][3]["mean"] if a and u and a[kind][3] and u[kind][3] else np.nan)
         x = np.arange(len(policies)) + (k - 0.5) * width
-        bars = ax.bar(x, gains, width, label=kind, color=["tab:orange" if g >= 0 else "tab:green" for g in gains], alpha=1.0 if k == 0 else 0.6,
-                      edgecolor="black", hatch="" if k == 0 else "//")
+        bars = ax.bar(
+            x,
+            gains,
+            width,
+            label=kind,
+            color=["tab:orange" if g >= 0 else "tab:green" for g in gains],
+            alpha=1.0 if k == 0 else 0.6,
+            edgecolor="black",
+            hatch="" if k == 0 else "//",
+        )
         for b, g in zip(bars, gains):
             if np.isfinite(g):
                 ax.annotate(f"{g:+.1f}", (b.get_x() + b.get_width() / 2, g), ha="center", va="bottom" if g >= 0 else "top", fontsize=7)
@@ -74,7 +82,14 @@ def planner_gain(rows: list[dict], labels: dict[str, str], path: Path) -> Path:
 
 
 def axis_radar(rows: list[dict], labels: dict[str, str], path: Path, planner: str = "anchored") -> Path:
-    spokes = [("semantic", 0, "Int"), ("semantic", 1, "Nov (sem)"), ("semantic", 2, "Coh (sem)"), ("concerto", 0, "Comp"), ("concerto", 1, "Nov (con)"), ("concerto", 2, "Coh (con)")]
+    spokes = [
+        ("semantic", 0, "Int"),
+        ("semantic", 1, "Nov (sem)"),
+        ("semantic", 2, "Coh (sem)"),
+        ("concerto", 0, "Comp"),
+        ("concerto", 1, "Nov (con)"),
+        ("concerto", 2, "Coh (con)"),
+    ]
     angles = np.linspace(0, 2 * np.pi, len(spokes), endpoint=False).tolist()
     fig = plt.figure(figsize=(6, 5))
     ax = fig.add_subplot(111, polar=True)
@@ -102,7 +117,11 @@ def latency_bars(rows: list[StrikeRow], path: Path) -> Path:
     gmp = next((r.latency_ms for r in rows if r.row == "gmp"), None)
     fig, ax = plt.subplots(figsize=(8, 3.5))
     y = np.arange(len(rows))
-    ax.barh(y, [r.latency_ms for r in rows], color=["tab:red" if r.row == "gmp" else "tab:gray" if r.row == "expert" else "tab:blue" for r in rows])
+    ax.barh(
+        y,
+        [r.latency_ms for r in rows],
+        color=["tab:red" if r.row == "gmp" else "tab:gray" if r.row == "expert" else "tab:blue" for r in rows],
+    )
     for i, r in enumerate(rows):
         ax.text(r.latency_ms * 1.08, i, latency_label(r, gmp), va="center", fontsize=8)
     ax.set_xscale("log")
@@ -192,7 +211,6 @@ def ladder_bars(rungs: list[dict], path: Path) -> Path:
     ax.set_xlabel("Acc_a (closed loop, validation suite)")
     ax.set_title("Learnability ladder (validation suite)")
     return _save(fig, path)
-
 
 
 def data_scaling(rows: list[dict], path: Path) -> Path:

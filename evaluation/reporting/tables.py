@@ -11,8 +11,8 @@ import numpy as np
 
 from evaluation.errors import LABELS
 from evaluation.metrics import trial_breakdown
-from evaluation.seed_stats import method_summary, paired_difference, seed_scene
 from evaluation.reporting.collect import RunData
+from evaluation.seed_stats import method_summary, paired_difference, seed_scene
 
 NOT_RUN = {
     "pi0.5": "π0.5: not run — needs pretrained VLA weights (openpi), unreachable offline; no substitute is reported",
@@ -20,14 +20,27 @@ NOT_RUN = {
 }
 # The striking table's rows in their fixed order: GMP first, then the baselines, then the
 # representation ablation and the references (the scripted expert follows).
-MAIN_ROWS = (("gmp", "Co-policy GMP (ours; mixture expectation)"), ("gmp_mode", "Co-policy GMP, most likely component (the same checkpoints)"),
-             ("diffusion", "Diffusion Policy (DDPM-100)"), ("diffusion_ddim10", "Diffusion Policy (DDIM-10)"), ("act", "ACT"),
-             ("bc_resnet", "BC (RH20T-style)"), ("bc_tokens", "DROID-adapted BC"), ("gp2e", "ManiSkill2-1st (GP2E recipe)"),
-             ("diffusion_joints", "Diffusion Policy over the dense joint segment (representation ablation)"))
+MAIN_ROWS = (
+    ("gmp", "Co-policy GMP (ours; mixture expectation)"),
+    ("gmp_mode", "Co-policy GMP, most likely component (the same checkpoints)"),
+    ("diffusion", "Diffusion Policy (DDPM-100)"),
+    ("diffusion_ddim10", "Diffusion Policy (DDIM-10)"),
+    ("act", "ACT"),
+    ("bc_resnet", "BC (RH20T-style)"),
+    ("bc_tokens", "DROID-adapted BC"),
+    ("gp2e", "ManiSkill2-1st (GP2E recipe)"),
+    ("diffusion_joints", "Diffusion Policy over the dense joint segment (representation ablation)"),
+)
 BASELINES = ("diffusion", "diffusion_ddim10", "act", "bc_resnet", "bc_tokens", "gp2e")
 # flags: Swin stream, DenseNet stream, GSA, mixture head, task-space strike action (False = the dense joint segment)
-ABLATION_ROWS = (("gmp", (True, True, True, True, True)), ("gmp_no_swin", (False, True, True, True, True)), ("gmp_no_densenet", (True, False, True, True, True)),
-                 ("gmp_no_gsa", (True, True, False, True, True)), ("gmp_mse", (True, True, True, False, True)), ("gmp_joints", (True, True, True, True, False)))
+ABLATION_ROWS = (
+    ("gmp", (True, True, True, True, True)),
+    ("gmp_no_swin", (False, True, True, True, True)),
+    ("gmp_no_densenet", (True, False, True, True, True)),
+    ("gmp_no_gsa", (True, True, False, True, True)),
+    ("gmp_mse", (True, True, True, False, True)),
+    ("gmp_joints", (True, True, True, True, False)),
+)
 PLANNER_LABELS = {"unanchored": "unanchored (Qwen-vl role)", "anchored": "anchored (F-Qwen role)"}
 LABEL_OF = dict(MAIN_ROWS) | {"expert": "scripted expert (ground truth, reference)"}
 
@@ -69,7 +82,10 @@ def striking_table(data: RunData, suite: str, n_boot: int) -> list[StrikeRow]:
         r = pooled(data, key, suite, n_boot)
         rows.append(r if r is not None else StrikeRow(key, label, None, (), None, None, "not evaluated in this run"))
         if key == "gp2e":
-            rows += [StrikeRow("pi0.5", "π0.5", None, (), None, None, NOT_RUN["pi0.5"]), StrikeRow("gr00t", "GR00T", None, (), None, None, NOT_RUN["gr00t"])]
+            rows += [
+                StrikeRow("pi0.5", "π0.5", None, (), None, None, NOT_RUN["pi0.5"]),
+                StrikeRow("gr00t", "GR00T", None, (), None, None, NOT_RUN["gr00t"]),
+            ]
     expert = pooled(data, "expert", suite, n_boot)
     if expert is not None:
         rows.append(expert)
@@ -119,8 +135,13 @@ def generalisation_table(data: RunData, n_boot: int) -> tuple[list[str], list[tu
             continue
         names = list(dict.fromkeys(t["group"] for t in trials))
         groups = groups or names
-        rows.append((LABEL_OF.get(key, key), {g: method_metrics([t for t in trials if t["group"] == g], n_boot) for g in names},
-                     tuple(sorted(r.seed for r in data.runs(key, "generalisation") if r.seed is not None))))
+        rows.append(
+            (
+                LABEL_OF.get(key, key),
+                {g: method_metrics([t for t in trials if t["group"] == g], n_boot) for g in names},
+                tuple(sorted(r.seed for r in data.runs(key, "generalisation") if r.seed is not None)),
+            )
+        )
     return groups, rows
 
 
@@ -144,9 +165,16 @@ def cocreation_table(data: RunData) -> list[dict]:
     rows = []
     for policy in policies:
         for planner in planners:
-            rows.append({"policy": policy, "planner": planner,
-                         "semantic": [cells.get((policy, planner, "semantic", axis)) for axis in ("intent", "novelty", "coherence", "AVG")],
-                         "concerto": [cells.get((policy, planner, "concerto", axis)) for axis in ("complementarity", "novelty", "coherence", "AVG")]})
+            rows.append(
+                {
+                    "policy": policy,
+                    "planner": planner,
+                    "semantic": [cells.get((policy, planner, "semantic", axis)) for axis in ("intent", "novelty", "coherence", "AVG")],
+                    "concerto": [
+                        cells.get((policy, planner, "concerto", axis)) for axis in ("complementarity", "novelty", "coherence", "AVG")
+                    ],
+                }
+            )
     return rows
 
 
@@ -154,19 +182,38 @@ def training_table(data: RunData) -> list[dict]:
     out = []
     for policy, runs in data.training.items():
         vals = [r["final_val_loss"] for r in runs if r.get("final_val_loss") is not None]
-        out.append({"policy": policy, "seeds": sorted(r["seed"] for r in runs), "steps": runs[0]["steps"], "batch_size": runs[0]["batch_size"],
-                    "parameters": runs[0]["parameters"], "wall_s": float(np.mean([r.get("wall_s") or 0.0 for r in runs])),
-                    "samples_per_s": float(np.mean([r["samples_per_s"] or 0.0 for r in runs])),
-                    "val_loss_mean": float(np.mean(vals)) if vals else None, "val_loss_sd": float(np.std(vals)) if vals else None,
-                    "stages": runs[0].get("stages", ["train"])})
+        out.append(
+            {
+                "policy": policy,
+                "seeds": sorted(r["seed"] for r in runs),
+                "steps": runs[0]["steps"],
+                "batch_size": runs[0]["batch_size"],
+                "parameters": runs[0]["parameters"],
+                "wall_s": float(np.mean([r.get("wall_s") or 0.0 for r in runs])),
+                "samples_per_s": float(np.mean([r["samples_per_s"] or 0.0 for r in runs])),
+                "val_loss_mean": float(np.mean(vals)) if vals else None,
+                "val_loss_sd": float(np.std(vals)) if vals else None,
+                "stages": runs[0].get("stages", ["train"]),
+            }
+        )
     return out
 
 
 def scaling_table(data: RunData, n_boot: int) -> list[dict]:
     """The data-scaling curve: per policy and demonstration count, striking metrics with CIs
     (keys policy, label, percent, demos, seed, suite, metrics), ascending demos within a policy."""
-    return [{"policy": p.policy, "label": LABEL_OF.get(p.policy, p.policy), "percent": p.percent, "demos": p.demos, "seed": p.seed, "suite": p.suite,
-             "metrics": method_metrics([{**t, "seed": p.seed} for t in p.trials], n_boot)} for p in sorted(data.scaling, key=lambda p: (p.policy, p.demos))]
+    return [
+        {
+            "policy": p.policy,
+            "label": LABEL_OF.get(p.policy, p.policy),
+            "percent": p.percent,
+            "demos": p.demos,
+            "seed": p.seed,
+            "suite": p.suite,
+            "metrics": method_metrics([{**t, "seed": p.seed} for t in p.trials], n_boot),
+        }
+        for p in sorted(data.scaling, key=lambda p: (p.policy, p.demos))
+    ]
 
 
 def label_counts(metrics: dict) -> str:

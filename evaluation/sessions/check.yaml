@@ -1,5 +1,5 @@
 # Confirmation co-creation sessions: a third set of eight (new seeds, wordings and instrument
-# states for the same eight styles), written in session 9 before any listener change was tried
+# states for the same eight styles), written on 2026-12-16 before any listener change was tried
 # on the default and held-out sets, and used only to confirm a change chosen on those two
 # (`copolicy cocreate --sessions check`). Same format as default.yaml.
 name: check

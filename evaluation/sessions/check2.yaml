@@ -1,5 +1,5 @@
 # Second confirmation set: eight more sessions (new seeds, wordings and instrument states for the
-# same eight styles), written in session 10 before the listener change chosen on default.yaml and
+# same eight styles), written on 2026-12-16 before the listener change chosen on default.yaml and
 # heldout.yaml was run on them. With check.yaml it is the untouched confirmation (16 sessions):
 # `copolicy cocreate --sessions check2`. Same format as default.yaml.
 name: check2

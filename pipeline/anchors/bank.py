@@ -16,9 +16,9 @@ import re
 import time
 import unicodedata
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import cv2
 import numpy as np
@@ -37,7 +37,19 @@ from pipeline.music.structured_plan import StructuredPlan
 
 BANK_FORMAT = "copolicy-anchors/1"
 EMBEDDER_DIR = "embedder"  # the ONNX sentence model inside a bank (pipeline.anchors.embedding.OnnxEmbedder)
-TEMPO_WORDS = {"slow": 66, "adagio": 66, "andante": 76, "calm": 70, "moderate": 100, "medium": 100, "allegro": 124, "fast": 140, "quick": 140, "presto": 156, "lively": 132}
+TEMPO_WORDS = {
+    "slow": 66,
+    "adagio": 66,
+    "andante": 76,
+    "calm": 70,
+    "moderate": 100,
+    "medium": 100,
+    "allegro": 124,
+    "fast": 140,
+    "quick": 140,
+    "presto": 156,
+    "lively": 132,
+}
 
 
 @dataclass(frozen=True)
@@ -93,7 +105,9 @@ def _annotation(notes: tuple[str, ...], durations: tuple[float, ...], meter: str
     midi = tuple(note_to_midi(n) for n in notes)
     leaps = np.abs(np.diff(midi))
     motion = "stepwise" if leaps.max() <= 2 else f"leaps up to {int(leaps.max())} semitones"
-    rhythm = "dotted rhythm" if any(d in (0.75, 1.5, 3.0) for d in durations) else "even rhythm" if len(set(durations)) == 1 else "mixed rhythm"
+    rhythm = (
+        "dotted rhythm" if any(d in (0.75, 1.5, 3.0) for d in durations) else "even rhythm" if len(set(durations)) == 1 else "mixed rhythm"
+    )
     degrees = "1234567"
     return (
         f"{len(notes)} notes in {meter}, {_contour(midi)} contour, {motion}, {rhythm}, "
@@ -114,16 +128,52 @@ def ascii_text(text: str) -> str:
     return unicodedata.normalize("NFKD", text).encode("ascii", "ignore").decode()
 
 
-def make_anchor(index: int, source: str, title: str, style: str, key: str, meter: str, notes: tuple[str, ...], durations: tuple[float, ...], instrument: tuple[str, ...], config: AnchorConfig, rng: np.random.Generator) -> Anchor:
+def make_anchor(
+    index: int,
+    source: str,
+    title: str,
+    style: str,
+    key: str,
+    meter: str,
+    notes: tuple[str, ...],
+    durations: tuple[float, ...],
+    instrument: tuple[str, ...],
+    config: AnchorConfig,
+    rng: np.random.Generator,
+) -> Anchor:
     st = STYLES[style]
     tempo = float(rng.integers(st.tempo_bpm[0], st.tempo_bpm[1] + 1))
     play = playability(notes, durations, tempo, instrument, config.tempo_limit_bpm)
     descriptor = f"{style}, {st.words}, {st.tempo_marking} {int(tempo)} bpm, {meter} metre, {key}"
     plan = StructuredPlan(
-        intent="create", style=style, tempo_bpm=tempo, meter=meter, key=key, human_seed=notes, robot_role=st.robot_role,
-        available_notes=tuple(instrument), max_latency_ms=config.max_latency_ms, hand_assignment="alternate", dynamics=st.dynamics,
+        intent="create",
+        style=style,
+        tempo_bpm=tempo,
+        meter=meter,
+        key=key,
+        human_seed=notes,
+        robot_role=st.robot_role,
+        available_notes=tuple(instrument),
+        max_latency_ms=config.max_latency_ms,
+        hand_assignment="alternate",
+        dynamics=st.dynamics,
     )
-    return Anchor(f"a{index:04d}", source, title, style, tempo, meter, key, notes, durations, descriptor, _annotation(notes, durations, meter), tuple(play.tags()), play.playable, plan.to_dict())
+    return Anchor(
+        f"a{index:04d}",
+        source,
+        title,
+        style,
+        tempo,
+        meter,
+        key,
+        notes,
+        durations,
+        descriptor,
+        _annotation(notes, durations, meter),
+        tuple(play.tags()),
+        play.playable,
+        plan.to_dict(),
+    )
 
 
 def _accept_phrase(phrase: Phrase, instrument: tuple[str, ...]) -> tuple[str, str, tuple[str, ...]] | None:
@@ -169,13 +219,29 @@ def build_anchors(instrument: tuple[str, ...], config: AnchorConfig, progress: b
         while len(picked[style]) < quota[style] and motifs and handmade < config.handmade_share_max * config.count:
             motif = motifs[k % len(motifs)]
             key = "A minor" if style in ("sad", "dramatic") else "D dorian" if style == "mysterious" else "C major"
-            picked[style].append((f"handmade/{style}#{k}", f"hand-made {style} motif {k}", key, "4/4", tuple(n for n, _ in motif), tuple(d for _, d in motif)))
+            picked[style].append(
+                (
+                    f"handmade/{style}#{k}",
+                    f"hand-made {style} motif {k}",
+                    key,
+                    "4/4",
+                    tuple(n for n, _ in motif),
+                    tuple(d for _, d in motif),
+                )
+            )
             k += 1
             handmade += 1
     rows = [(style, item) for style in STYLES for item in picked[style]]
     rows = rows[: config.count] if len(rows) > config.count else rows
-    anchors = [make_anchor(i, src, title, style, key, meter, notes, durs, instrument, config, rng) for i, (style, (src, title, key, meter, notes, durs)) in enumerate(rows)]
-    stats = {"tunes_read": read, "handmade": sum(a.source.startswith("handmade/") for a in anchors), "styles": dict(Counter(a.style for a in anchors))}
+    anchors = [
+        make_anchor(i, src, title, style, key, meter, notes, durs, instrument, config, rng)
+        for i, (style, (src, title, key, meter, notes, durs)) in enumerate(rows)
+    ]
+    stats = {
+        "tunes_read": read,
+        "handmade": sum(a.source.startswith("handmade/") for a in anchors),
+        "styles": dict(Counter(a.style for a in anchors)),
+    }
     return anchors, stats
 
 
@@ -183,7 +249,9 @@ def write_bank(anchors: list[Anchor], stats: dict, out: Path | str, instrument: 
     out = Path(out)
     (out / "scores").mkdir(parents=True, exist_ok=True)
     for a in anchors:
-        image = render_score(a.seed_notes, a.seed_durations_ql, a.meter, ascii_text(f"{a.anchor_id} {a.style}, {int(a.tempo_bpm)} bpm, {a.key} - {a.title}"))
+        image = render_score(
+            a.seed_notes, a.seed_durations_ql, a.meter, ascii_text(f"{a.anchor_id} {a.style}, {int(a.tempo_bpm)} bpm, {a.key} - {a.title}")
+        )
         ok, buf = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
         with atomic_open(out / "scores" / f"{a.anchor_id}.png", "wb") as handle:
             handle.write(buf.tobytes())
@@ -191,16 +259,40 @@ def write_bank(anchors: list[Anchor], stats: dict, out: Path | str, instrument: 
     vectors = OnnxEmbedder(out / EMBEDDER_DIR)([a.retrieval_text for a in anchors])
     with atomic_open(out / "embeddings.npy", "wb") as handle:
         np.save(handle, vectors)
-    rows = [{
-        "anchor_id": a.anchor_id, "source": a.source, "title": a.title, "style": a.style, "tempo_bpm": a.tempo_bpm,
-        "meter": a.meter, "key": a.key, "seed_notes": list(a.seed_notes), "seed_durations_ql": list(a.seed_durations_ql),
-        "descriptor": a.descriptor, "annotation": a.annotation, "playability_tags": list(a.playability_tags),
-        "playable": a.playable, "expected_plan": json.dumps(a.expected_plan, sort_keys=True), "score_image": f"scores/{a.anchor_id}.png",
-    } for a in anchors]
+    rows = [
+        {
+            "anchor_id": a.anchor_id,
+            "source": a.source,
+            "title": a.title,
+            "style": a.style,
+            "tempo_bpm": a.tempo_bpm,
+            "meter": a.meter,
+            "key": a.key,
+            "seed_notes": list(a.seed_notes),
+            "seed_durations_ql": list(a.seed_durations_ql),
+            "descriptor": a.descriptor,
+            "annotation": a.annotation,
+            "playability_tags": list(a.playability_tags),
+            "playable": a.playable,
+            "expected_plan": json.dumps(a.expected_plan, sort_keys=True),
+            "score_image": f"scores/{a.anchor_id}.png",
+        }
+        for a in anchors
+    ]
     with atomic_open(out / "anchors.parquet", "wb") as handle:
         pq.write_table(pa.Table.from_pylist(rows), handle)
-    atomic_write_json(out / "bank.json", {"format": BANK_FORMAT, "count": len(anchors), "instrument": list(instrument), "embedding_model": MODEL_NAME, "embedding_dim": DIM,
-                                         "embedder": {"dir": EMBEDDER_DIR, "runtime": "onnxruntime", "max_abs_error_vs_torch": embedder_error}, **stats})
+    atomic_write_json(
+        out / "bank.json",
+        {
+            "format": BANK_FORMAT,
+            "count": len(anchors),
+            "instrument": list(instrument),
+            "embedding_model": MODEL_NAME,
+            "embedding_dim": DIM,
+            "embedder": {"dir": EMBEDDER_DIR, "runtime": "onnxruntime", "max_abs_error_vs_torch": embedder_error},
+            **stats,
+        },
+    )
 
 
 @dataclass
@@ -211,7 +303,7 @@ class AnchorBank:
     embedder: Callable[[list[str]], np.ndarray] = embed  # texts -> (n, 384) unit vectors; the bank's own ONNX one when it has it
 
     @classmethod
-    def load(cls, root: Path | str, config: AnchorConfig = AnchorConfig()) -> "AnchorBank":
+    def load(cls, root: Path | str, config: AnchorConfig = AnchorConfig()) -> AnchorBank:
         root = Path(root)
         try:
             meta = json.loads((root / "bank.json").read_text())
@@ -220,7 +312,9 @@ class AnchorBank:
         except FileNotFoundError as exc:
             raise FileNotFoundError(f"{root}: not an anchor bank ({exc.filename} missing); run `copolicy anchors build`") from None
         if meta.get("format") != BANK_FORMAT or embeddings.shape != (len(rows), DIM):
-            raise ValueError(f"{root}: bank.json format {meta.get('format')!r} / embeddings {embeddings.shape} do not match {len(rows)} anchors")
+            raise ValueError(
+                f"{root}: bank.json format {meta.get('format')!r} / embeddings {embeddings.shape} do not match {len(rows)} anchors"
+            )
         return cls(rows, embeddings, config, OnnxEmbedder(root / EMBEDDER_DIR) if (root / EMBEDDER_DIR).is_dir() else embed)
 
     def query(self, text: str, k: int = 3, tempo_bpm: float | None = None, meter: str | None = None) -> list[tuple[float, dict]]:

@@ -14,7 +14,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 COLLECTIONS = ("ryansMammoth", "essenFolksong")
-_MODE_WORDS = {"m": "minor", "min": "minor", "aeo": "minor", "dor": "dorian", "mix": "mixolydian", "lyd": "lydian", "phr": "phrygian", "loc": "locrian", "maj": "major", "ion": "major", "": "major"}
+_MODE_WORDS = {
+    "m": "minor",
+    "min": "minor",
+    "aeo": "minor",
+    "dor": "dorian",
+    "mix": "mixolydian",
+    "lyd": "lydian",
+    "phr": "phrygian",
+    "loc": "locrian",
+    "maj": "major",
+    "ion": "major",
+    "": "major",
+}
 
 
 @dataclass(frozen=True)
@@ -133,4 +145,6 @@ def read_phrase(tune: Tune, min_notes: int = 4, max_notes: int = 8) -> Phrase | 
     title = header(tune.text, "T") or tune.source
     if tune.collection == "essenFolksong":  # Essen titles carry DOS code page 437 umlauts
         title = "".join(bytes([ord(c)]).decode("cp437") if 0x80 <= ord(c) <= 0xFF else c for c in title)
-    return Phrase(tune.source, tune.collection, title, tune.rhythm, mode, tonic, _meter(header(tune.text, "M")), tuple(midi), tuple(durations))
+    return Phrase(
+        tune.source, tune.collection, title, tune.rhythm, mode, tonic, _meter(header(tune.text, "M")), tuple(midi), tuple(durations)
+    )

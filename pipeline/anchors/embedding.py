@@ -84,10 +84,21 @@ def export_embedder(out: Path | str) -> float:
     dynamic = {k: {0: "batch", 1: "tokens"} for k in (*example, "last_hidden_state")}
     with atomic_directory(out) as tmp:
         with torch.no_grad():
-            torch.onnx.export(model, (), str(tmp / ONNX_FILE), kwargs=example, input_names=list(example), output_names=["last_hidden_state"],
-                              dynamic_axes=dynamic, opset_version=17, dynamo=False)
+            torch.onnx.export(
+                model,
+                (),
+                str(tmp / ONNX_FILE),
+                kwargs=example,
+                input_names=list(example),
+                output_names=["last_hidden_state"],
+                dynamic_axes=dynamic,
+                opset_version=17,
+                dynamo=False,
+            )
         shutil.copy2(model_dir / TOKENIZER_FILE, tmp / TOKENIZER_FILE)
         error = float(np.abs(OnnxEmbedder(tmp)(list(VERIFY_TEXTS)) - embed(list(VERIFY_TEXTS))).max())
         if not error <= TOLERANCE:
-            raise RuntimeError(f"embedder export: ONNX Runtime differs from sentence-transformers by {error:.1e} > {TOLERANCE:.0e}; nothing written")
+            raise RuntimeError(
+                f"embedder export: ONNX Runtime differs from sentence-transformers by {error:.1e} > {TOLERANCE:.0e}; nothing written"
+            )
     return error

@@ -36,7 +36,9 @@ class Playability:
         return out + (["playable"] if self.playable else [])
 
 
-def playability(notes: tuple[str, ...], durations_ql: tuple[float, ...], tempo_bpm: float, instrument: tuple[str, ...], tempo_limit_bpm: float) -> Playability:
+def playability(
+    notes: tuple[str, ...], durations_ql: tuple[float, ...], tempo_bpm: float, instrument: tuple[str, ...], tempo_limit_bpm: float
+) -> Playability:
     """Range against the rack, largest leap, and note density vs what two alternating arms sustain."""
     midi = [note_to_midi(n) for n in notes]
     in_range = all(n in instrument for n in notes)

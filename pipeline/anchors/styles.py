@@ -34,7 +34,21 @@ STYLES: dict[str, Style] = {
     )
 }
 
-FAST_TYPES = {"reel", "jig", "double jig", "single jig", "slip jig", "slide", "polka", "hornpipe", "clog", "breakdown", "quickstep", "galop", "fling"}
+FAST_TYPES = {
+    "reel",
+    "jig",
+    "double jig",
+    "single jig",
+    "slip jig",
+    "slide",
+    "polka",
+    "hornpipe",
+    "clog",
+    "breakdown",
+    "quickstep",
+    "galop",
+    "fling",
+}
 BOUNCY_TYPES = {"hornpipe", "clog", "polka", "schottische", "strathspey", "fling", "highland"}
 STATELY_TYPES = {"march", "set dance", "quadrille", "minuet", "hymn"}
 SLOW_TYPES = {"air", "slow air", "lament", "song", "waltz", "mazurka", "barn dance"}
@@ -82,10 +96,16 @@ def style_for(rhythm: str, mode: str, max_leap: int, has_tritone: bool) -> str:
 
 # Hand-made motifs (note, quarter-note duration) to fill styles the corpus labels rarely.
 HANDMADE_MOTIFS: dict[str, tuple[tuple[tuple[str, float], ...], ...]] = {
-    "joyful": ((("C4", 0.5), ("E4", 0.5), ("G4", 1.0), ("E4", 0.5), ("G4", 0.5), ("A4", 1.0)), (("G4", 0.5), ("A4", 0.5), ("G4", 0.5), ("E4", 0.5), ("C4", 1.0), ("D4", 1.0))),
+    "joyful": (
+        (("C4", 0.5), ("E4", 0.5), ("G4", 1.0), ("E4", 0.5), ("G4", 0.5), ("A4", 1.0)),
+        (("G4", 0.5), ("A4", 0.5), ("G4", 0.5), ("E4", 0.5), ("C4", 1.0), ("D4", 1.0)),
+    ),
     "energetic": ((("C4", 0.25), ("D4", 0.25), ("E4", 0.25), ("G4", 0.25), ("A4", 0.5), ("G4", 0.5), ("E4", 0.5), ("D4", 0.5)),),
     "peaceful": ((("E4", 1.0), ("G4", 1.0), ("A4", 2.0), ("G4", 2.0)), (("C4", 2.0), ("D4", 1.0), ("E4", 1.0), ("D4", 2.0))),
-    "dramatic": ((("A4", 0.5), ("A4", 0.5), ("E4", 1.0), ("F4", 0.5), ("E4", 0.5), ("D4", 1.0)), (("E4", 1.0), ("A4", 1.0), ("G4", 0.5), ("F4", 0.5), ("E4", 1.0))),
+    "dramatic": (
+        (("A4", 0.5), ("A4", 0.5), ("E4", 1.0), ("F4", 0.5), ("E4", 0.5), ("D4", 1.0)),
+        (("E4", 1.0), ("A4", 1.0), ("G4", 0.5), ("F4", 0.5), ("E4", 1.0)),
+    ),
     "sad": ((("A4", 1.5), ("G4", 0.5), ("F4", 1.0), ("E4", 2.0)), (("E4", 1.0), ("D4", 1.0), ("C4", 1.0), ("B4", 1.0), ("A4", 2.0))),
     "playful": ((("G4", 0.5), ("E4", 0.5), ("G4", 0.5), ("E4", 0.5), ("A4", 0.5), ("G4", 0.5), ("E4", 1.0)),),
     "solemn": ((("C4", 1.0), ("C4", 1.0), ("G4", 2.0), ("F4", 1.0), ("E4", 1.0), ("D4", 2.0)),),

@@ -76,7 +76,7 @@ def discover_sessions(raw: Path) -> list[Path]:
         try:
             manifest = json.loads(path.read_text())
             entries = manifest["episodes"]
-            files = [path.parent / e["file"] for e in entries]
+            files = [path.parent / e["source_file"] for e in entries]
         except (json.JSONDecodeError, KeyError, TypeError) as exc:
             raise DatasetBuildError(f"{path}: not a copolicy manifest ({type(exc).__name__}: {exc})") from exc
         if manifest.get("n_episodes") != len(files):
@@ -99,49 +99,39 @@ def validate_session(record: EpisodeRecord, limits: np.ndarray) -> None:
     path, meta = record.path, record.meta
     H = int(meta["horizon_steps"])
     if record.commands.shape[0] != H or len(record.jpeg_frames) != H:
-        raise DatasetBuildError(f"{path}: {len(record.jpeg_frames)} frames / {record.commands.shape[0]} commands, expected horizon_steps={H}")
+        raise DatasetBuildError(
+            f"{path}: {len(record.jpeg_frames)} frames / {record.commands.shape[0]} commands, expected horizon_steps={H}"
+        )
     if not np.all(np.diff(record.times_s) > 0):
         raise DatasetBuildError(f"{path}: /camera/ego timestamps are not strictly increasing")
-    for name, values, tol in ((STATE_KEY, record.joint_positions, STATE_LIMIT_TOLERANCE_RAD), (ACTION_KEY, record.commands, ACTION_LIMIT_TOLERANCE_RAD)):
+    for name, values, tol in (
+        (STATE_KEY, record.joint_positions, STATE_LIMIT_TOLERANCE_RAD),
+        (ACTION_KEY, record.commands, ACTION_LIMIT_TOLERANCE_RAD),
+    ):
         low = values < limits[:, 0] - tol
         high = values > limits[:, 1] + tol
         if low.any() or high.any():
             step, joint = np.argwhere(low | high)[0]
-            raise DatasetBuildError(f"{path}: {name}[{step}][{meta['joint_names'][joint]}] = {values[step, joint]:.4f} rad is outside the joint range {limits[joint].round(4).tolist()}")
+            raise DatasetBuildError(
+                f"{path}: {name}[{step}][{meta['joint_names'][joint]}] = {values[step, joint]:.4f} rad is outside the joint range {limits[joint].round(4).tolist()}"
+            )
     c = np.asarray(meta["constraints"], dtype=np.float64)
     if not np.isfinite(c).all():
         raise DatasetBuildError(f"{path}: /episode/meta.constraints contains NaN or inf")
     strike = np.asarray(meta["strike"].get("vector", []), dtype=np.float64)
     if strike.shape != (STRIKE_DIM,) or not np.isfinite(strike).all():
-        raise DatasetBuildError(f"{path}: /episode/meta.strike.vector must hold {STRIKE_DIM} finite numbers, got {meta['strike'].get('vector')!r}")
+        raise DatasetBuildError(
+            f"{path}: /episode/meta.strike.vector must hold {STRIKE_DIM} finite numbers, got {meta['strike'].get('vector')!r}"
+        )
     if not 0 <= meta["target_tube"] < len(meta["notes"]):
         raise DatasetBuildError(f"{path}: /episode/meta.target_tube={meta['target_tube']} is not a tube of {meta['notes']}")
 
 
 def _side_row(record: EpisodeRecord, episode_index: int, split: str) -> dict:
-    meta, outcome = record.meta, record.outcome
-    note = meta["plan"]["notes"][0]
-    return {
-        "episode_index": episode_index,
-        "split": split,
-        "source_file": record.path.name,
-        "collection_seed": meta["seed"],
-        "source_index": meta["episode_index"],
-        "target_note": meta["target_note"],
-        "target_tube": meta["target_tube"],
-        "arm": meta["strike"]["arm"],
-        "mode": meta["strike"]["mode"],
-        "velocity": note["velocity"],
-        "tempo_bpm": meta["plan"]["tempo_bpm"],
-        "onset_s": meta["plan"]["lead_in_s"],
-        "expert_success": outcome["success"],
-        "expert_reason": outcome["reason"],
-        "impulse_ns": outcome["impulse_ns"],
-        "n_frames": len(record.jpeg_frames),
-        "occluded": [int(i) for i in meta["scene"]["occluded"]],
-        "vibrating": [int(v["tube"]) for v in meta["scene"]["vibrating"]],
-        "scene_json": json.dumps(meta["scene"], sort_keys=True),
-    }
+    """The side table's row: the episode's `summary()` with its dataset index and split, the scene as JSON."""
+    summary = record.summary()
+    scene = summary.pop("scene")
+    return {"episode_index": episode_index, "split": split, **summary, "scene_json": json.dumps(scene, sort_keys=True)}
 
 
 def build_dataset(raw: Path | str, out: Path | str, config: BuildConfig = BuildConfig(), progress: bool = True) -> BuildReport:
@@ -161,7 +151,9 @@ def build_dataset(raw: Path | str, out: Path | str, config: BuildConfig = BuildC
     for record in records[1:]:
         for key in ("control_hz", "horizon_steps", "notes", "joint_names"):
             if record.meta[key] != first[key]:
-                raise DatasetBuildError(f"{record.path}: /episode/meta.{key}={record.meta[key]!r} differs from {records[0].path} ({first[key]!r})")
+                raise DatasetBuildError(
+                    f"{record.path}: /episode/meta.{key}={record.meta[key]!r} differs from {records[0].path} ({first[key]!r})"
+                )
     splits = [assign_split(r.meta["seed"], r.meta["episode_index"], config.split_fractions, config.split_seed) for r in records]
     order = sorted(range(len(records)), key=lambda i: (SPLITS.index(splits[i]), records[i].meta["seed"], records[i].meta["episode_index"]))
 
@@ -172,8 +164,14 @@ def build_dataset(raw: Path | str, out: Path | str, config: BuildConfig = BuildC
         raise DatasetBuildError(f"{records[0].path}: control_hz={fps} must be a whole number for LeRobot")
     height, width = records[0].frame(0).shape[:2]
     dataset = LeRobotDataset.create(
-        config.repo_id, fps=int(round(fps)), features=features(height, width), root=tmp, robot_type=config.robot_type,
-        use_videos=True, vcodec=config.vcodec, streaming_encoding=True,
+        config.repo_id,
+        fps=int(round(fps)),
+        features=features(height, width),
+        root=tmp,
+        robot_type=config.robot_type,
+        use_videos=True,
+        vcodec=config.vcodec,
+        streaming_encoding=True,
     )
     side_rows = []
     frames = 0
@@ -181,18 +179,22 @@ def build_dataset(raw: Path | str, out: Path | str, config: BuildConfig = BuildC
         record = records[i]
         meta = record.meta
         note = meta["plan"]["notes"][0]
-        env = environment_state(meta["target_tube"], note["velocity"], meta["plan"]["lead_in_s"], np.asarray(meta["constraints"]), record.times_s)
+        env = environment_state(
+            meta["target_tube"], note["velocity"], meta["plan"]["lead_in_s"], np.asarray(meta["constraints"]), record.times_s
+        )
         task = task_string(meta["target_note"], meta["strike"]["arm"])
         strike = np.asarray(meta["strike"]["vector"], dtype=np.float32)
         for k in range(len(record.jpeg_frames)):
-            dataset.add_frame({
-                IMAGE_KEY: record.frame(k),
-                STATE_KEY: record.joint_positions[k].astype(np.float32),
-                ACTION_KEY: record.commands[k].astype(np.float32),
-                ENV_KEY: env[k],
-                STRIKE_KEY: strike,
-                "task": task,
-            })
+            dataset.add_frame(
+                {
+                    IMAGE_KEY: record.frame(k),
+                    STATE_KEY: record.joint_positions[k].astype(np.float32),
+                    ACTION_KEY: record.commands[k].astype(np.float32),
+                    ENV_KEY: env[k],
+                    STRIKE_KEY: strike,
+                    "task": task,
+                }
+            )
         dataset.save_episode()
         frames += len(record.jpeg_frames)
         side_rows.append(_side_row(record, new_index, splits[i]))
@@ -203,7 +205,15 @@ def build_dataset(raw: Path | str, out: Path | str, config: BuildConfig = BuildC
     info = json.loads(info_path.read_text())
     info["splits"] = {name: f"{idx[0]}:{idx[-1] + 1}" for name, idx in split_indices.items() if idx}
     atomic_write_json(info_path, info)
-    atomic_write_json(tmp / SPLITS_FILE, {"fractions": config.split_fractions, "split_seed": config.split_seed, "by": "scene (collection seed, episode index)", "episodes": split_indices})
+    atomic_write_json(
+        tmp / SPLITS_FILE,
+        {
+            "fractions": config.split_fractions,
+            "split_seed": config.split_seed,
+            "by": "scene (collection seed, episode index)",
+            "episodes": split_indices,
+        },
+    )
     pq.write_table(pa.Table.from_pylist(side_rows), tmp / SIDE_TABLE)
     (tmp / "README.md").write_text(dataset_card(tmp, config, side_rows, first))
 

@@ -11,11 +11,26 @@ from pipeline.dataset.layout import ENV_STATE_DIM
 from pipeline.sim.constraints import CONSTRAINT_DIM
 
 FEATURE_ROWS = (
-    ("observation.images.ego", "video (AV1)", "H×W×3 uint8", "egocentric RGB between the arms, one frame per control tick; frame 0 is the pre-action frame O"),
+    (
+        "observation.images.ego",
+        "video (AV1)",
+        "H×W×3 uint8",
+        "egocentric RGB between the arms, one frame per control tick; frame 0 is the pre-action frame O",
+    ),
     ("observation.state", "float32", "12", "measured joint positions, rad (left j1–j6, right j1–j6)"),
     ("action", "float32", "12", "commanded joint-position targets, rad; an episode's actions are the segment τ (H×12)"),
-    ("observation.environment_state", "float32", str(ENV_STATE_DIM), "note plan N^r (target one-hot ×8, velocity, onset_in_s) + constraints c (43), layout below"),
-    ("action.strike", "float32", "8", "the episode's strike in task space, the same on every frame: arm (+1 left, −1 right), tip touch point x, y, z (m), travel direction x, y, handle pitch, speed (m/s)"),
+    (
+        "observation.environment_state",
+        "float32",
+        str(ENV_STATE_DIM),
+        "note plan N^r (target one-hot ×8, velocity, onset_in_s) + constraints c (43), layout below",
+    ),
+    (
+        "action.strike",
+        "float32",
+        "8",
+        "the episode's strike in task space, the same on every frame: arm (+1 left, −1 right), tip touch point x, y, z (m), travel direction x, y, handle pitch, speed (m/s)",
+    ),
     ("task", "string", "", "e.g. 'strike E4 with the right arm'"),
 )
 
@@ -83,13 +98,13 @@ By scene (collection seed, episode index), fractions {config.split_fractions}, s
   {meta["teleop_config"].get("strike_jitter", 1.0)}, approach time {meta["teleop_config"].get("approach_s")} s, overshoot
   {meta["teleop_config"].get("overshoot_m")} m; the arms' strike reflex `world.arms.recoil`:
   {meta.get("world_config", {}).get("arms", {}).get("recoil", "absent (recorded before it existed)")}.
-- Why the drive is planned past the contact with a reflex (session 9): a position-servoed strike
+- Why the drive is planned past the contact with a reflex (experiment E-032): a position-servoed strike
   aimed a few mm too deep stayed on the tube (a push that chokes the note) and one a few mm short
   missed it, so the expert itself lost most strikes with the rack mis-located by 10 mm. With the
   reflex (a touch of the moving mallet head clamps the arm's command behind the pose of the touch
   until the command comes back; proprioception only) the drive runs past the planned contact and
-  the strike rebounds within a few ms wherever it meets the tube (README, *Learning to strike*,
-  row 32, for the measured ladder).
+  the strike rebounds within a few ms wherever it meets the tube (copolicy's
+  docs/learning-to-strike.md and experiment E-032 for the measured ladder).
   The strike vectors (`action.strike`) are unchanged by it; the joint segments `action` are not.
 - Why the demonstrations are consistent (format 2): with the earlier jitter (yaw ±5°, height
   ±4 %, aim ±3 mm, speed ±15 %, timing ±15 ms, approach 0.35–0.55 s) one tube, arm and mode's

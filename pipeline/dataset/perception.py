@@ -3,7 +3,7 @@ policies' training-only perception losses.
 
 A demonstration teaches the strike and, through its first frame, where the rack is; 815
 training demonstrations are 815 rack poses, too few for a 3 mm localiser (the encoder places
-training racks to 2 mm and held-out racks to 7 mm, README "What was tried"). A perception
+training racks to 2 mm and held-out racks to 7 mm, experiments E-019 and E-023 in docs/experiments.md). A perception
 sample is the frame a demonstration starts from (arms at the operator's home pose, right after
 `ChimeWorld.reset`, the scene drawn by `sample_scene` from the same randomisation) with that
 scene's record, without the strike. Rendering one takes ~17 ms with a `SharedRenderer`, so
@@ -103,8 +103,9 @@ def through_dataset_codecs(frames: np.ndarray, vcodec: str, fps: int) -> np.ndar
     return decoded
 
 
-def write_perception_set(out: Path | str, world: WorldConfig, teleop: TeleopConfig, config: PerceptionConfig, vcodec: str,
-                         progress: bool = True) -> dict:
+def write_perception_set(
+    out: Path | str, world: WorldConfig, teleop: TeleopConfig, config: PerceptionConfig, vcodec: str, progress: bool = True
+) -> dict:
     """Render the set, pass it through the dataset's codecs (`vcodec`: params build.vcodec) and
     write it to `out` (replaced atomically); returns the card."""
     from safetensors.numpy import save_file
@@ -116,10 +117,16 @@ def write_perception_set(out: Path | str, world: WorldConfig, teleop: TeleopConf
     with atomic_directory(out) as tmp:
         save_file({"frames": frames}, str(tmp / FRAMES_FILE))
         atomic_write_json(tmp / SCENES_FILE, [s.to_dict() for s in scenes])
-        card = {"scenes": config.scenes, "seed": config.seed, "stream": PERCEPTION_STREAM, "frame_shape": list(frames.shape[1:]),
-                "content": "pre-action ego frame (arms at the home pose) of each scene, labelled with its record",
-                "codecs": f"JPEG q{JPEG_QUALITY} then {vcodec} {VIDEO_OPTIONS[vcodec]}",
-                "wall_s": round(seconds, 2), "ms_per_scene": round(1000 * seconds / max(1, config.scenes), 2)}
+        card = {
+            "scenes": config.scenes,
+            "seed": config.seed,
+            "stream": PERCEPTION_STREAM,
+            "frame_shape": list(frames.shape[1:]),
+            "content": "pre-action ego frame (arms at the home pose) of each scene, labelled with its record",
+            "codecs": f"JPEG q{JPEG_QUALITY} then {vcodec} {VIDEO_OPTIONS[vcodec]}",
+            "wall_s": round(seconds, 2),
+            "ms_per_scene": round(1000 * seconds / max(1, config.scenes), 2),
+        }
         atomic_write_json(tmp / CARD_FILE, card)
     return card
 

@@ -22,17 +22,19 @@ class Instrument:
 
     def __post_init__(self) -> None:
         if len(self.notes) != len(self.fundamentals_hz) or len(self.notes) < 2:
-            raise ValueError(f"instrument needs >= 2 notes with one fundamental each, got {len(self.notes)} notes, {len(self.fundamentals_hz)} fundamentals")
+            raise ValueError(
+                f"instrument needs >= 2 notes with one fundamental each, got {len(self.notes)} notes, {len(self.fundamentals_hz)} fundamentals"
+            )
         if any(b <= a for a, b in zip(self.fundamentals_hz, self.fundamentals_hz[1:])):
             raise ValueError(f"fundamentals_hz must be strictly ascending, got {self.fundamentals_hz}")
 
     @classmethod
-    def nominal(cls, notes: tuple[str, ...], partial_ratios: tuple[float, ...] = CHIME_PARTIALS) -> "Instrument":
+    def nominal(cls, notes: tuple[str, ...], partial_ratios: tuple[float, ...] = CHIME_PARTIALS) -> Instrument:
         """Equal-tempered fundamentals (A4 = 440 Hz)."""
         return cls(tuple(notes), tuple(note_to_hz(n) for n in notes), tuple(partial_ratios))
 
     @classmethod
-    def from_json(cls, path: Path | str) -> "Instrument":
+    def from_json(cls, path: Path | str) -> Instrument:
         """{"notes": [...], "fundamentals_hz": [...] (optional: nominal), "partial_ratios": [...] (optional)}."""
         path = Path(path)
         try:
@@ -43,7 +45,9 @@ class Instrument:
         except FileNotFoundError:
             raise FileNotFoundError(f"{path}: instrument file not found") from None
         except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
-            raise ValueError(f"{path}: not an instrument description ({type(exc).__name__}: {exc}); expected keys notes, fundamentals_hz, partial_ratios") from exc
+            raise ValueError(
+                f"{path}: not an instrument description ({type(exc).__name__}: {exc}); expected keys notes, fundamentals_hz, partial_ratios"
+            ) from exc
 
     def to_dict(self) -> dict:
         return {"notes": list(self.notes), "fundamentals_hz": list(self.fundamentals_hz), "partial_ratios": list(self.partial_ratios)}

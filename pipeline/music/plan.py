@@ -50,7 +50,7 @@ class NotePlan:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "NotePlan":
+    def from_dict(cls, data: dict) -> NotePlan:
         values = dict(data)
         values["notes"] = tuple(Note(**n) for n in values["notes"])
         return cls(**values)

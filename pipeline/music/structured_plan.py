@@ -56,9 +56,16 @@ def validate_plan(data: Any) -> StructuredPlan:
     _check(data["intent"] in INTENTS, "intent", f"one of {INTENTS}", data["intent"])
     _check(isinstance(data["style"], str) and data["style"].strip() != "", "style", "a non-empty string", data["style"])
     tempo = data["tempo_bpm"]
-    _check(isinstance(tempo, (int, float)) and not isinstance(tempo, bool) and 30 <= tempo <= 240, "tempo_bpm", "a number in [30, 240]", tempo)
+    _check(
+        isinstance(tempo, (int, float)) and not isinstance(tempo, bool) and 30 <= tempo <= 240, "tempo_bpm", "a number in [30, 240]", tempo
+    )
     meter = data["meter"]
-    _check(isinstance(meter, str) and meter.count("/") == 1 and all(p.isdigit() for p in meter.split("/")), "meter", "a time signature like '4/4'", meter)
+    _check(
+        isinstance(meter, str) and meter.count("/") == 1 and all(p.isdigit() for p in meter.split("/")),
+        "meter",
+        "a time signature like '4/4'",
+        meter,
+    )
     _check(isinstance(data["key"], str) and data["key"] != "", "key", "a key name like 'C major'", data["key"])
     for field in ("human_seed", "available_notes"):
         notes = data[field]
@@ -71,10 +78,21 @@ def validate_plan(data: Any) -> StructuredPlan:
     _check(len(data["available_notes"]) > 0, "available_notes", "at least one note", data["available_notes"])
     _check(data["robot_role"] in ROBOT_ROLES, "robot_role", f"one of {ROBOT_ROLES}", data["robot_role"])
     latency = data["max_latency_ms"]
-    _check(isinstance(latency, (int, float)) and not isinstance(latency, bool) and latency > 0, "max_latency_ms", "a positive number", latency)
+    _check(
+        isinstance(latency, (int, float)) and not isinstance(latency, bool) and latency > 0, "max_latency_ms", "a positive number", latency
+    )
     _check(data["hand_assignment"] in HAND_ASSIGNMENTS, "hand_assignment", f"one of {HAND_ASSIGNMENTS}", data["hand_assignment"])
     _check(data["dynamics"] in DYNAMICS, "dynamics", f"one of {DYNAMICS}", data["dynamics"])
     return StructuredPlan(
-        data["intent"], data["style"], float(tempo), meter, data["key"], tuple(data["human_seed"]), data["robot_role"],
-        tuple(data["available_notes"]), float(latency), data["hand_assignment"], data["dynamics"],
+        data["intent"],
+        data["style"],
+        float(tempo),
+        meter,
+        data["key"],
+        tuple(data["human_seed"]),
+        data["robot_role"],
+        tuple(data["available_notes"]),
+        float(latency),
+        data["hand_assignment"],
+        data["dynamics"],
     )

@@ -87,7 +87,14 @@ def detect_onsets(y: np.ndarray, sr: int, config: TranscriberConfig) -> np.ndarr
     import librosa
 
     envelope = librosa.onset.onset_strength(y=y, sr=sr, hop_length=HOP, pad_mode="reflect")  # zero padding fakes an onset at t = 0
-    frames = librosa.onset.onset_detect(onset_envelope=envelope, sr=sr, hop_length=HOP, delta=config.onset_delta, wait=max(1, int(config.min_gap_s * sr / HOP)), units="frames")
+    frames = librosa.onset.onset_detect(
+        onset_envelope=envelope,
+        sr=sr,
+        hop_length=HOP,
+        delta=config.onset_delta,
+        wait=max(1, int(config.min_gap_s * sr / HOP)),
+        units="frames",
+    )
     return librosa.frames_to_time(frames, sr=sr, hop_length=HOP)
 
 
@@ -99,8 +106,15 @@ def quietest_spectrum(y: np.ndarray, sr: int) -> np.ndarray:
     return _spectrum(y, start, start + n, 1 << 13)
 
 
-def match_template(y: np.ndarray, sr: int, onset_s: float, instrument: Instrument, floor: np.ndarray | None = None,
-                   notes: int = 1, chord_ratio: float = 1.0) -> list[tuple[int, float, float, float]]:
+def match_template(
+    y: np.ndarray,
+    sr: int,
+    onset_s: float,
+    instrument: Instrument,
+    floor: np.ndarray | None = None,
+    notes: int = 1,
+    chord_ratio: float = 1.0,
+) -> list[tuple[int, float, float, float]]:
     """[(note index, confidence, gain, snr)] of the strike at `onset_s`, best first: the best note
     and up to `notes - 1` runners-up whose template score is at least `chord_ratio` of the best.
     Confidence is a note's template score margin over the best note not reported; gain is its
@@ -155,7 +169,14 @@ def quantize(onsets_s: list[float], tempo_bpm: float, subdivisions: int, t0_s: f
     return beats, durations
 
 
-def transcribe(y: np.ndarray, sr: int, tempo_bpm: float, instrument: Instrument | None, config: TranscriberConfig = TranscriberConfig(), t0_s: float | None = None) -> list[TranscribedNote]:
+def transcribe(
+    y: np.ndarray,
+    sr: int,
+    tempo_bpm: float,
+    instrument: Instrument | None,
+    config: TranscriberConfig = TranscriberConfig(),
+    t0_s: float | None = None,
+) -> list[TranscribedNote]:
     """Notes heard in mono audio `y` (float, any scale) at `sr` Hz."""
     y = np.asarray(y, dtype=np.float32)
     if y.ndim != 1:
@@ -173,7 +194,7 @@ def transcribe(y: np.ndarray, sr: int, tempo_bpm: float, instrument: Instrument 
             f_s, voiced = yin_pitch(y, sr, t)
             if math.isfinite(f_s):
                 found.append((t, f_s, midi_to_note(int(round(69 + 12 * math.log2(f_s / 440.0)))), voiced))
-    for t, index, confidence, gain in candidates:
+    for t, index, confidence, _ in candidates:
         rivals = [c for c in candidates if c[1] == index and abs(c[0] - t) < config.merge_s]
         if max(rivals, key=lambda c: c[3])[0] != t:
             continue  # another detection of the same strike is stronger

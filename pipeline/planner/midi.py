@@ -24,7 +24,14 @@ def write_midi(path: Path | str, seed: tuple[str, ...], seed_durations: tuple[fl
         t += dur
     robot = pretty_midi.Instrument(program=TUBULAR_BELLS, name="robot response")
     for n in response.notes:
-        robot.notes.append(pretty_midi.Note(velocity=int(round(20 + 107 * n.velocity)), pitch=note_to_midi(n.pitch), start=n.onset_beats * beat, end=(n.onset_beats + n.duration_beats) * beat))
+        robot.notes.append(
+            pretty_midi.Note(
+                velocity=int(round(20 + 107 * n.velocity)),
+                pitch=note_to_midi(n.pitch),
+                start=n.onset_beats * beat,
+                end=(n.onset_beats + n.duration_beats) * beat,
+            )
+        )
     midi.instruments += [human, robot]
     with atomic_open(path, "wb") as handle:
         midi.write(handle)

@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import base64
 import io
-from abc import ABC, abstractmethod
 import json
 import logging
 import re
 import time
 import urllib.error
 import urllib.request
+from abc import ABC, abstractmethod
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
@@ -88,8 +88,19 @@ def _plan(request: PlanRequest, intent: str, style: str, tempo: float, meter: st
         role = "accompaniment"
     elif intent == "echo":
         role = "echo"
-    data = StructuredPlan(intent, style, float(tempo), meter, estimate_key(request.seed_notes), request.seed_notes, role,
-                          request.available_notes, MAX_LATENCY_MS, "alternate", dynamics).to_dict()
+    data = StructuredPlan(
+        intent,
+        style,
+        float(tempo),
+        meter,
+        estimate_key(request.seed_notes),
+        request.seed_notes,
+        role,
+        request.available_notes,
+        MAX_LATENCY_MS,
+        "alternate",
+        dynamics,
+    ).to_dict()
     return validate_plan(data)  # validated on every path
 
 
@@ -112,7 +123,14 @@ class AnchoredParser:
         dynamics = Counter(p["dynamics"] for p in plans).most_common(1)[0][0]
         plan = _plan(request, intent_from_instruction(request.instruction), style, tempo, meter, role, dynamics)
         anchors = [row for _, row in hits]
-        return ParseResult(plan, self.name, build_prompt(request, anchors), tuple(r["anchor_id"] for r in anchors), None, (time.perf_counter() - start) * 1e3)
+        return ParseResult(
+            plan,
+            self.name,
+            build_prompt(request, anchors),
+            tuple(r["anchor_id"] for r in anchors),
+            None,
+            (time.perf_counter() - start) * 1e3,
+        )
 
 
 class UnanchoredParser:
@@ -151,7 +169,9 @@ class _ModelParser(ABC):
         prompt = build_prompt(request, anchors)
         try:
             plan = extract_plan(self._complete(prompt, request))
-            return ParseResult(plan, self.name, prompt, tuple(r["anchor_id"] for r in anchors or []), None, (time.perf_counter() - start) * 1e3)
+            return ParseResult(
+                plan, self.name, prompt, tuple(r["anchor_id"] for r in anchors or []), None, (time.perf_counter() - start) * 1e3
+            )
         except (PlanParseError, OSError, urllib.error.URLError, TimeoutError, KeyError, ValueError) as exc:
             reason = f"{self.name} backend gave no valid plan ({type(exc).__name__}: {str(exc)[:300]}); using {self.fallback.name}"
             LOG.warning(reason)
@@ -174,8 +194,12 @@ class TransformersParser(_ModelParser):
         path = Path(model_path)
         if not (path / "config.json").exists():
             raise FileNotFoundError(f"{path}: no config.json; expected a local transformers checkpoint (weights are not downloaded)")
-        self.processor = AutoProcessor.from_pretrained(path, local_files_only=True) if (path / "preprocessor_config.json").exists() else None
-        self.tokenizer = self.processor.tokenizer if self.processor is not None else AutoTokenizer.from_pretrained(path, local_files_only=True)
+        self.processor = (
+            AutoProcessor.from_pretrained(path, local_files_only=True) if (path / "preprocessor_config.json").exists() else None
+        )
+        self.tokenizer = (
+            self.processor.tokenizer if self.processor is not None else AutoTokenizer.from_pretrained(path, local_files_only=True)
+        )
         self.model = AutoModelForImageTextToText.from_pretrained(path, local_files_only=True).eval()
         self.max_new_tokens = max_new_tokens
 
@@ -207,7 +231,7 @@ class TransformersParser(_ModelParser):
         inputs = self._inputs(prompt, request)
         with torch.no_grad():
             output = self.model.generate(**inputs, max_new_tokens=self.max_new_tokens, do_sample=False)
-        return self.tokenizer.decode(output[0, inputs["input_ids"].shape[1]:], skip_special_tokens=True)
+        return self.tokenizer.decode(output[0, inputs["input_ids"].shape[1] :], skip_special_tokens=True)
 
 
 class OpenAIParser(_ModelParser):
@@ -215,7 +239,16 @@ class OpenAIParser(_ModelParser):
 
     name = "openai"
 
-    def __init__(self, base_url: str, model: str, fallback: Parser, bank: AnchorBank | None = None, top_m: int = 3, api_key: str | None = None, timeout_s: float = 30.0):
+    def __init__(
+        self,
+        base_url: str,
+        model: str,
+        fallback: Parser,
+        bank: AnchorBank | None = None,
+        top_m: int = 3,
+        api_key: str | None = None,
+        timeout_s: float = 30.0,
+    ):
         super().__init__(fallback, bank, top_m)
         self.url = base_url.rstrip("/") + "/chat/completions"
         self.model_name = model
@@ -225,8 +258,14 @@ class OpenAIParser(_ModelParser):
     def _complete(self, prompt: str, request: PlanRequest) -> str:
         content: list[dict] = [{"type": "text", "text": prompt}]
         if request.frame_png:
-            content.append({"type": "image_url", "image_url": {"url": "data:image/png;base64," + base64.b64encode(request.frame_png).decode()}})
-        body = {"model": self.model_name, "temperature": 0, "messages": [{"role": "system", "content": SYSTEM_LINE}, {"role": "user", "content": content}]}
+            content.append(
+                {"type": "image_url", "image_url": {"url": "data:image/png;base64," + base64.b64encode(request.frame_png).decode()}}
+            )
+        body = {
+            "model": self.model_name,
+            "temperature": 0,
+            "messages": [{"role": "system", "content": SYSTEM_LINE}, {"role": "user", "content": content}],
+        }
         headers = {"Content-Type": "application/json"}
         if self.api_key:
             headers["Authorization"] = f"Bearer {self.api_key}"

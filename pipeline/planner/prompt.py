@@ -10,8 +10,7 @@ from pipeline.music.structured_plan import DYNAMICS, HAND_ASSIGNMENTS, INTENTS, 
 from pipeline.planner.request import PlanRequest
 
 SYSTEM_LINE = (
-    "You are the musical planner of a two-arm robot that plays a chime rack with a human. "
-    "Answer with one JSON object only, no prose."
+    "You are the musical planner of a two-arm robot that plays a chime rack with a human. Answer with one JSON object only, no prose."
 )
 
 
@@ -19,15 +18,18 @@ def build_prompt(request: PlanRequest, anchors: list[dict] | None) -> str:
     """User prompt text. `anchors`: retrieved anchor rows (None for the unanchored baseline)."""
     parts = []
     if anchors:
-        lines = [f"- style {a['style']}, {a['tempo_bpm']:.0f} bpm, {a['meter']}, {a['key']}; seed {' '.join(a['seed_notes'])}; expected plan {a['expected_plan']}" for a in anchors]
+        lines = [
+            f"- style {a['style']}, {a['tempo_bpm']:.0f} bpm, {a['meter']}, {a['key']}; seed {' '.join(a['seed_notes'])}; expected plan {a['expected_plan']}"
+            for a in anchors
+        ]
         parts.append("Anchors (similar requests and the plans that fit them):\n" + "\n".join(lines))
     seed = " ".join(f"{n}:{d:g}" for n, d in zip(request.seed_notes, request.seed_durations_beats))
     parts.append(f"Motif (human seed, note:beats): {seed}")
-    parts.append(
-        "Vision: the egocentric image shows the rack. " if request.frame_png else "Vision: no image. "
-    ) 
-    parts[-1] += (f"Available tubes: {', '.join(request.available_notes)}; occluded: {', '.join(request.occluded) or 'none'}; "
-                  f"still vibrating: {', '.join(request.vibrating) or 'none'}.")
+    parts.append("Vision: the egocentric image shows the rack. " if request.frame_png else "Vision: no image. ")
+    parts[-1] += (
+        f"Available tubes: {', '.join(request.available_notes)}; occluded: {', '.join(request.occluded) or 'none'}; "
+        f"still vibrating: {', '.join(request.vibrating) or 'none'}."
+    )
     parts.append(
         f"Task: {request.instruction!r}. Reply with JSON keys intent ({'|'.join(INTENTS)}), style, tempo_bpm, meter, key, "
         f"human_seed (note names), robot_role ({'|'.join(ROBOT_ROLES)}), available_notes, max_latency_ms, "

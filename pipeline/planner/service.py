@@ -26,8 +26,14 @@ LIST_FIELDS = ("seed_notes", "occluded", "vibrating", "unreachable")
 
 def plan_record(parsed, response) -> dict:
     """The JSON record of one planning call (what `copolicy plan` prints)."""
-    return {"backend": parsed.backend, "fallback_reason": parsed.fallback_reason, "anchors": list(parsed.anchor_ids),
-            "parse_latency_ms": round(parsed.latency_ms, 1), "plan": parsed.plan.to_dict(), "response": response.to_dict()}
+    return {
+        "backend": parsed.backend,
+        "fallback_reason": parsed.fallback_reason,
+        "anchors": list(parsed.anchor_ids),
+        "parse_latency_ms": round(parsed.latency_ms, 1),
+        "plan": parsed.plan.to_dict(),
+        "response": response.to_dict(),
+    }
 
 
 @dataclass
@@ -49,7 +55,7 @@ class PlanService:
         for field in LIST_FIELDS:
             value = body.get(field, [])
             if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-                raise ValueError(f"{field}: expected a list of pitch names, e.g. [\"C4\", \"E4\"]")
+                raise ValueError(f'{field}: expected a list of pitch names, e.g. ["C4", "E4"]')
         seed = tuple(body.get("seed_notes", []))
         durations = body.get("seed_durations_beats", [1.0] * len(seed))
         if not isinstance(durations, list) or not all(isinstance(d, (int, float)) and d > 0 for d in durations):
@@ -57,9 +63,16 @@ class PlanService:
         tempo = body.get("tempo_bpm")
         if tempo is not None and (not isinstance(tempo, (int, float)) or not 20 <= tempo <= 300):
             raise ValueError(f"tempo_bpm: expected a number in [20, 300], got {tempo!r}")
-        return PlanRequest(body["instruction"], seed, tuple(float(d) for d in durations), self.instrument,
-                           tuple(body.get("occluded", [])), tuple(body.get("vibrating", [])), tuple(body.get("unreachable", [])),
-                           None if tempo is None else float(tempo))
+        return PlanRequest(
+            body["instruction"],
+            seed,
+            tuple(float(d) for d in durations),
+            self.instrument,
+            tuple(body.get("occluded", [])),
+            tuple(body.get("vibrating", [])),
+            tuple(body.get("unreachable", [])),
+            None if tempo is None else float(tempo),
+        )
 
     def plan(self, body: Any) -> dict:
         start = time.perf_counter()

@@ -76,8 +76,13 @@ class Response:
     candidates_playable: int
 
     def to_dict(self) -> dict:
-        return {"plan": self.plan.to_dict(), "operation": self.operation, "scores": self.scores,
-                "candidates_considered": self.candidates_considered, "candidates_playable": self.candidates_playable}
+        return {
+            "plan": self.plan.to_dict(),
+            "operation": self.operation,
+            "scores": self.scores,
+            "candidates_considered": self.candidates_considered,
+            "candidates_playable": self.candidates_playable,
+        }
 
 
 def _beats_per_bar(meter: str) -> float:
@@ -132,7 +137,9 @@ class Variator:
         self.tonic_pc = note_to_midi(tonic_name + "4") % 12
         self.scale = {(self.tonic_pc + s) % 12 for s in ((0, 2, 4, 5, 7, 9, 11) if mode == "major" else (0, 2, 3, 5, 7, 8, 10))}
         third = 4 if mode == "major" else 3
-        self.chords = [{(self.tonic_pc + r + i) % 12 for i in (0, third if r == 0 else (4 if mode == "major" else 3), 7)} for r in (0, 5, 7)]  # I, IV, V
+        self.chords = [
+            {(self.tonic_pc + r + i) % 12 for i in (0, third if r == 0 else (4 if mode == "major" else 3), 7)} for r in (0, 5, 7)
+        ]  # I, IV, V
         self.bar = _beats_per_bar(plan.meter)
 
     def snap(self, midi: int) -> int:
@@ -154,9 +161,12 @@ class Variator:
             return onsets, tuple(d)
 
         melodic = {
-            "sequence_up": clip(s + 1 for s in base), "sequence_down": clip(s - 1 for s in base),
-            "sequence_up2": clip(s + 2 for s in base), "inversion": clip(2 * base[0] - s for s in base),
-            "retrograde": base[::-1], "retrograde_inversion": clip(2 * base[-1] - s for s in base[::-1]),
+            "sequence_up": clip(s + 1 for s in base),
+            "sequence_down": clip(s - 1 for s in base),
+            "sequence_up2": clip(s + 2 for s in base),
+            "inversion": clip(2 * base[0] - s for s in base),
+            "retrograde": base[::-1],
+            "retrograde_inversion": clip(2 * base[-1] - s for s in base[::-1]),
         }
         out: list[Candidate] = []
         for name, steps in melodic.items():
@@ -185,7 +195,11 @@ class Variator:
             harm = tuple(min(chord_steps[0], key=lambda c: abs(c - s)) for s in base)
             out.append(Candidate("chord_tone_harmonisation", harm, *times(durs)))
         cell = (base[0], clip([base[0] + 2])[0])
-        out.append(Candidate("ostinato", tuple(cell[i % 2] for i in range(beats * 2)), tuple(0.5 * i for i in range(beats * 2)), (0.5,) * (beats * 2)))
+        out.append(
+            Candidate(
+                "ostinato", tuple(cell[i % 2] for i in range(beats * 2)), tuple(0.5 * i for i in range(beats * 2)), (0.5,) * (beats * 2)
+            )
+        )
         offbeat = tuple(base[i % len(base)] for i in range(beats))
         out.append(Candidate("syncopated_offbeats", offbeat, tuple(i + 0.5 for i in range(beats)), (0.5,) * beats))
         # keep the response within its bars
@@ -194,7 +208,12 @@ class Variator:
     @staticmethod
     def _fit(c: Candidate, span: float) -> Candidate:
         keep = [i for i, t in enumerate(c.onsets) if t < span - 1e-9]
-        return Candidate(c.operation, tuple(c.steps[i] for i in keep), tuple(c.onsets[i] for i in keep), tuple(min(c.durations[i], span - c.onsets[i]) for i in keep))
+        return Candidate(
+            c.operation,
+            tuple(c.steps[i] for i in keep),
+            tuple(c.onsets[i] for i in keep),
+            tuple(min(c.durations[i], span - c.onsets[i]) for i in keep),
+        )
 
     # ---------------------------------------------------------------- scores
     def _features(self, c: Candidate) -> tuple[float, ...]:
@@ -264,30 +283,57 @@ class Variator:
         seed_steps = tuple(self.snap(note_to_midi(n)) for n in seed)
         cfg = self.config
         if self.plan.intent == "echo" or self.plan.robot_role == "echo":
-            pool = [Candidate("echo", seed_steps, *(tuple(float(x) for x in np.concatenate([[0.0], np.cumsum(seed_durations)[:-1]])), tuple(seed_durations)))]
+            pool = [
+                Candidate(
+                    "echo",
+                    seed_steps,
+                    *(tuple(float(x) for x in np.concatenate([[0.0], np.cumsum(seed_durations)[:-1]])), tuple(seed_durations)),
+                )
+            ]
         else:
             pool = self.candidates(seed, seed_durations)
         considered = len(pool)
         echo = pool[0].operation == "echo"
-        playable = [c for c in pool if self.timing_ok(c) and (echo or (c.steps != seed_steps and motif_similarity(seed_steps, c.steps) >= cfg.min_similarity))]
+        playable = [
+            c
+            for c in pool
+            if self.timing_ok(c) and (echo or (c.steps != seed_steps and motif_similarity(seed_steps, c.steps) >= cfg.min_similarity))
+        ]
         if not playable:
             raise ValueError(f"no candidate response is playable at {self.plan.tempo_bpm:.0f} BPM with tubes {list(self.available)}")
         best, best_value, best_scores = None, -np.inf, {}
         for c in playable:  # stable: the first of equal-valued candidates wins
             hands = self.hands(c)
-            scores = {"S_sem": self.s_sem(c), "S_mus": self.s_mus(c), "S_nov": 0.0 if echo else self.s_nov(c, seed_steps), "C_phy": self.c_phy(c, hands)}
+            scores = {
+                "S_sem": self.s_sem(c),
+                "S_mus": self.s_mus(c),
+                "S_nov": 0.0 if echo else self.s_nov(c, seed_steps),
+                "C_phy": self.c_phy(c, hands),
+            }
             value = cfg.alpha * scores["S_sem"] + cfg.beta * scores["S_mus"] + cfg.gamma * scores["S_nov"] - cfg.eta * scores["C_phy"]
             if value > best_value + 1e-12:
-                best, best_value, best_scores = c, value, {**scores, "objective": value, "motif_similarity": motif_similarity(seed_steps, c.steps)}
+                best, best_value, best_scores = (
+                    c,
+                    value,
+                    {**scores, "objective": value, "motif_similarity": motif_similarity(seed_steps, c.steps)},
+                )
         offset = float(np.ceil(sum(seed_durations) / self.bar) * self.bar)  # the response starts on the next bar
         base_velocity = DYNAMIC_VELOCITY[self.plan.dynamics]
         notes = tuple(
             Note(self.available[s], offset + t, d, float(min(1.0, base_velocity + (0.15 if abs(t % self.bar) < 1e-6 else 0.0))), h)
             for s, t, d, h in zip(best.steps, best.onsets, best.durations, self.hands(best))
         )
-        return Response(NotePlan(notes, self.plan.tempo_bpm, self.plan.meter), best.operation, {k: round(float(v), 4) for k, v in best_scores.items()}, considered, len(playable))
+        return Response(
+            NotePlan(notes, self.plan.tempo_bpm, self.plan.meter),
+            best.operation,
+            {k: round(float(v), 4) for k, v in best_scores.items()},
+            considered,
+            len(playable),
+        )
 
 
-def respond(plan: StructuredPlan, seed: tuple[str, ...], seed_durations: tuple[float, ...], config: VariationConfig = VariationConfig()) -> Response:
+def respond(
+    plan: StructuredPlan, seed: tuple[str, ...], seed_durations: tuple[float, ...], config: VariationConfig = VariationConfig()
+) -> Response:
     """f_plan(N^u, Z_t, c): the response on `plan.available_notes`."""
     return Variator(plan, plan.available_notes, config).respond(seed, seed_durations)

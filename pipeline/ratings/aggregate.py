@@ -43,7 +43,9 @@ def summarize(root, n_boot: int = 2000, seed: int = 0) -> list[CellSummary]:
     out = []
     for (condition, axis), rows in sorted(cells.items()):
         mean, low, high = bootstrap_mean_ci(np.array([r["score"] for r in rows]), n_boot, seed)
-        out.append(CellSummary(condition, axis, mean, low, high, len(rows), len({r["clip_id"] for r in rows}), len({r["rater_id"] for r in rows})))
+        out.append(
+            CellSummary(condition, axis, mean, low, high, len(rows), len({r["clip_id"] for r in rows}), len({r["rater_id"] for r in rows}))
+        )
     return out
 
 

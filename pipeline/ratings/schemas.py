@@ -8,29 +8,37 @@ import pyarrow as pa
 AXES = ("intent", "novelty", "coherence", "complementarity")
 SCORE_RANGE = (0.0, 100.0)
 
-CLIPS = pa.schema([
-    pa.field("clip_id", pa.string(), nullable=False),  # anonymised, random; reveals nothing about the condition
-    pa.field("audio_path", pa.string(), nullable=False),  # audio/<clip_id>.<ext>, relative to the study root
-    pa.field("duration_s", pa.float64(), nullable=False),
-    pa.field("brief", pa.string(), nullable=False),  # what raters are told about the clip (JSON or text); never the condition
-])
+CLIPS = pa.schema(
+    [
+        pa.field("clip_id", pa.string(), nullable=False),  # anonymised, random; reveals nothing about the condition
+        pa.field("audio_path", pa.string(), nullable=False),  # audio/<clip_id>.<ext>, relative to the study root
+        pa.field("duration_s", pa.float64(), nullable=False),
+        pa.field("brief", pa.string(), nullable=False),  # what raters are told about the clip (JSON or text); never the condition
+    ]
+)
 
-ASSIGNMENTS = pa.schema([
-    pa.field("rater_id", pa.string(), nullable=False),
-    pa.field("clip_id", pa.string(), nullable=False),
-    pa.field("position", pa.int32(), nullable=False),  # presentation order for this rater, 0-based
-])
+ASSIGNMENTS = pa.schema(
+    [
+        pa.field("rater_id", pa.string(), nullable=False),
+        pa.field("clip_id", pa.string(), nullable=False),
+        pa.field("position", pa.int32(), nullable=False),  # presentation order for this rater, 0-based
+    ]
+)
 
-RATINGS = pa.schema([
-    pa.field("rater_id", pa.string(), nullable=False),
-    pa.field("clip_id", pa.string(), nullable=False),
-    pa.field("axis", pa.string(), nullable=False),  # one of AXES
-    pa.field("score", pa.float64(), nullable=False),  # 0..100
-    pa.field("time", pa.timestamp("ms", tz="UTC"), nullable=False),
-    pa.field("source", pa.string(), nullable=False),  # "human" or "proxy:<panel>"
-])
+RATINGS = pa.schema(
+    [
+        pa.field("rater_id", pa.string(), nullable=False),
+        pa.field("clip_id", pa.string(), nullable=False),
+        pa.field("axis", pa.string(), nullable=False),  # one of AXES
+        pa.field("score", pa.float64(), nullable=False),  # 0..100
+        pa.field("time", pa.timestamp("ms", tz="UTC"), nullable=False),
+        pa.field("source", pa.string(), nullable=False),  # "human" or "proxy:<panel>"
+    ]
+)
 
-KEY = pa.schema([
-    pa.field("clip_id", pa.string(), nullable=False),
-    pa.field("condition", pa.string(), nullable=False),
-])
+KEY = pa.schema(
+    [
+        pa.field("clip_id", pa.string(), nullable=False),
+        pa.field("condition", pa.string(), nullable=False),
+    ]
+)

@@ -66,8 +66,19 @@ def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], see
         with atomic_open(root / rel, "wb") as handle:
             handle.write(Path(c.source_path).read_bytes())
     shuffled = rng.permutation(len(clips))  # the clip table's row order carries no condition either
-    _write(pa.Table.from_pylist([{"clip_id": ids[i], "audio_path": audio[i], "duration_s": float(clips[i].duration_s), "brief": clips[i].brief} for i in shuffled], schema=CLIPS), root / CLIPS_FILE)
-    _write(pa.Table.from_pylist([{"clip_id": ids[i], "condition": clips[i].condition} for i in range(len(clips))], schema=KEY), root / KEY_FILE)
+    _write(
+        pa.Table.from_pylist(
+            [
+                {"clip_id": ids[i], "audio_path": audio[i], "duration_s": float(clips[i].duration_s), "brief": clips[i].brief}
+                for i in shuffled
+            ],
+            schema=CLIPS,
+        ),
+        root / CLIPS_FILE,
+    )
+    _write(
+        pa.Table.from_pylist([{"clip_id": ids[i], "condition": clips[i].condition} for i in range(len(clips))], schema=KEY), root / KEY_FILE
+    )
     rows = []
     for rater in raters:
         for position, i in enumerate(rng.permutation(len(clips))):
@@ -104,7 +115,12 @@ def append_ratings(root: Path | str, rows: list[dict], where: str = "ratings") -
         if row["axis"] not in AXES:
             raise RatingImportError(f"{label}: axis {row['axis']!r} is not one of {AXES}")
         score = row["score"]
-        if not isinstance(score, (int, float)) or isinstance(score, bool) or not np.isfinite(score) or not SCORE_RANGE[0] <= score <= SCORE_RANGE[1]:
+        if (
+            not isinstance(score, (int, float))
+            or isinstance(score, bool)
+            or not np.isfinite(score)
+            or not SCORE_RANGE[0] <= score <= SCORE_RANGE[1]
+        ):
             raise RatingImportError(f"{label}: score {score!r} is outside {list(SCORE_RANGE)}")
         key = (row["rater_id"], row["clip_id"], row["axis"])
         if key in seen:
@@ -137,6 +153,6 @@ def import_csv(root: Path | str, csv_path: Path | str, source: str = "human") ->
             when = dt.datetime.fromisoformat(r["time"])
         except ValueError:
             raise RatingImportError(f"{csv_path} row {n}: time {r['time']!r} is not ISO 8601") from None
-        when = when if when.tzinfo else when.replace(tzinfo=dt.timezone.utc)
+        when = when if when.tzinfo else when.replace(tzinfo=dt.UTC)
         rows.append({"rater_id": r["rater_id"], "clip_id": r["clip_id"], "axis": r["axis"], "score": score, "time": when, "source": source})
     return append_ratings(root, rows, where=str(csv_path))

@@ -77,7 +77,7 @@ class RatingSite:
         """Validate and append one clip's scores (form strings) for `rater`; RatingImportError
         (nothing written) names what is wrong."""
         rows = []
-        now = dt.datetime.now(dt.timezone.utc)
+        now = dt.datetime.now(dt.UTC)
         for axis in AXES:
             raw = scores.get(axis, "").strip()
             try:
@@ -110,9 +110,12 @@ def create_app(study: Path | str, secret_key: str | None = None):
 
     def login_form(message: str = "", status: int = 200):
         error = f'<p class="error" id="error">{_esc(message)}</p>' if message else ""
-        return page(f"""{error}<form method="post" action="/login">
+        return page(
+            f"""{error}<form method="post" action="/login">
 <label for="rater_id">Rater id</label><input id="rater_id" name="rater_id" autofocus required>
-<button type="submit" id="login">Start</button></form>""", status)
+<button type="submit" id="login">Start</button></form>""",
+            status,
+        )
 
     @app.get("/")
     def index():
@@ -133,20 +136,29 @@ def create_app(study: Path | str, secret_key: str | None = None):
 
     def rating_form(rater: str, message: str = "", saved: str = "", status: int = 200):
         clip_id, done, total = site.next_clip(rater)
-        notice = (f'<p class="error" id="error">{_esc(message)}</p>' if message else "") + (f'<p class="note" id="saved">{_esc(saved)}</p>' if saved else "")
+        notice = (f'<p class="error" id="error">{_esc(message)}</p>' if message else "") + (
+            f'<p class="note" id="saved">{_esc(saved)}</p>' if saved else ""
+        )
         if clip_id is None:
-            return page(f'{notice}<p id="finished">Thank you, {_esc(rater)}: all {total} clips are rated.</p>'
-                        '<form method="post" action="/logout"><button id="logout">Log out</button></form>', status)
+            return page(
+                f'{notice}<p id="finished">Thank you, {_esc(rater)}: all {total} clips are rated.</p>'
+                '<form method="post" action="/logout"><button id="logout">Log out</button></form>',
+                status,
+            )
         clip = site.clips[clip_id]
         fields = "".join(
             f'<label for="{a}">{a} <small>({_esc(AXIS_HELP[a])})</small></label>'
             f'<input type="number" id="{a}" name="{a}" min="{SCORE_RANGE[0]:g}" max="{SCORE_RANGE[1]:g}" step="any" required>'
-            for a in AXES)
-        return page(f"""{notice}<p>Rater <b id="rater">{_esc(rater)}</b> · clip <span id="position">{done + 1}</span> of <span id="total">{total}</span></p>
+            for a in AXES
+        )
+        return page(
+            f"""{notice}<p>Rater <b id="rater">{_esc(rater)}</b> · clip <span id="position">{done + 1}</span> of <span id="total">{total}</span></p>
 <p class="brief">{_esc(clip["brief"])}</p>
 <audio controls preload="auto" src="/audio/{_esc(clip_id)}"></audio>
 <form method="post" action="/rate" id="rating"><input type="hidden" name="clip_id" value="{_esc(clip_id)}">
-{fields}<p><button type="submit" id="submit">Save and continue</button></p></form>""", status)
+{fields}<p><button type="submit" id="submit">Save and continue</button></p></form>""",
+            status,
+        )
 
     @app.get("/rate")
     def rate():

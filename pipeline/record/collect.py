@@ -69,40 +69,22 @@ class CollectResult:
         )
 
 
-def manifest_entry(record: EpisodeRecord) -> dict:
-    meta, outcome = record.meta, record.outcome
-    return {
-        "index": meta["episode_index"],
-        "file": record.path.name,
-        "seed": meta["seed"],
-        "target_note": meta["target_note"],
-        "target_tube": meta["target_tube"],
-        "arm": meta["strike"]["arm"],
-        "mode": meta["strike"]["mode"],
-        "success": outcome["success"],
-        "reason": outcome["reason"],
-        "impulse_ns": outcome["impulse_ns"],
-        "frames": len(record.jpeg_frames),
-        "scene": meta["scene"],
-    }
-
-
 def expert_summary(entries: list[dict]) -> dict:
     """Success overall, per strike mode, per arm, and failure reasons."""
 
     def rates(key: str) -> dict:
         groups: dict[str, list[bool]] = {}
         for e in entries:
-            groups.setdefault(e[key], []).append(e["success"])
+            groups.setdefault(e[key], []).append(e["expert_success"])
         return {k: {"n": len(v), "successes": sum(v), "rate": sum(v) / len(v)} for k, v in sorted(groups.items())}
 
-    successes = sum(e["success"] for e in entries)
+    successes = sum(e["expert_success"] for e in entries)
     return {
         "successes": successes,
         "success_rate": successes / len(entries) if entries else 0.0,
         "per_mode": rates("mode"),
         "per_arm": rates("arm"),
-        "failure_reasons": dict(sorted(Counter(e["reason"] for e in entries if not e["success"]).items())),
+        "failure_reasons": dict(sorted(Counter(e["expert_reason"] for e in entries if not e["expert_success"]).items())),
     }
 
 
@@ -134,7 +116,9 @@ def collect(
             todo.append(index)
             continue
         if record.meta["seed"] != seed or record.meta["episode_index"] != index:
-            raise ValueError(f"{path}: recorded with seed {record.meta['seed']}, index {record.meta['episode_index']}; this run uses seed {seed}. Use another --out or remove it.")
+            raise ValueError(
+                f"{path}: recorded with seed {record.meta['seed']}, index {record.meta['episode_index']}; this run uses seed {seed}. Use another --out or remove it."
+            )
         records[index] = record
     jobs = [_Job(out_dir, i, seed, world, teleop) for i in todo]
     bar = tqdm(total=len(jobs), desc="collect", unit="demo", disable=not progress)
@@ -149,7 +133,7 @@ def collect(
     bar.close()
     for index in todo:
         records[index] = read_episode(out_dir / episode_filename(index))
-    entries = [manifest_entry(records[i]) for i in sorted(records)]
+    entries = [records[i].summary() for i in sorted(records)]
     manifest = {
         "format": MANIFEST_FORMAT,
         "seed": seed,

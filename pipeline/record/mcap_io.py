@@ -113,7 +113,7 @@ def write_episode(path: Path | str, demo: Demonstration, world_config: Any, tele
         for topic, schema in CHANNELS.items():
             sid = writer.register_schema(name=schema["title"], encoding="jsonschema", data=json.dumps(schema).encode())
             channel[topic] = writer.register_channel(topic=topic, message_encoding="json", schema_id=sid)
-        seq = {topic: 0 for topic in CHANNELS}
+        seq = dict.fromkeys(CHANNELS, 0)
 
         def put(topic: str, t_s: float, message: dict) -> None:
             message = {"timestamp": _stamp(t_s), **message}
@@ -124,7 +124,11 @@ def write_episode(path: Path | str, demo: Demonstration, world_config: Any, tele
         names = list(JOINT_NAMES)
         for k, t in enumerate(demo.times_s):
             put("/camera/ego", t, {"frame_id": "ego", "format": "jpeg", "data": base64.b64encode(encode_jpeg(demo.frames[k])).decode()})
-            put("/joint_states", t, {"name": names, "position": demo.joint_positions[k].tolist(), "velocity": demo.joint_velocities[k].tolist()})
+            put(
+                "/joint_states",
+                t,
+                {"name": names, "position": demo.joint_positions[k].tolist(), "velocity": demo.joint_velocities[k].tolist()},
+            )
             put("/joint_commands", t, {"name": names, "position": demo.commands[k].tolist()})
         for event in demo.events:
             put("/events/contact", event.t_start_s, event.to_dict())
@@ -132,7 +136,16 @@ def write_episode(path: Path | str, demo: Demonstration, world_config: Any, tele
         pcm = (np.clip(demo.audio, -1.0, 1.0) * 32767.0).round().astype("<i2")
         step = int(AUDIO_CHUNK_S * rate)
         for start in range(0, len(pcm), step):
-            put("/audio", start / rate, {"sample_rate": rate, "channels": 1, "encoding": "pcm_s16le", "data": base64.b64encode(pcm[start : start + step].tobytes()).decode()})
+            put(
+                "/audio",
+                start / rate,
+                {
+                    "sample_rate": rate,
+                    "channels": 1,
+                    "encoding": "pcm_s16le",
+                    "data": base64.b64encode(pcm[start : start + step].tobytes()).decode(),
+                },
+            )
         end_s = float(demo.times_s[-1]) + 1.0 / control_hz
         put("/episode/outcome", end_s, {**demo.outcome.to_dict(), "n_events": len(demo.events)})
         writer.add_metadata("copolicy", {"format": FORMAT_VERSION, "episode_index": str(demo.episode_index), "seed": str(demo.seed)})
@@ -158,6 +171,32 @@ class EpisodeRecord:
     def frame(self, k: int) -> np.ndarray:
         """Decoded frame k: (H, W, 3) uint8 RGB."""
         return decode_jpeg(self.jpeg_frames[k])
+
+    def summary(self) -> dict:
+        """The episode flattened to one JSON-ready row, the one schema of the collect manifest's
+        entries and the dataset's side table (`meta/copolicy_episodes.parquet`): where it came
+        from, what it played (onset in s, tempo in BPM), how the expert did, the scene as recorded."""
+        meta, outcome = self.meta, self.outcome
+        note = meta["plan"]["notes"][0]
+        return {
+            "source_file": self.path.name,
+            "collection_seed": meta["seed"],
+            "source_index": meta["episode_index"],
+            "target_note": meta["target_note"],
+            "target_tube": meta["target_tube"],
+            "arm": meta["strike"]["arm"],
+            "mode": meta["strike"]["mode"],
+            "velocity": note["velocity"],
+            "tempo_bpm": meta["plan"]["tempo_bpm"],
+            "onset_s": meta["plan"]["lead_in_s"],
+            "expert_success": outcome["success"],
+            "expert_reason": outcome["reason"],
+            "impulse_ns": outcome["impulse_ns"],
+            "n_frames": len(self.jpeg_frames),
+            "occluded": [int(i) for i in meta["scene"]["occluded"]],
+            "vibrating": [int(v["tube"]) for v in meta["scene"]["vibrating"]],
+            "scene": meta["scene"],
+        }
 
 
 def _load_messages(path: Path) -> dict[str, list[tuple[int, dict]]]:
@@ -210,7 +249,11 @@ def read_episode(path: Path | str) -> EpisodeRecord:
     except (KeyError, ValueError, TypeError) as exc:
         raise CorruptRecordingError(path, f"malformed message field ({type(exc).__name__}: {exc})") from exc
     n_joints = len(meta["joint_names"])
-    for name, array in (("/joint_states.position", positions), ("/joint_states.velocity", velocities), ("/joint_commands.position", commands)):
+    for name, array in (
+        ("/joint_states.position", positions),
+        ("/joint_states.velocity", velocities),
+        ("/joint_commands.position", commands),
+    ):
         if array.shape != (horizon, n_joints):
             raise CorruptRecordingError(path, f"{name} has shape {array.shape}, expected ({horizon}, {n_joints})")
         if not np.isfinite(array).all():

@@ -143,7 +143,7 @@ class ContactConfig:
     debounce_s: float = 0.02  # contacts of one pair closer than this merge into one event
     strike_speed_min_mps: float = 0.05  # mallet approach speed separating strikes from muting contacts
     max_dwell_s: float = 0.015  # a strike touching longer than this is a push: it damps (mutes) the tube. The expert's
-    # clean strikes touch for <= 6 ms (99th percentile; 18 ms once in 500 demonstrations); README "the push finding"
+    # clean strikes touch for <= 6 ms (99th percentile; 18 ms once in 500 demonstrations); experiment E-029 (docs/experiments.md)
     audible_impulse_ns: tuple[float, float] = (0.004, 0.25)  # audible, undistorted strike band (N·s)
 
 

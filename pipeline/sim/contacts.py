@@ -41,7 +41,7 @@ class ContactEvent:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "ContactEvent":
+    def from_dict(cls, data: dict) -> ContactEvent:
         values = dict(data)
         values["point_m"] = tuple(values["point_m"])
         return cls(**values)

@@ -26,8 +26,10 @@ class Distractor:
 
     def mjcf(self, index: int) -> str:
         size = {"box": self.size_m, "sphere": self.size_m[:1], "cylinder": self.size_m[:2]}[self.shape]
-        return (f'<geom name="distractor{index}" class="visual" type="{self.shape}" pos="{" ".join(f"{v:.6g}" for v in self.position_m)}" '
-                f'size="{" ".join(f"{v:.6g}" for v in size)}" rgba="{" ".join(f"{v:.4g}" for v in self.rgba)}"/>')
+        return (
+            f'<geom name="distractor{index}" class="visual" type="{self.shape}" pos="{" ".join(f"{v:.6g}" for v in self.position_m)}" '
+            f'size="{" ".join(f"{v:.6g}" for v in size)}" rgba="{" ".join(f"{v:.4g}" for v in self.rgba)}"/>'
+        )
 
 
 def sample_distractors(count: int, rack_position_m: tuple[float, float, float], rng: np.random.Generator) -> tuple[Distractor, ...]:

@@ -163,13 +163,13 @@ def build_mjcf(config: WorldConfig, scene: Scene, distractors: tuple[Distractor,
     <camera name="ego" pos="{_v(cam_pos)}" xyaxes="{_v(x_axis)} {_v(y_axis)}" fovy="{cam.fovy_deg:.6g}"/>
     <body name="rack" pos="{_v(rack_pos)}" euler="0 0 {scene.rack_yaw_deg:.6g}">
       {frame}
-      {''.join(tubes)}
-      {''.join(occluders)}
+      {"".join(tubes)}
+      {"".join(occluders)}
     </body>
-    {_arm_xml(config, 'left')}
-    {_arm_xml(config, 'right')}{''.join(d.mjcf(i) for i, d in enumerate(distractors))}
+    {_arm_xml(config, "left")}
+    {_arm_xml(config, "right")}{"".join(d.mjcf(i) for i, d in enumerate(distractors))}
   </worldbody>
   <actuator>{actuators}</actuator>
-  <sensor>{''.join(f'<touch name="{arm}_touch" site="{arm}_head_touch"/>' for arm in ARMS)}</sensor>
+  <sensor>{"".join(f'<touch name="{arm}_touch" site="{arm}_head_touch"/>' for arm in ARMS)}</sensor>
 </mujoco>
 """

@@ -45,7 +45,7 @@ class StrikeRecoil:
         self._cols = {arm: slice(i * JOINTS_PER_ARM, (i + 1) * JOINTS_PER_ARM) for i, arm in enumerate(ARMS)}
         self._qpos_adr, self._qvel_adr = qpos_adr, qvel_adr
         self._walls: dict[str, _Wall] = {}
-        self.reflexes = {arm: 0 for arm in ARMS}
+        self.reflexes = dict.fromkeys(ARMS, 0)
 
     def control(self, command: np.ndarray, data: mujoco.MjData) -> np.ndarray:
         """Actuator targets (12,) rad for joint command `command` (12,) rad, from the touch sensors

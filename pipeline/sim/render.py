@@ -24,8 +24,16 @@ def asset_signature(model: mujoco.MjModel) -> str:
     """What an `MjrContext` uploads from a model, as a digest: two models with equal signatures
     can share one context."""
     h = hashlib.sha256()
-    for count in (model.ntex, model.nmesh, model.nhfield, model.nskin, model.vis.quality.shadowsize,
-                  model.vis.quality.offsamples, model.vis.global_.offwidth, model.vis.global_.offheight):
+    for count in (
+        model.ntex,
+        model.nmesh,
+        model.nhfield,
+        model.nskin,
+        model.vis.quality.shadowsize,
+        model.vis.quality.offsamples,
+        model.vis.global_.offwidth,
+        model.vis.global_.offheight,
+    ):
         h.update(int(count).to_bytes(8, "little"))
     for array in (model.tex_data, model.tex_width, model.tex_height, model.tex_type, model.mesh_vert, model.hfield_data):
         h.update(np.ascontiguousarray(array).tobytes())
@@ -38,8 +46,10 @@ class SharedRenderer:
 
     def __init__(self, template: mujoco.MjModel, height: int, width: int):
         if width > template.vis.global_.offwidth or height > template.vis.global_.offheight:
-            raise ValueError(f"frame {width}x{height} exceeds the model's offscreen buffer "
-                             f"{template.vis.global_.offwidth}x{template.vis.global_.offheight}")
+            raise ValueError(
+                f"frame {width}x{height} exceeds the model's offscreen buffer "
+                f"{template.vis.global_.offwidth}x{template.vis.global_.offheight}"
+            )
         self.height, self.width = height, width
         self.signature = asset_signature(template)
         self._gl = mujoco.GLContext(width, height)
@@ -51,7 +61,7 @@ class SharedRenderer:
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._checked: mujoco.MjModel | None = template  # the last model whose signature matched (held, so it is that model)
 
-    def __enter__(self) -> "SharedRenderer":
+    def __enter__(self) -> SharedRenderer:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -69,8 +79,10 @@ class SharedRenderer:
             raise RuntimeError("SharedRenderer.render after close")
         if model is not self._checked:  # a world renders its one model many times: compare each model once
             if asset_signature(model) != self.signature:
-                raise ValueError("SharedRenderer: this model's textures/meshes/offscreen buffer differ from the template's; "
-                                 "render it with its own mujoco.Renderer")
+                raise ValueError(
+                    "SharedRenderer: this model's textures/meshes/offscreen buffer differ from the template's; "
+                    "render it with its own mujoco.Renderer"
+                )
             self._checked = model
         camera_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA.value, camera)
         if camera_id < 0:

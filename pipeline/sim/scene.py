@@ -39,7 +39,7 @@ class Scene:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "Scene":
+    def from_dict(cls, data: dict) -> Scene:
         fields = dict(data)
         fields["vibrating"] = tuple(Vibration(**v) for v in fields["vibrating"])
         for key in ("rack_offset_m", "light_offset_m", "camera_offset_m", "camera_lookat_offset_m", "occluded", "detune_cents"):
@@ -47,7 +47,7 @@ class Scene:
         return cls(**fields)
 
     @classmethod
-    def nominal(cls, n_tubes: int) -> "Scene":
+    def nominal(cls, n_tubes: int) -> Scene:
         """No randomisation: the rack at its nominal pose, nothing occluded or swinging, in tune."""
         return cls((0.0, 0.0, 0.0), 0.0, 0.7, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (), (), (0.0,) * n_tubes)
 
@@ -88,8 +88,6 @@ def sample_scene(rack: RackConfig, rnd: RandomizationConfig, detune_cents_max: f
     vib_amp = rng.uniform(*rnd.vibration_deg, n)
     vib_az = rng.uniform(0.0, 180.0, n)
     vib_phase = rng.uniform(0.0, 2 * np.pi, n)
-    vibrating = tuple(
-        Vibration(int(i), float(vib_amp[i]), float(vib_az[i]), float(vib_phase[i])) for i in np.flatnonzero(vib_mask)
-    )
+    vibrating = tuple(Vibration(int(i), float(vib_amp[i]), float(vib_az[i]), float(vib_phase[i])) for i in np.flatnonzero(vib_mask))
     detune = tuple(float(v) for v in sym(detune_cents_max, n))
     return Scene(rack_offset, rack_yaw, light_intensity, light_offset, camera_offset, lookat_offset, occluded, vibrating, detune)

@@ -62,7 +62,7 @@ class ChimeWorld:
         self._shared_renderer = renderer
 
     # ----------------------------------------------------------------- lifecycle
-    def __enter__(self) -> "ChimeWorld":
+    def __enter__(self) -> ChimeWorld:
         return self
 
     def __exit__(self, *exc) -> None:

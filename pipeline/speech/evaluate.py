@@ -52,8 +52,15 @@ def _intent_style(parser, text: str, instrument: tuple[str, ...]) -> tuple[str, 
     return plan.intent, plan.style
 
 
-def evaluate_utterances(texts: list[str], voices: tuple[str, ...], rooms: tuple[bool, ...], parser, recognizer: SpeechRecognizer,
-                        instrument: tuple[str, ...], seed: int = 0) -> list[UtteranceResult]:
+def evaluate_utterances(
+    texts: list[str],
+    voices: tuple[str, ...],
+    rooms: tuple[bool, ...],
+    parser,
+    recognizer: SpeechRecognizer,
+    instrument: tuple[str, ...],
+    seed: int = 0,
+) -> list[UtteranceResult]:
     """Every text spoken by every voice, dry and/or in a room (noise seed: seed, text, voice)."""
     reference = {t: _intent_style(parser, t, instrument) for t in texts}
     planned: dict[str, tuple[str, str]] = {}
@@ -62,7 +69,9 @@ def evaluate_utterances(texts: list[str], voices: tuple[str, ...], rooms: tuple[
         if transcript not in planned:
             planned[transcript] = _intent_style(parser, transcript, instrument) if transcript else ("", "")
         intent, style = planned[transcript]
-        return SearchResult(transcript, confidence, word_errors(text, transcript)[0], intent == reference[text][0], style == reference[text][1])
+        return SearchResult(
+            transcript, confidence, word_errors(text, transcript)[0], intent == reference[text][0], style == reference[text][1]
+        )
 
     results = []
     for v, voice in enumerate(voices):
@@ -71,8 +80,16 @@ def evaluate_utterances(texts: list[str], voices: tuple[str, ...], rooms: tuple[
             for room in rooms:
                 heard = in_room(audio, rate, seed=int(np.random.SeedSequence([seed, i, v]).generate_state(1)[0])) if room else audio
                 t = recognizer.transcribe(heard, rate, f"utterance {i} ({voice})")
-                results.append(UtteranceResult(text, voice, room, word_errors(text, text)[1], outcome(text, t.vocabulary_text, t.vocabulary_confidence),
-                                               outcome(text, t.open_text, t.open_confidence)))
+                results.append(
+                    UtteranceResult(
+                        text,
+                        voice,
+                        room,
+                        word_errors(text, text)[1],
+                        outcome(text, t.vocabulary_text, t.vocabulary_confidence),
+                        outcome(text, t.open_text, t.open_confidence),
+                    )
+                )
     return results
 
 
@@ -84,15 +101,22 @@ def summarize(results: list[UtteranceResult], fallback_below: float) -> list[dic
         group = [r for r in results if (r.voice, r.room) == key]
         used = [r.used(fallback_below) for r in group]
         words = sum(r.words for r in group)
-        rows.append({"voice": key[0], "room": key[1], "n": len(group),
-                     "recovered": float(np.mean([_recovered(u) for u in used])),
-                     "intent_recovered": float(np.mean([u.intent_recovered for u in used])),
-                     "style_recovered": float(np.mean([u.style_recovered for u in used])),
-                     "recovered_vocabulary": float(np.mean([_recovered(r.vocabulary) for r in group])),
-                     "recovered_open": float(np.mean([_recovered(r.open) for r in group])),
-                     "wer": sum(u.errors for u in used) / words, "wer_vocabulary": sum(r.vocabulary.errors for r in group) / words,
-                     "wer_open": sum(r.open.errors for r in group) / words,
-                     "open_share": float(np.mean([r.uses_open(fallback_below) for r in group]))})
+        rows.append(
+            {
+                "voice": key[0],
+                "room": key[1],
+                "n": len(group),
+                "recovered": float(np.mean([_recovered(u) for u in used])),
+                "intent_recovered": float(np.mean([u.intent_recovered for u in used])),
+                "style_recovered": float(np.mean([u.style_recovered for u in used])),
+                "recovered_vocabulary": float(np.mean([_recovered(r.vocabulary) for r in group])),
+                "recovered_open": float(np.mean([_recovered(r.open) for r in group])),
+                "wer": sum(u.errors for u in used) / words,
+                "wer_vocabulary": sum(r.vocabulary.errors for r in group) / words,
+                "wer_open": sum(r.open.errors for r in group) / words,
+                "open_share": float(np.mean([r.uses_open(fallback_below) for r in group])),
+            }
+        )
     return rows
 
 

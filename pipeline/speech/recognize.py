@@ -84,7 +84,9 @@ def to_pcm16(audio: np.ndarray, rate: int) -> bytes:
 class SpeechRecognizer:
     """`transcribe(audio, rate) -> Transcript`. Decoders are built once (about 1 s)."""
 
-    def __init__(self, fallback_below: float = 1e-5):  # selected on the check and check2 session sets (benchmarks/speech.py --fallback-sweep)
+    def __init__(
+        self, fallback_below: float = 1e-5
+    ):  # selected on the check and check2 session sets (benchmarks/speech.py --fallback-sweep)
         from pocketsphinx import Decoder, get_model_path
 
         self.fallback_below = fallback_below
@@ -114,8 +116,9 @@ class SpeechRecognizer:
         text, conf, search = (open_text, open_conf, "open") if use_open else (vocab_text, vocab_conf, "vocabulary")
         if not text:
             raise SpeechError(f"{where}: no words recognised")
-        return Transcript(text, conf, search, vocab_text, vocab_conf, open_text, open_conf, len(audio) / rate,
-                          (time.perf_counter() - start) * 1e3)
+        return Transcript(
+            text, conf, search, vocab_text, vocab_conf, open_text, open_conf, len(audio) / rate, (time.perf_counter() - start) * 1e3
+        )
 
 
 def transcribe_file(path: Path | str, recognizer: SpeechRecognizer | None = None) -> Transcript:

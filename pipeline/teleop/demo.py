@@ -81,10 +81,14 @@ def run_demonstration(config: WorldConfig, teleop: TeleopConfig, seed: int, epis
                 rejected.append(prepared)
                 continue
             return _record(world, scene, prepared, config, teleop, seed, episode_index, draw, audio_rng)
-    raise UnplayableScene(f"episode {episode_index} (seed {seed}): {MAX_SCENE_DRAWS} scene draws had no playable tube; last: {rejected[-1]}")
+    raise UnplayableScene(
+        f"episode {episode_index} (seed {seed}): {MAX_SCENE_DRAWS} scene draws had no playable tube; last: {rejected[-1]}"
+    )
 
 
-def _prepare_strike(world: ChimeWorld, operator: ScriptedOperator, scene: Scene, config: WorldConfig, teleop: TeleopConfig, op_rng: np.random.Generator):
+def _prepare_strike(
+    world: ChimeWorld, operator: ScriptedOperator, scene: Scene, config: WorldConfig, teleop: TeleopConfig, op_rng: np.random.Generator
+):
     """(plan, target, performance, reachable) for a uniform draw among the playable tubes, or the
     reason (str) why this scene has none."""
     n = world.n_tubes
@@ -110,14 +114,25 @@ def _prepare_strike(world: ChimeWorld, operator: ScriptedOperator, scene: Scene,
     return f"no tube of {candidates} can be struck cleanly with modes {list(teleop.modes)}"
 
 
-def _record(world: ChimeWorld, scene: Scene, prepared, config: WorldConfig, teleop: TeleopConfig, seed: int, episode_index: int,
-            scene_draws: int, audio_rng: np.random.Generator) -> Demonstration:
+def _record(
+    world: ChimeWorld,
+    scene: Scene,
+    prepared,
+    config: WorldConfig,
+    teleop: TeleopConfig,
+    seed: int,
+    episode_index: int,
+    scene_draws: int,
+    audio_rng: np.random.Generator,
+) -> Demonstration:
     plan, target, performance, reachable = prepared
     H = teleop.horizon_steps
     dt = 1.0 / config.physics.control_hz
     n = world.n_tubes
     strike = performance.strikes[0].plan
-    constraints = estimate_constraints(n, reachable, scene.occluded, scene.vibrating_tubes, strike.arm, tempo_limit_bpm(teleop, config.physics.control_hz))
+    constraints = estimate_constraints(
+        n, reachable, scene.occluded, scene.vibrating_tubes, strike.arm, tempo_limit_bpm(teleop, config.physics.control_hz)
+    )
     frames = np.empty((H, config.camera.height, config.camera.width, 3), dtype=np.uint8)
     positions = np.empty((H, 12))
     velocities = np.empty((H, 12))
@@ -130,7 +145,23 @@ def _record(world: ChimeWorld, scene: Scene, prepared, config: WorldConfig, tele
     outcome = assess_strike(events, target, config.contacts)
     audio = synthesize(events, world.tube_frequencies_hz, scene.vibrating, H * dt, config.sound, config.physics.audio_rate_hz, audio_rng)
     return Demonstration(
-        episode_index, seed, scene, plan, target, strike, constraints, np.arange(H) * dt, frames, positions,
-        velocities, performance.commands, events, outcome, audio, world.tube_frequencies_hz.copy(),
-        world.tube_lengths_m.copy(), reachable, scene_draws,
+        episode_index,
+        seed,
+        scene,
+        plan,
+        target,
+        strike,
+        constraints,
+        np.arange(H) * dt,
+        frames,
+        positions,
+        velocities,
+        performance.commands,
+        events,
+        outcome,
+        audio,
+        world.tube_frequencies_hz.copy(),
+        world.tube_lengths_m.copy(),
+        reachable,
+        scene_draws,
     )

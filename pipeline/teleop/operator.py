@@ -16,7 +16,7 @@ import numpy as np
 
 from pipeline.music.plan import HANDS, NotePlan
 from pipeline.sim.mjcf import ARMS
-from pipeline.sim.world import ChimeWorld, N_JOINTS, arm_slice
+from pipeline.sim.world import N_JOINTS, ChimeWorld, arm_slice
 from pipeline.teleop.clearance import Obstacles
 from pipeline.teleop.ik import ArmIK, IKConfig
 from pipeline.teleop.modes import STRIKE_MODES, StrikeMode
@@ -35,7 +35,7 @@ class TeleopConfig:
     min_approach_s: float = 0.2
     standoff_m: float = 0.07  # pre-strike distance of the tip from the contact point
     overshoot_m: float = 0.025  # commanded drive past the planned contact point: a tube up to this much farther is still
-    # struck at full speed; a nearer one is met early and the arms' strike reflex (world.arms.recoil) rebounds from it (README)
+    # struck at full speed; a nearer one is met early and the arms' strike reflex (world.arms.recoil) rebounds from it (E-032)
     retreat_s: float = 0.15
     return_s: float = 0.45
     strike_jitter: float = 0.0  # scale of the per-strike jitter below and of each mode's yaw/height/speed jitter
@@ -137,7 +137,10 @@ class ScriptedOperator:
         if solved is None:
             return None
         home = self.home_arm[arm]
-        if not (self._path_clear(arm, [home, solved.q_pre], None) and self._path_clear(arm, [solved.q_pre, target.tip_touch_m], tube, cartesian=True)):
+        if not (
+            self._path_clear(arm, [home, solved.q_pre], None)
+            and self._path_clear(arm, [solved.q_pre, target.tip_touch_m], tube, cartesian=True)
+        ):
             return None
         return StrikePlan(tube, mode_name, height, target, solved)
 
@@ -168,7 +171,9 @@ class ScriptedOperator:
             plan = self.plan_strike(tube, arm, mode, velocity)
             if plan is not None:
                 return plan
-        raise InfeasibleStrike(f"tube {tube} ({self.world.config.rack.notes[tube]}): no clear strike with arms {list(arms)} and modes {list(self.config.modes)}")
+        raise InfeasibleStrike(
+            f"tube {tube} ({self.world.config.rack.notes[tube]}): no clear strike with arms {list(arms)} and modes {list(self.config.modes)}"
+        )
 
     def _schedule(self, strike: StrikePlan, onset_s: float) -> tuple[float, float]:
         """(pre-strike time on a control tick, planned first-touch time) for contact at `onset_s`."""
@@ -181,7 +186,7 @@ class ScriptedOperator:
         cfg, dt = self.config, self.dt
         notes = self.world.config.rack.notes
         keyframes = {arm: [Keyframe(0.0, self.home_arm[arm])] for arm in ARMS}
-        free_at = {arm: 0.0 for arm in ARMS}
+        free_at = dict.fromkeys(ARMS, 0.0)
         strikes: list[ScheduledStrike] = []
         order = sorted(range(len(plan.notes)), key=lambda i: plan.onset_s(plan.notes[i]))
         for idx in order:

@@ -49,7 +49,7 @@ class StrikeTarget:
         return np.array([arm, *self.tip_touch_m, self.travel_dir[0], self.travel_dir[1], self.handle_pitch, self.speed_mps])
 
     @classmethod
-    def from_vector(cls, vector: np.ndarray) -> "StrikeTarget":
+    def from_vector(cls, vector: np.ndarray) -> StrikeTarget:
         """Inverse of `to_vector` for a predicted vector: the arm by sign, travel renormalised,
         speed floored at 0.05 m/s."""
         v = np.asarray(vector, dtype=np.float64)
@@ -168,4 +168,3 @@ def travel_direction(rack_rotation: np.ndarray, yaw_deg: float) -> np.ndarray:
     travel = rack_rotation @ np.array([math.cos(yaw), -math.sin(yaw), 0.0])
     travel[2] = 0.0
     return travel / np.linalg.norm(travel)
-

@@ -11,8 +11,18 @@ def _runs(row: str, suite: str, rates: list[float], scenes: int, rng: np.random.
     runs = []
     for seed, rate in enumerate(rates):
         hits = rng.random(scenes) < rate
-        trials = [{"trial": j, "acc_a": float(h), "acc_t": 1.0 if h else 0.0, "label": "none" if h else "E_vis", "realised_mode": "front",
-                   "timing_error_s": 0.0, "group": "all"} for j, h in enumerate(hits)]
+        trials = [
+            {
+                "trial": j,
+                "acc_a": float(h),
+                "acc_t": 1.0 if h else 0.0,
+                "label": "none" if h else "E_vis",
+                "realised_mode": "front",
+                "timing_error_s": 0.0,
+                "group": "all",
+            }
+            for j, h in enumerate(hits)
+        ]
         samples = list(latency_ms * (1 + 0.05 * rng.standard_normal(20)))
         runs.append(EvalRun(row, suite, seed, trials, {"latency": {"samples_ms": samples}}))
     return runs
@@ -20,9 +30,14 @@ def _runs(row: str, suite: str, rates: list[float], scenes: int, rng: np.random.
 
 def test_each_claim_gets_the_verdict_its_evidence_supports():
     rng = np.random.default_rng(0)
-    evals = (_runs("gmp", "default", [0.9, 0.92, 0.88], 120, rng, 10.0) + _runs("diffusion", "default", [0.45, 0.5, 0.55], 120, rng, 500.0)
-             + _runs("bc_resnet", "default", [0.9, 0.85, 0.93], 120, rng) + _runs("gmp", "ablation", [0.8, 0.82, 0.78], 90, rng)
-             + _runs("gmp_no_gsa", "ablation", [1.0], 90, rng) + _runs("gmp_no_densenet", "ablation", [0.3], 90, rng))
+    evals = (
+        _runs("gmp", "default", [0.9, 0.92, 0.88], 120, rng, 10.0)
+        + _runs("diffusion", "default", [0.45, 0.5, 0.55], 120, rng, 500.0)
+        + _runs("bc_resnet", "default", [0.9, 0.85, 0.93], 120, rng)
+        + _runs("gmp", "ablation", [0.8, 0.82, 0.78], 90, rng)
+        + _runs("gmp_no_gsa", "ablation", [1.0], 90, rng)
+        + _runs("gmp_no_densenet", "ablation", [0.3], 90, rng)
+    )
     claims = {c.claim: c for c in claims_table(RunData(evals=evals), n_boot=400)}
     dp = claims["GMP Acc > Diffusion Policy Acc"]
     assert dp.verdict == "reproduces" and dp.ci95[0] > 0.2 and dp.n == "120 scenes × seeds {0, 1, 2} vs {0, 1, 2}"

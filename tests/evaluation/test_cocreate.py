@@ -4,12 +4,12 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from pipeline.config_loading import ConfigError
-from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
 from evaluation.cocreate.features import features
 from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, make_panel
 from evaluation.cocreate.sessions import load_sessions
 from evaluation.config import CocreateConfig, RolloutConfig
+from pipeline.config_loading import ConfigError
+from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
 
 
 def test_builtin_sessions_cover_both_kinds_and_bad_files_name_the_field(tmp_path):
@@ -17,7 +17,9 @@ def test_builtin_sessions_cover_both_kinds_and_bad_files_name_the_field(tmp_path
     assert {s.kind for s in sessions.sessions} == {"semantic", "concerto"} and len(sessions.sessions) == 8
     assert [s.id for s in sessions.limited(1).sessions] == ["sem-joyful", "con-peaceful"]
     bad = tmp_path / "s.yaml"
-    bad.write_text("name: x\nseed: 1\nsessions: [{id: a, kind: opera, instruction: hi, intended_style: sad, seed_notes: [C4], seed_beats: [1]}]\n")
+    bad.write_text(
+        "name: x\nseed: 1\nsessions: [{id: a, kind: opera, instruction: hi, intended_style: sad, seed_notes: [C4], seed_beats: [1]}]\n"
+    )
     with pytest.raises(ConfigError, match="s.yaml.*kind must be one of"):
         load_sessions(bad)
 
@@ -38,15 +40,27 @@ def test_the_held_out_and_confirmation_sessions_share_no_session_seed_or_wording
 
 
 def _brief(**kw):
-    base = dict(kind="semantic", intended_style="joyful", seed_notes=("C4", "E4", "G4", "E4"), seed_beats=(1.0, 1.0, 1.0, 1.0), tempo_bpm=120.0, meter_beats=4.0, response_start_s=2.5,
-                human_notes=("C4", "E4", "G4", "E4"), human_onsets_s=(0.5, 1.0, 1.5, 2.0), instrument=("C4", "D4", "E4", "F4", "G4", "A4", "B4"),
-                instrument_hz=(261.6, 293.7, 329.6, 349.2, 392.0, 440.0, 493.9))
+    base = {
+        "kind": "semantic",
+        "intended_style": "joyful",
+        "seed_notes": ("C4", "E4", "G4", "E4"),
+        "seed_beats": (1.0, 1.0, 1.0, 1.0),
+        "tempo_bpm": 120.0,
+        "meter_beats": 4.0,
+        "response_start_s": 2.5,
+        "human_notes": ("C4", "E4", "G4", "E4"),
+        "human_onsets_s": (0.5, 1.0, 1.5, 2.0),
+        "instrument": ("C4", "D4", "E4", "F4", "G4", "A4", "B4"),
+        "instrument_hz": (261.6, 293.7, 329.6, 349.2, 392.0, 440.0, 493.9),
+    }
     return Brief(**{**base, **kw})
 
 
 def test_listener_features_reward_a_performed_response_over_silence():
     brief = _brief()
-    played = [(2.5 + 0.5 * k, n) for k, n in enumerate(["C4", "E4", "A4", "G4", "F4", "E4", "D4", "C4"])]  # the seed's opening varied, then a stepwise cadence
+    played = [
+        (2.5 + 0.5 * k, n) for k, n in enumerate(["C4", "E4", "A4", "G4", "F4", "E4", "D4", "C4"])
+    ]  # the seed's opening varied, then a stepwise cadence
     good, silent = features(played, brief), features([], brief)
     assert all(v == 0.0 for v in silent.values())
     assert good["fullness"] == 1.0 and good["key_fit"] == 1.0 and good["timing"] > 0.9 and good["style_match"] > 0.5
@@ -55,7 +69,7 @@ def test_listener_features_reward_a_performed_response_over_silence():
     drone = features([(2.5 + 0.5 * k, "C4") for k in range(8)], brief)
     assert late["timing"] < 0.3 and late["rhythm"] < good["rhythm"] and drone["variety"] == 0.0 and drone["motif"] == 0.0
     panel = make_panel(10, seed=0)
-    assert len({l.bias for l in panel}) == 10 and make_panel(10, 0) == panel
+    assert len({listener.bias for listener in panel}) == 10 and make_panel(10, 0) == panel
     rng = np.random.default_rng(0)
     for listener in panel:
         scores, zero = listener.rate(good, "semantic", rng), listener.rate(silent, "semantic", rng)
@@ -69,7 +83,9 @@ def test_a_replay_of_the_seed_is_no_new_material_even_half_heard_and_a_scatter_s
     brief = _brief()
     echo = [(2.5 + 0.5 * k, n) for k, n in enumerate(brief.seed_notes)]
     half_heard = echo[1:3]  # the listener missed the first and the last note of the playback
-    answer = [(2.5 + 0.5 * k, n) for k, n in enumerate(["C4", "E4", "A4", "G4", "F4", "E4", "D4", "C4"])]  # varied: half the seed, then new notes
+    answer = [
+        (2.5 + 0.5 * k, n) for k, n in enumerate(["C4", "E4", "A4", "G4", "F4", "E4", "D4", "C4"])
+    ]  # varied: half the seed, then new notes
     scatter = [(2.5 + 0.5 * k, n) for k, n in enumerate(["B4", "D4", "A4", "F4", "B4", "A4", "D4", "F4"])]
     f = {name: features(part, brief) for name, part in (("echo", echo), ("half", half_heard), ("answer", answer), ("scatter", scatter))}
     assert f["echo"]["copy"] == 1.0 and f["half"]["copy"] == 1.0 and f["echo"]["novelty"] == 0.0 and f["half"]["novelty"] == 0.0
@@ -79,23 +95,46 @@ def test_a_replay_of_the_seed_is_no_new_material_even_half_heard_and_a_scatter_s
     assert gate["answer"] == 1.0 and gate["scatter"] == GATE_FLOOR and gate["echo"] == gate["half"] < 0.5
 
 
-def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(world_config, teleop_config, small_bank, tiny_checkpoint, tmp_path):
-    from pipeline.anchors.bank import AnchorConfig
+def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
+    world_config, teleop_config, small_bank, tiny_checkpoint, tmp_path
+):
     from evaluation.cocreate.study import PROXY_SOURCE, run_cocreate
+    from pipeline.anchors.bank import AnchorConfig
 
     (tmp_path / "ckpts" / "gmp").mkdir(parents=True)
     (tmp_path / "ckpts" / "gmp" / "0").symlink_to(tiny_checkpoint)
-    config = CocreateConfig(policies=("gmp", "expert"), checkpoints_dir=str(tmp_path / "ckpts"), max_sessions_per_kind=1, workers=1, bootstrap=100,
-                            controls=("planned_clean", "silence"))
+    config = CocreateConfig(
+        policies=("gmp", "expert"),
+        checkpoints_dir=str(tmp_path / "ckpts"),
+        max_sessions_per_kind=1,
+        workers=1,
+        bootstrap=100,
+        controls=("planned_clean", "silence"),
+    )
     out = tmp_path / "cc"
-    summary = run_cocreate(config, world_config, teleop_config, RolloutConfig(), small_bank[0], AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5), out, progress=False)
+    summary = run_cocreate(
+        config,
+        world_config,
+        teleop_config,
+        RolloutConfig(),
+        small_bank[0],
+        AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5),
+        out,
+        progress=False,
+    )
     key = pq.read_table(out / "study" / KEY_FILE).to_pylist()
     conditions = {k["condition"] for k in key}
-    assert conditions == {f"{p}|{q}|{k}" for p in ("gmp", "expert", "control:planned_clean", "control:silence") for q in ("anchored", "unanchored")
-                          for k in ("semantic", "concerto")}
+    assert conditions == {
+        f"{p}|{q}|{k}"
+        for p in ("gmp", "expert", "control:planned_clean", "control:silence")
+        for q in ("anchored", "unanchored")
+        for k in ("semantic", "concerto")
+    }
     assert all(sum(k["condition"] == c for k in key) == 1 for c in conditions)  # equal clips per condition
     clips = pq.read_table(out / "study" / "blind" / "clips.parquet").to_pylist()
-    assert all("gmp" not in c["audio_path"] and "expert" not in c["brief"] and "control" not in c["audio_path"] + c["brief"] for c in clips)  # nothing rater-facing names the condition
+    assert all(
+        "gmp" not in c["audio_path"] and "expert" not in c["brief"] and "control" not in c["audio_path"] + c["brief"] for c in clips
+    )  # nothing rater-facing names the condition
     ratings = pq.read_table(out / "study" / RATINGS_FILE).to_pylist()
     assert len(ratings) == 10 * len(key) * 3 and {r["source"] for r in ratings} == {PROXY_SOURCE}
     assert summary["proxy"] is True and len(summary["averages"]) == len(conditions)
@@ -106,4 +145,6 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     assert json.loads((out / "panel.json").read_text())["source"] == PROXY_SOURCE
     cells = {(c["control"], c["group"]): c for c in summary["validity"]["cells"]}
     assert cells[("planned_clean", "answer")]["mean"] > cells[("silence", "answer")]["mean"] and cells[("silence", "answer")]["mean"] <= 5
-    assert any(c["name"] == "answer: planned_clean > off_beat" for c in summary["validity"]["checks"]) is False  # only present controls are checked
+    assert (
+        any(c["name"] == "answer: planned_clean > off_beat" for c in summary["validity"]["checks"]) is False
+    )  # only present controls are checked

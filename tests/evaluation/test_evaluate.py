@@ -9,21 +9,25 @@ from evaluation.evaluate import ControllerSpec, evaluate
 FAST = EvaluateConfig(workers=1, latency_calls=3, latency_warmup=1, bootstrap=100)
 
 
-def test_expert_evaluation_writes_trials_audio_and_metrics_and_resumes(world_config, teleop_config, ablation_scenarios, tmp_path, monkeypatch):
+def test_expert_evaluation_writes_trials_audio_and_metrics_and_resumes(
+    world_config, teleop_config, ablation_scenarios, tmp_path, monkeypatch
+):
     out = tmp_path / "expert"
     m = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, out, FAST, progress=False)
     assert m["n"] == 3 and m["acc_a"]["mean"] == 1.0 and m["acc_t"]["mean"] > 0.95 and m["latency"]["calls"] == 3
     assert set(m["by_group"]) == {"random-position"} and json.loads((out / "metrics.json").read_text())["n"] == 3
     table = pq.read_table(out / "trials.parquet")
-    assert table.num_rows == 3 and {"scene_json", "acc_a", "acc_t", "label", "realised_mode", "first_call_latency_s"} <= set(table.column_names)
+    assert table.num_rows == 3 and {"scene_json", "acc_a", "acc_t", "label", "realised_mode", "first_call_latency_s"} <= set(
+        table.column_names
+    )
     assert len(list((out / "audio").glob("*.flac"))) == 3
     # resume: only the missing trial is run again
     (out / "trials" / "00001.json").unlink()
     import evaluation.evaluate as ev
 
     ran = []
-    original = ev._run_one
-    monkeypatch.setattr(ev, "_run_one", lambda s: ran.append(s.index) or original(s))
+    original = ev.run_one
+    monkeypatch.setattr(ev, "run_one", lambda s: ran.append(s.index) or original(s))
     evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, out, FAST, progress=False)
     assert ran == [1]
 
@@ -37,16 +41,31 @@ def test_a_corrupt_finished_trial_is_reported_not_skipped(world_config, teleop_c
 
 
 def test_a_checkpoint_evaluates_through_the_cli(tiny_checkpoint, tmp_path, capsys):
-    from pipeline.cli import main
+    from copolicy.cli import main
 
-    code = main(["evaluate", "--checkpoint", str(tiny_checkpoint), "--suite", "ablation", "--trials", "2", "--workers", "1", "--out", str(tmp_path / "g"), "--no-progress"])
+    code = main(
+        [
+            "evaluate",
+            "--checkpoint",
+            str(tiny_checkpoint),
+            "--suite",
+            "ablation",
+            "--trials",
+            "2",
+            "--workers",
+            "1",
+            "--out",
+            str(tmp_path / "g"),
+            "--no-progress",
+        ]
+    )
     assert code == 0 and "evaluate: gmp on ablation (n=2)" in capsys.readouterr().out
     rows = pq.read_table(tmp_path / "g" / "trials.parquet").to_pylist()
     assert [r["trial"] for r in rows] == [0, 1] and all(r["controller"] == "gmp" for r in rows)
 
 
 def test_cli_errors_name_the_problem(tmp_path, capsys):
-    from pipeline.cli import main
+    from copolicy.cli import main
 
     assert main(["evaluate", "--checkpoint", str(tmp_path), "--suite", "ablation", "--trials", "1", "--out", str(tmp_path / "o")]) == 2
     assert "no config.json" in capsys.readouterr().err
@@ -62,22 +81,40 @@ def test_two_worker_processes_give_the_same_trials_as_one(world_config, teleop_c
     from dataclasses import replace
 
     serial = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "one", FAST, progress=False)
-    pooled = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "two", replace(FAST, workers=2), progress=False)
+    pooled = evaluate(
+        ControllerSpec("expert"),
+        ablation_scenarios,
+        world_config,
+        teleop_config,
+        tmp_path / "two",
+        replace(FAST, workers=2),
+        progress=False,
+    )
     rows = [pq.read_table(tmp_path / d / "trials.parquet").to_pylist() for d in ("one", "two")]
     assert [_timing_free(r) for r in rows[0]] == [_timing_free(r) for r in rows[1]]
     assert pooled["acc_a"] == serial["acc_a"] and pooled["acc_t"] == serial["acc_t"]
 
 
-def test_a_checkpoint_that_fails_to_load_in_a_worker_stops_the_run(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path):
+def test_a_checkpoint_that_fails_to_load_in_a_worker_stops_the_run(
+    world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path
+):
     import shutil
     from dataclasses import replace
 
-    from evaluation.controllers import model_dir_of
+    from training.checkpoints import model_dir_of
 
     broken = tmp_path / "broken"
     shutil.copytree(tiny_checkpoint, broken)
     (model_dir_of(broken) / "model.safetensors").write_bytes(b"not a safetensors file")
     # the worker's load error is re-raised in the parent (the pool is not respawned forever)
     with pytest.raises(Exception, match="deserializing header"):
-        evaluate(ControllerSpec("policy", str(broken), "gmp"), ablation_scenarios, world_config, teleop_config, tmp_path / "out", replace(FAST, workers=2), progress=False)
+        evaluate(
+            ControllerSpec("policy", str(broken), "gmp"),
+            ablation_scenarios,
+            world_config,
+            teleop_config,
+            tmp_path / "out",
+            replace(FAST, workers=2),
+            progress=False,
+        )
     assert not list((tmp_path / "out" / "trials").glob("*.json"))

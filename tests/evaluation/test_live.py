@@ -29,15 +29,39 @@ def test_the_beat_grid():
 @pytest.fixture(scope="module")
 def interaction(world_config, teleop_config):
     rng = np.random.default_rng(np.random.SeedSequence([3, 7]))
-    scene = dataclasses.replace(sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, rng), occluded=(), vibrating=())
+    scene = dataclasses.replace(
+        sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, rng), occluded=(), vibrating=()
+    )
     reach = reachability(world_config, scene, teleop_config)
     parser, expert = UnanchoredParser(), ExpertController(teleop_config)
     out = {}
     for rule in ("anticipate", "end"):
         config = LiveConfig(commit=rule)
-        audio, end_s, _ = synthesize_seed(("C4", "E4", "G4", "C5" if "C5" in world_config.rack.notes else "B4"), (1.0, 1.0, 1.0, 1.0), world_config, scene, config, np.random.default_rng(1))
-        out[rule] = (run_live(expert, parser, "play something happy and bright back to me", audio, world_config.physics.audio_rate_hz, end_s,
-                              world_config, teleop_config, scene, reach, config, seed=3), end_s)
+        audio, end_s, _ = synthesize_seed(
+            ("C4", "E4", "G4", "C5" if "C5" in world_config.rack.notes else "B4"),
+            (1.0, 1.0, 1.0, 1.0),
+            world_config,
+            scene,
+            config,
+            np.random.default_rng(1),
+        )
+        out[rule] = (
+            run_live(
+                expert,
+                parser,
+                "play something happy and bright back to me",
+                audio,
+                world_config.physics.audio_rate_hz,
+                end_s,
+                world_config,
+                teleop_config,
+                scene,
+                reach,
+                config,
+                seed=3,
+            ),
+            end_s,
+        )
     return out
 
 
@@ -48,9 +72,16 @@ def test_the_timeline_is_consistent(interaction, teleop_config):
         assert t["commit_s"] <= end_s + 0.05 + 1e-9 and t["ready_s"] >= t["commit_s"]
         assert t["first_planned_s"] >= t["target_beat_s"] - 1e-9
         if rule == "anticipate" and t["commit_planned_s"] >= 1.5:  # two seed notes have sounded: no wait for the first
-            assert t["commit_planned_s"] - t["chunk_s"] - 1e-9 <= t["commit_s"] <= t["commit_planned_s"] + 1e-9  # the last chunk by the deadline
+            assert (
+                t["commit_planned_s"] - t["chunk_s"] - 1e-9 <= t["commit_s"] <= t["commit_planned_s"] + 1e-9
+            )  # the last chunk by the deadline
         for note in t["notes"]:
-            assert teleop_config.demo_contact_s[0] - 1e-9 <= note["planned_s"] - note["command_s"] - t["sound_check_lag_s"] <= teleop_config.demo_contact_s[1] + 1e-9 or note["note"] > 0
+            assert (
+                teleop_config.demo_contact_s[0] - 1e-9
+                <= note["planned_s"] - note["command_s"] - t["sound_check_lag_s"]
+                <= teleop_config.demo_contact_s[1] + 1e-9
+                or note["note"] > 0
+            )
             if note["contact_s"] is not None:
                 assert note["timing_error_s"] == pytest.approx(note["contact_s"] - note["planned_s"])
                 assert note["contact_s"] > note["start_s"]
@@ -69,7 +100,9 @@ def test_the_expert_strikes_in_time(interaction):
         assert t["notes_struck"] == len(t["notes"]) >= 2
         # The call is issued ahead by the sound check's latency; a call slower than that (a loaded
         # machine) starts the motion late, so the error beyond that late start is the strike's.
-        beyond_late_start = [abs(n["timing_error_s"] - (n["start_s"] - n["command_s"])) for n in t["notes"] if n["timing_error_s"] is not None]
+        beyond_late_start = [
+            abs(n["timing_error_s"] - (n["start_s"] - n["command_s"])) for n in t["notes"] if n["timing_error_s"] is not None
+        ]
         assert max(beyond_late_start) < 0.075, t["notes"]
         assert [p for p, *_ in result.robot_notes] == [n["struck"] for n in t["notes"] if n["struck"]]
 
@@ -82,25 +115,55 @@ def test_anticipation_commits_earlier_and_answers_sooner(interaction):
 
 
 def test_a_commit_planned_before_the_first_note_waits_until_one_is_heard(world_config, teleop_config):
-    scene = dataclasses.replace(sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(5)),
-                                occluded=(), vibrating=())
+    scene = dataclasses.replace(
+        sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(5)),
+        occluded=(),
+        vibrating=(),
+    )
     config = LiveConfig(commit="anticipate", commit_margin_s=5.0)  # a margin a slow machine might measure
     audio, end_s, _ = synthesize_seed(("C4", "E4", "G4"), (1.0, 1.0, 1.0), world_config, scene, config, np.random.default_rng(4))
-    t = run_live(ExpertController(teleop_config), UnanchoredParser(), "answer me", audio, world_config.physics.audio_rate_hz, end_s, world_config,
-                 teleop_config, scene, reachability(world_config, scene, teleop_config), config, seed=1).timeline
+    t = run_live(
+        ExpertController(teleop_config),
+        UnanchoredParser(),
+        "answer me",
+        audio,
+        world_config.physics.audio_rate_hz,
+        end_s,
+        world_config,
+        teleop_config,
+        scene,
+        reachability(world_config, scene, teleop_config),
+        config,
+        seed=1,
+    ).timeline
     assert t["commit_planned_s"] < config.lead_in_s  # before the first note's onset
     assert config.lead_in_s < t["commit_s"] < end_s and t["seed_notes_heard_at_commit"][:1] == ["C4"]
     assert t["seed_notes_missed_by_commit"] >= 1 and t["ready_s"] >= t["commit_s"]
 
 
 def test_a_slow_policy_is_called_ahead_by_its_measured_latency(world_config, teleop_config):
-    scene = dataclasses.replace(sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(6)),
-                                occluded=(), vibrating=())
+    scene = dataclasses.replace(
+        sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(6)),
+        occluded=(),
+        vibrating=(),
+    )
     slow = SlowedController(ExpertController(teleop_config), 0.4)
     config = LiveConfig(commit="end")
     audio, end_s, _ = synthesize_seed(("C4", "E4", "G4"), (1.0, 1.0, 1.0), world_config, scene, config, np.random.default_rng(2))
-    t = run_live(slow, UnanchoredParser(), "echo me", audio, world_config.physics.audio_rate_hz, end_s, world_config, teleop_config, scene,
-                 reachability(world_config, scene, teleop_config), config, seed=2).timeline
+    t = run_live(
+        slow,
+        UnanchoredParser(),
+        "echo me",
+        audio,
+        world_config.physics.audio_rate_hz,
+        end_s,
+        world_config,
+        teleop_config,
+        scene,
+        reachability(world_config, scene, teleop_config),
+        config,
+        seed=2,
+    ).timeline
     assert t["policy_call_estimate_ms"] >= 400 and len(t["notes"]) >= 2
     first = t["notes"][0]
     assert first["call_s"] == pytest.approx(first["command_s"] - t["policy_call_estimate_ms"] / 1e3)  # the call goes out 0.4 s early
@@ -113,10 +176,23 @@ def test_live_cli_writes_audio_midi_and_timeline(tmp_path, capsys):
     import pretty_midi
     import soundfile as sf
 
-    from pipeline.cli import main
+    from copolicy.cli import main
 
-    code = main(["live", "--seed-notes", "C4,E4,G4:2", "--instruction", "answer me calmly", "--planner", "unanchored", "--commit", "end",
-                 "--out", str(tmp_path)])
+    code = main(
+        [
+            "live",
+            "--seed-notes",
+            "C4,E4,G4:2",
+            "--instruction",
+            "answer me calmly",
+            "--planner",
+            "unanchored",
+            "--commit",
+            "end",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     summary = capsys.readouterr().out.strip().splitlines()[-1]
     assert summary.startswith("live: expert, 120 BPM, commit end") and "seed end -> first robot onset" in summary
@@ -133,16 +209,42 @@ def test_live_cli_writes_audio_midi_and_timeline(tmp_path, capsys):
 def test_live_cli_streams_a_seed_from_audio(tmp_path, capsys, world_config):
     import soundfile as sf
 
+    from copolicy.cli import main
     from evaluation.live import LiveConfig
-    from pipeline.cli import main
 
     scene = sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(0))
-    audio, _, _ = synthesize_seed(("E4", "G4", "E4"), (1.0, 1.0, 2.0), world_config, dataclasses.replace(scene, occluded=(), vibrating=()), LiveConfig(), np.random.default_rng(2))
+    audio, _, _ = synthesize_seed(
+        ("E4", "G4", "E4"),
+        (1.0, 1.0, 2.0),
+        world_config,
+        dataclasses.replace(scene, occluded=(), vibrating=()),
+        LiveConfig(),
+        np.random.default_rng(2),
+    )
     sf.write(tmp_path / "seed.wav", audio, world_config.physics.audio_rate_hz)
-    assert main(["live", "--seed-audio", str(tmp_path / "seed.wav"), "--seed-beats", "4", "--instruction", "echo me", "--planner", "unanchored",
-                 "--out", str(tmp_path / "o")]) == 0, capsys.readouterr().err
+    assert (
+        main(
+            [
+                "live",
+                "--seed-audio",
+                str(tmp_path / "seed.wav"),
+                "--seed-beats",
+                "4",
+                "--instruction",
+                "echo me",
+                "--planner",
+                "unanchored",
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 0
+    ), capsys.readouterr().err
     timeline = json.loads((tmp_path / "o" / "timeline.json").read_text())
     assert timeline["seed_end_s"] == pytest.approx(0.5 + 4 * 0.5) and timeline["commit_rule"] == "anticipate"
     assert timeline["seed_notes_heard_in_all"][:2] == ["E4", "G4"]
-    assert main(["live", "--seed-audio", str(tmp_path / "seed.wav"), "--seed-beats", "40", "--instruction", "x", "--out", str(tmp_path / "p")]) == 2
+    assert (
+        main(["live", "--seed-audio", str(tmp_path / "seed.wav"), "--seed-beats", "40", "--instruction", "x", "--out", str(tmp_path / "p")])
+        == 2
+    )
     assert "after the file's" in capsys.readouterr().err

@@ -5,8 +5,16 @@ from evaluation.metrics import latency_summary, paired_acc_difference, striking_
 
 
 def _rows(acc_a, acc_t):
-    return [{"acc_a": a, "acc_t": t, "label": "none" if a else "E_vis", "realised_mode": "front" if a else "no_contact", "timing_error_s": 0.01 if a else float("nan")}
-            for a, t in zip(acc_a, acc_t)]
+    return [
+        {
+            "acc_a": a,
+            "acc_t": t,
+            "label": "none" if a else "E_vis",
+            "realised_mode": "front" if a else "no_contact",
+            "timing_error_s": 0.01 if a else float("nan"),
+        }
+        for a, t in zip(acc_a, acc_t)
+    ]
 
 
 def test_acc_is_the_product_of_means_and_the_trial_mean_is_reported_beside_it():
@@ -24,7 +32,10 @@ def test_confidence_intervals_shrink_with_more_trials_and_are_seeded():
     rng = np.random.default_rng(0)
     small = _rows(rng.random(20) < 0.7, np.ones(20))
     large = _rows(rng.random(400) < 0.7, np.ones(400))
-    width = lambda m: m["acc_a"]["ci95"][1] - m["acc_a"]["ci95"][0]
+
+    def width(m):
+        return m["acc_a"]["ci95"][1] - m["acc_a"]["ci95"][0]
+
     assert width(striking_metrics(large, 500)) < width(striking_metrics(small, 500))
     assert striking_metrics(small, 500) == striking_metrics(small, 500)
     with pytest.raises(ValueError, match="no trials"):

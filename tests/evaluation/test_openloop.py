@@ -35,14 +35,32 @@ def test_segments_of_different_lengths_are_compared_on_the_common_steps_and_bad_
 
 
 def test_openloop_cli_checks_a_real_checkpoint_on_its_dataset(tiny_checkpoint, built_dataset, tmp_path, capsys):
-    from pipeline.cli import main
+    from copolicy.cli import main
 
     out = tmp_path / "openloop.json"
-    assert main(["openloop", "--checkpoint", str(tiny_checkpoint), "--dataset", str(built_dataset[0]), "--split", "train", "--approach", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "openloop",
+                "--checkpoint",
+                str(tiny_checkpoint),
+                "--dataset",
+                str(built_dataset[0]),
+                "--split",
+                "train",
+                "--approach",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     result = json.loads(out.read_text())
     assert result["policy"] == "gmp" and result["n"] >= 1 and result["steps"] == 32
     assert np.isfinite(result["rmse_rad"]["median"]) and 0.0 <= result["arm_agreement"] <= 1.0
-    assert len(result["touch_error_mm"]["per_sample"]) == result["n"] and result["touch_error_mm"]["median"] >= 0.0  # a strike-space checkpoint
+    assert (
+        len(result["touch_error_mm"]["per_sample"]) == result["n"] and result["touch_error_mm"]["median"] >= 0.0
+    )  # a strike-space checkpoint
     p10, p50, p90 = result["touch_error_mm"]["signed_p10_p50_p90"]
     assert p10 <= p50 <= p90 and 0.0 <= result["touch_error_mm"]["inside_share"] <= 1.0 and abs(p50) <= result["touch_error_mm"]["p90"]
     assert set(result["perception"]) == {"rack_horizontal_mm", "rack_height_mm", "rack_yaw_deg"}  # its rack-pose read-out, no camera one
@@ -57,12 +75,21 @@ def test_openloop_cli_checks_a_real_checkpoint_on_its_dataset(tiny_checkpoint, b
 def test_read_out_errors_are_measured_against_the_recorded_scene_in_physical_units():
     from evaluation.openloop import read_out_errors
 
-    scene = {"rack_offset_m": [0.01, -0.02, 0.005], "rack_yaw_deg": 3.0, "camera_offset_m": [0.001, 0.0, -0.002], "camera_lookat_offset_m": [0.0, 0.01, 0.0]}
+    scene = {
+        "rack_offset_m": [0.01, -0.02, 0.005],
+        "rack_yaw_deg": 3.0,
+        "camera_offset_m": [0.001, 0.0, -0.002],
+        "camera_lookat_offset_m": [0.0, 0.01, 0.0],
+    }
     exact = {"aux.rack_pose": np.array([0.01, -0.02, 0.005, 3.0]), "aux.camera_pose": np.array([0.001, 0.0, -0.002, 0.0, 0.01, 0.0])}
     assert all(v == pytest.approx(0.0, abs=1e-9) for v in read_out_errors(exact, scene).values())
     off = {"aux.rack_pose": np.array([0.013, -0.016, 0.003, 1.0]), "aux.camera_pose": np.array([0.004, 0.0, -0.002, 0.0, 0.01, 0.006])}
     errors = read_out_errors(off, scene)
-    assert errors["rack_horizontal_mm"] == pytest.approx(5.0) and errors["rack_height_mm"] == pytest.approx(2.0) and errors["rack_yaw_deg"] == pytest.approx(2.0)
+    assert (
+        errors["rack_horizontal_mm"] == pytest.approx(5.0)
+        and errors["rack_height_mm"] == pytest.approx(2.0)
+        and errors["rack_yaw_deg"] == pytest.approx(2.0)
+    )
     assert errors["camera_position_mm"] == pytest.approx(1.0) and errors["camera_lookat_mm"] == pytest.approx(2.0)
     assert read_out_errors({}, scene) == {}
 

@@ -5,8 +5,8 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pytest
 import pyarrow.parquet as pq
+import pytest
 import soundfile as sf
 
 from evaluation.config import EvaluateConfig
@@ -24,8 +24,15 @@ def _rows(out: Path) -> list[str]:
 @pytest.mark.xdist_group("ray")  # one head per test session: the Ray tests share an xdist worker
 def test_ray_trials_match_the_local_run(ray_head, world_config, teleop_config, ablation_scenarios, tmp_path):
     local = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "local", FAST, progress=False)
-    on_ray = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "ray",
-                      dataclasses.replace(FAST, ray_address=ray_head, ray_chunk=2), progress=False)
+    on_ray = evaluate(
+        ControllerSpec("expert"),
+        ablation_scenarios,
+        world_config,
+        teleop_config,
+        tmp_path / "ray",
+        dataclasses.replace(FAST, ray_address=ray_head, ray_chunk=2),
+        progress=False,
+    )
     assert _rows(tmp_path / "ray") == _rows(tmp_path / "local")
     assert on_ray["acc_a"] == local["acc_a"] and on_ray["acc_t"] == local["acc_t"] and on_ray["n"] == len(ablation_scenarios)
     for flac in (tmp_path / "local" / "audio").glob("*.flac"):

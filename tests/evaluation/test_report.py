@@ -6,48 +6,135 @@ from evaluation.evaluate import ControllerSpec, evaluate
 from evaluation.ladder import PolicyRung, run_ladder
 
 
-def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, built_dataset, tmp_path, capsys):
-    from pipeline.cli import main
+def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
+    world_config, teleop_config, ablation_scenarios, tiny_checkpoint, built_dataset, tmp_path, capsys
+):
+    from copolicy.cli import main
 
     fast = EvaluateConfig(workers=1, latency_calls=3, latency_warmup=1, bootstrap=100)
     runs = tmp_path / "eval"
-    evaluate(ControllerSpec("expert"), ablation_scenarios[:2], world_config, teleop_config, runs / "expert" / "default", fast, progress=False)
+    evaluate(
+        ControllerSpec("expert"), ablation_scenarios[:2], world_config, teleop_config, runs / "expert" / "default", fast, progress=False
+    )
     for suite in ("default", "ablation"):
-        evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "gmp" / suite / "seed-0", fast, progress=False)
+        evaluate(
+            ControllerSpec("policy", str(tiny_checkpoint)),
+            ablation_scenarios[:2],
+            world_config,
+            teleop_config,
+            runs / "gmp" / suite / "seed-0",
+            fast,
+            progress=False,
+        )
     # the same checkpoint as an ablation variant and as a baseline row: paired on the same scenes and seed, ΔAcc is exactly 0
-    evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "bc_tokens" / "default" / "seed-0", fast, progress=False)
-    evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, runs / "gmp_mse" / "ablation" / "seed-0", fast, progress=False)
+    evaluate(
+        ControllerSpec("policy", str(tiny_checkpoint)),
+        ablation_scenarios[:2],
+        world_config,
+        teleop_config,
+        runs / "bc_tokens" / "default" / "seed-0",
+        fast,
+        progress=False,
+    )
+    evaluate(
+        ControllerSpec("policy", str(tiny_checkpoint)),
+        ablation_scenarios[:2],
+        world_config,
+        teleop_config,
+        runs / "gmp_mse" / "ablation" / "seed-0",
+        fast,
+        progress=False,
+    )
     train = tmp_path / "train" / "gmp"
     train.mkdir(parents=True)
     (train / "0").symlink_to(tiny_checkpoint)
     # a data-scaling point (the same checkpoint standing in for a 50 % run); the 100 % point is the gmp row's seed-0 run
-    evaluate(ControllerSpec("policy", str(tiny_checkpoint)), ablation_scenarios[:2], world_config, teleop_config, tmp_path / "scaling" / "gmp-50", fast, progress=False)
+    evaluate(
+        ControllerSpec("policy", str(tiny_checkpoint)),
+        ablation_scenarios[:2],
+        world_config,
+        teleop_config,
+        tmp_path / "scaling" / "gmp-50",
+        fast,
+        progress=False,
+    )
     params = tmp_path / "params.yaml"
-    params.write_text(json.dumps({"train_matrix": {"replicated": {"policies": ["gmp"], "seeds": [0]}, "single": {"policies": ["gmp_mse"], "seeds": [0]}},
-                                  "evaluation_rows": {"gmp": {"policy": "gmp", "checkpoints": "runs/train/gmp", "suites": ["default", "ablation"]}},
-                                  "data_scaling": {"policies": ["gmp"], "train_percent": [50], "seed": 0, "suite": "default"}}))
+    params.write_text(
+        json.dumps(
+            {
+                "train_matrix": {"replicated": {"policies": ["gmp"], "seeds": [0]}, "single": {"policies": ["gmp_mse"], "seeds": [0]}},
+                "evaluation_rows": {"gmp": {"policy": "gmp", "checkpoints": "runs/train/gmp", "suites": ["default", "ablation"]}},
+                "data_scaling": {"policies": ["gmp"], "train_percent": [50], "seed": 0, "suite": "default"},
+            }
+        )
+    )
     ladder = LadderConfig(suite="ablation", trials=2, rack_errors_m=(0.02,), joint_offsets_rad=(), consistency_scenes=2)
     run_ladder(tmp_path / "ladder", world_config, teleop_config, fast, ladder, (PolicyRung("gmp", str(tiny_checkpoint)),), progress=False)
     out = tmp_path / "reports"
-    args = ["report", "--params", str(params), "--eval", str(runs), "--cocreate", str(tmp_path / "none"), "--train", str(tmp_path / "train"), "--ladder", str(tmp_path / "ladder"),
-            "--scaling", str(tmp_path / "scaling"), "--dataset", str(built_dataset[0]), "--out", str(out), "--metrics", str(tmp_path / "m.json"), "--plots", str(tmp_path / "plots"),
-            "--bootstrap", "100"]
+    args = [
+        "report",
+        "--params",
+        str(params),
+        "--eval",
+        str(runs),
+        "--cocreate",
+        str(tmp_path / "none"),
+        "--train",
+        str(tmp_path / "train"),
+        "--ladder",
+        str(tmp_path / "ladder"),
+        "--scaling",
+        str(tmp_path / "scaling"),
+        "--dataset",
+        str(built_dataset[0]),
+        "--out",
+        str(out),
+        "--metrics",
+        str(tmp_path / "m.json"),
+        "--plots",
+        str(tmp_path / "plots"),
+        "--bootstrap",
+        "100",
+    ]
     code = main(args)
     assert code == 0 and "report:" in capsys.readouterr().out
     md = (out / "report.md").read_text()
     paired_zero = "| +0.000<br><sub>[+0.000, +0.000] · P(GMP>) 0.50</sub> |"  # GMP − the same checkpoint, paired: exactly 0, P = 1/2
-    for text in ("Evaluation of chime striking", "Ablation study", "Error labels", "π0.5: not run", "GR00T: not run", "| 2 × 1 | {0} |", "Training (default profile)",
-                 "Learnability ladder", "| expert_rack_error_20mm | reference |", "| gmp | policy |", paired_zero + " 2 × 1 | {0} |",
-                 "Data scaling (suite `default`, training seed 0)", "first 50 % of the training split", "| Co-policy GMP (ours; mixture expectation) | 1 | 50 % |", "| 2 | 0 |",
-                 "| GMP Acc > DROID-adapted BC Acc | 0.69 vs 0.47 | ΔAcc +0.000 | [+0.000, +0.000] | 2 scenes × seeds {0} vs {0} | 0.50 [0.50, 0.50] | **unresolved at this n** |",
-                 "| GMP Acc > Diffusion Policy Acc | 0.69 vs 0.56 | not run |", "one training seed: CI covers scenes only"):
+    for text in (
+        "Evaluation of chime striking",
+        "Ablation study",
+        "Error labels",
+        "π0.5: not run",
+        "GR00T: not run",
+        "| 2 × 1 | {0} |",
+        "Training (default profile)",
+        "Learnability ladder",
+        "| expert_rack_error_20mm | reference |",
+        "| gmp | policy |",
+        paired_zero + " 2 × 1 | {0} |",
+        "Data scaling (suite `default`, training seed 0)",
+        "first 50 % of the training split",
+        "| Co-policy GMP (ours; mixture expectation) | 1 | 50 % |",
+        "| 2 | 0 |",
+        "| GMP Acc > DROID-adapted BC Acc | 0.69 vs 0.47 | ΔAcc +0.000 | [+0.000, +0.000] | 2 scenes × seeds {0} vs {0} | 0.50 [0.50, 0.50] | **unresolved at this n** |",
+        "| GMP Acc > Diffusion Policy Acc | 0.69 vs 0.56 | not run |",
+        "one training seed: CI covers scenes only",
+    ):
         assert text in md, text
     assert md.index("## Claims of the paper") < md.index("## Evaluation of chime striking") < md.index("## Ablation study")
     droid = next(line for line in md.splitlines() if line.startswith("| DROID-adapted BC |"))
     assert paired_zero in droid
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and 'src="figures/' not in html  # self-contained
-    assert {p.name for p in (out / "figures").glob("*.png")} >= {"per_seed_striking.png", "latency.png", "success_by_mode.png", "error_labels.png", "training_curves.png", "ladder.png", "data_scaling.png"}
+    assert {p.name for p in (out / "figures").glob("*.png")} >= {
+        "per_seed_striking.png",
+        "latency.png",
+        "success_by_mode.png",
+        "error_labels.png",
+        "training_curves.png",
+        "ladder.png",
+        "data_scaling.png",
+    }
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert metrics["striking"]["expert"]["acc_a"] == 1.0 and metrics["striking"]["gmp"]["n"] == 2
     assert metrics["striking"]["bc_tokens"]["gmp_minus_acc"] == 0.0 and "gmp_minus_acc" not in metrics["striking"]["expert"]
@@ -63,7 +150,7 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(world_config, 
 
 
 def test_report_without_evaluations_is_an_error(tmp_path, capsys):
-    from pipeline.cli import main
+    from copolicy.cli import main
 
     assert main(["report", "--eval", str(tmp_path), "--out", str(tmp_path / "r")]) == 2
     assert "no evaluation runs found" in capsys.readouterr().err

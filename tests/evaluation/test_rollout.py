@@ -3,13 +3,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pipeline.sim.outcome import StrikeOutcome
-from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import ScriptedOperator, home_pose
-from evaluation.controllers import ExpertController, Observation, PolicyController, CheckpointError
+from evaluation.controllers import ExpertController, Observation, PolicyController
 from evaluation.errors import error_label
 from evaluation.rollout import _Tracker, run_trial
 from evaluation.strike_mode import classify_mode, travel_yaw_deg
+from pipeline.sim.outcome import StrikeOutcome
+from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.operator import ScriptedOperator, home_pose
+from training.checkpoints import CheckpointError
 
 
 class Frozen:
@@ -85,7 +86,9 @@ def test_realised_strike_modes_are_recognised_from_expert_strikes(world_config, 
                 continue
             from pipeline.music.plan import Note, NotePlan
 
-            commands = operator.perform(NotePlan((Note(s.target_note, 0, 1, s.velocity, s.hand),), s.tempo_bpm, "4/4", s.onset_s), n_steps=32).commands
+            commands = operator.perform(
+                NotePlan((Note(s.target_note, 0, 1, s.velocity, s.hand),), s.tempo_bpm, "4/4", s.onset_s), n_steps=32
+            ).commands
             tracker = _Tracker(world, s.hand)
             tracker.record()
             for q in commands:
@@ -98,13 +101,17 @@ def test_realised_strike_modes_are_recognised_from_expert_strikes(world_config, 
     assert tried >= 2 and hits >= tried - 1, (mode, hits, tried)
 
 
-def test_checkpoint_controller_runs_a_trial_and_rejects_a_mismatched_variant(world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path, monkeypatch):
+def test_checkpoint_controller_runs_a_trial_and_rejects_a_mismatched_variant(
+    world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path, monkeypatch
+):
     import tempfile
 
     (tmp_path / "tmp").mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     controller = PolicyController(tiny_checkpoint)
-    assert list((tmp_path / "tmp").iterdir()) == [] and tempfile.tempdir == str(tmp_path / "tmp")  # LeRobot's config temp file is not left behind
+    assert list((tmp_path / "tmp").iterdir()) == [] and tempfile.tempdir == str(
+        tmp_path / "tmp"
+    )  # LeRobot's config temp file is not left behind
     assert controller.name == "gmp" and controller.mode == "keyframe" and controller.action_space == "strike" and controller.horizon == 32
     row, _, _ = run_trial(world_config, teleop_config, ablation_scenarios[0], controller)
     assert row["controller"] == "gmp" and row["calls"] == 1 and row["first_call_latency_s"] > 0
@@ -146,6 +153,7 @@ def test_a_shared_renderer_gives_the_same_frames_and_trials(world_config, teleop
             own_row, own_audio, _ = run_trial(world_config, teleop_config, s, own)
             shared_row, shared_audio, _ = run_trial(world_config, teleop_config, s, shared, renderer=renderer)
             assert len(own.frames) == 4 and all(np.array_equal(a, b) for a, b in zip(own.frames, shared.frames))
-            assert json.dumps({k: v for k, v in own_row.items() if k not in timing}, sort_keys=True, default=str) == \
-                json.dumps({k: v for k, v in shared_row.items() if k not in timing}, sort_keys=True, default=str)
+            assert json.dumps({k: v for k, v in own_row.items() if k not in timing}, sort_keys=True, default=str) == json.dumps(
+                {k: v for k, v in shared_row.items() if k not in timing}, sort_keys=True, default=str
+            )
             assert np.array_equal(own_audio, shared_audio)

@@ -3,10 +3,10 @@ import json
 import numpy as np
 import pytest
 
+from evaluation.scenarios import Scenario, expand, load_suite, read_scenarios, write_scenarios
 from pipeline.config_loading import ConfigError
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.operator import home_pose
-from evaluation.scenarios import Scenario, expand, load_suite, read_scenarios, write_scenarios
 
 
 def test_builtin_suites_load_with_the_papers_sizes():
@@ -55,13 +55,16 @@ scenarios:
     assert (frames[0] != frames[1]).any(axis=-1).sum() > 20  # the objects are in view
 
 
-@pytest.mark.parametrize("text, message", [
-    ("name: x\nseed: 1\ngroups: []\n", "groups must be non-empty"),
-    ("name: x\nseed: 1\ngroups: [{name: a, trials: 2, colour: red}]\n", "colour"),
-    ("name: x\nseed: one\ngroups: [{name: a, trials: 2}]\n", "seed"),
-    ("name: x\nseed: 1\ngroups: [{name: a, trials: 2}]\nscenarios: [{index: 5}]\n", "index 5 outside"),
-    ("name: x\nseed: 1\ngroups: [{name: a, trials: 1, randomization: {p_wobble: 0.1}}]\n", "unknown randomization"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("name: x\nseed: 1\ngroups: []\n", "groups must be non-empty"),
+        ("name: x\nseed: 1\ngroups: [{name: a, trials: 2, colour: red}]\n", "colour"),
+        ("name: x\nseed: one\ngroups: [{name: a, trials: 2}]\n", "seed"),
+        ("name: x\nseed: 1\ngroups: [{name: a, trials: 2}]\nscenarios: [{index: 5}]\n", "index 5 outside"),
+        ("name: x\nseed: 1\ngroups: [{name: a, trials: 1, randomization: {p_wobble: 0.1}}]\n", "unknown randomization"),
+    ],
+)
 def test_bad_suite_files_are_rejected_naming_the_file_and_field(world_config, teleop_config, tmp_path, text, message):
     path = tmp_path / "bad.yaml"
     path.write_text(text)

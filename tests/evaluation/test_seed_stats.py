@@ -4,16 +4,35 @@ import numpy as np
 import pytest
 
 from evaluation.metrics import striking_metrics
-from evaluation.seed_stats import (Z_95, Z_POWER_80, method_summary, paired_difference, probability_of_improvement, resolving_design,
-                                   seed_scene, verdict)
+from evaluation.seed_stats import (
+    Z_95,
+    Z_POWER_80,
+    method_summary,
+    paired_difference,
+    probability_of_improvement,
+    resolving_design,
+    seed_scene,
+    verdict,
+)
 
 
 def _rows(acc_a: np.ndarray, acc_t: np.ndarray | None = None, seeds=None) -> list[dict]:
     """Trial rows of a (k, m) matrix: row i is training seed `seeds[i]`, column j trial j."""
     acc_t = np.ones_like(acc_a, dtype=float) if acc_t is None else acc_t
     seeds = list(range(acc_a.shape[0])) if seeds is None else seeds
-    return [{"seed": seeds[i], "trial": j, "acc_a": float(acc_a[i, j]), "acc_t": float(acc_t[i, j]), "label": "none", "realised_mode": "front",
-             "timing_error_s": 0.0} for i in range(acc_a.shape[0]) for j in range(acc_a.shape[1])]
+    return [
+        {
+            "seed": seeds[i],
+            "trial": j,
+            "acc_a": float(acc_a[i, j]),
+            "acc_t": float(acc_t[i, j]),
+            "label": "none",
+            "realised_mode": "front",
+            "timing_error_s": 0.0,
+        }
+        for i in range(acc_a.shape[0])
+        for j in range(acc_a.shape[1])
+    ]
 
 
 def _method(rng: np.random.Generator, seeds: int, scenes: int, mean: float, seed_sd: float) -> np.ndarray:

@@ -45,8 +45,11 @@ def test_checks_fail_when_the_order_breaks():
     def cell(c, g, m):
         return ControlCell(c, g, m, m - 2, m + 2, 80)
 
-    good = {(c, g): cell(c, g, m) for g in ("answer", "coherence", "novelty")
-            for c, m in zip(CONTROLS, (70, 50, 30, 25, 28, 40 if g != "novelty" else 5, 2))}
+    good = {
+        (c, g): cell(c, g, m)
+        for g in ("answer", "coherence", "novelty")
+        for c, m in zip(CONTROLS, (70, 50, 30, 25, 28, 40 if g != "novelty" else 5, 2))
+    }
     assert all(c.passed for c in checks(good))
     swapped = dict(good)
     swapped[("flail", "answer")] = cell("flail", "answer", 55)  # a random scatter rated above the late performance
@@ -56,12 +59,20 @@ def test_checks_fail_when_the_order_breaks():
 
 def test_the_panel_ranks_the_controls_on_the_default_and_held_out_sessions(world_config, teleop_config, small_bank, tmp_path):
     """The pipeline's configuration (params `cocreate.validity_sessions: [heldout]`): every check passes."""
-    from pipeline.anchors.bank import AnchorConfig
     from evaluation.cocreate.study import run_cocreate
+    from pipeline.anchors.bank import AnchorConfig
 
     config = dataclasses.replace(CocreateConfig(), policies=(), workers=1, bootstrap=500, validity_sessions=("heldout",))
-    summary = run_cocreate(config, world_config, teleop_config, RolloutConfig(), small_bank[0], AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5),
-                           tmp_path / "cc", progress=False)
+    summary = run_cocreate(
+        config,
+        world_config,
+        teleop_config,
+        RolloutConfig(),
+        small_bank[0],
+        AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5),
+        tmp_path / "cc",
+        progress=False,
+    )
     validity = summary["validity"]
     results = [Check(**c) for c in validity["checks"]]
     assert len(results) == 2 * 7 + 5 + 3 * len(BANDS)
@@ -83,14 +94,16 @@ def test_listeners_score_rates_any_clip_and_names_bad_input(world_config, tmp_pa
 
     import soundfile as sf
 
+    from copolicy.cli import main
     from evaluation.cocreate.controls import ControlNote, clean_strikes
-    from pipeline.cli import main
     from pipeline.sim.audio import synthesize
     from pipeline.sim.scene import Scene, tube_frequencies_hz
 
     rack = world_config.rack.notes
     seed = [ControlNote(0.5 + 0.5 * k, n, 0.5) for k, n in enumerate(("C4", "E4", "G4", "E4"))]
-    answer = [ControlNote(2.5 + 0.5 * k, n, 0.5) for k, n in enumerate(("C4", "D4", "G4", "A4", "F4", "E4", "D4", "C4"))]  # the seed varied (two of its notes kept), then a cadence
+    answer = [
+        ControlNote(2.5 + 0.5 * k, n, 0.5) for k, n in enumerate(("C4", "D4", "G4", "A4", "F4", "E4", "D4", "C4"))
+    ]  # the seed varied (two of its notes kept), then a cadence
     freqs = tube_frequencies_hz(world_config.rack, Scene.nominal(len(rack)))
     sr = world_config.physics.audio_rate_hz
     clips = {}
@@ -106,13 +119,17 @@ def test_listeners_score_rates_any_clip_and_names_bad_input(world_config, tmp_pa
         assert out["proxy"] is True and len(out["raters"]) == 10 and set(out["axes"]) == {"intent", "novelty", "coherence"}
         scores[name] = out
     heard = [h["note"] for h in scores["answer"]["heard"]]
-    assert heard[:6] == ["C4", "D4", "G4", "A4", "F4", "E4"] and len(heard) >= 7  # the seed is removed as the human part (a re-struck ringing tube may go unheard)
+    assert (
+        heard[:6] == ["C4", "D4", "G4", "A4", "F4", "E4"] and len(heard) >= 7
+    )  # the seed is removed as the human part (a re-struck ringing tube may go unheard)
     assert scores["silent"]["heard"] == [] and all(v <= 5 for v in scores["silent"]["axes"].values())
     assert all(scores["answer"]["axes"][a] > 40 + scores["silent"]["axes"][a] for a in ("intent", "coherence"))
     (tmp_path / "bad.wav").write_bytes(b"not audio")
-    for argv, message in ((["--session", "nope", "--clip", str(clips["answer"])], "session 'nope' is not in"),
-                          (["--session", "sem-joyful", "--clip", str(tmp_path / "bad.wav")], "bad.wav: not a readable audio file"),
-                          (["--session", "sem-joyful", "--clip", str(clips["answer"]), "--response-start", "99"], "outside the clip")):
+    for argv, message in (
+        (["--session", "nope", "--clip", str(clips["answer"])], "session 'nope' is not in"),
+        (["--session", "sem-joyful", "--clip", str(tmp_path / "bad.wav")], "bad.wav: not a readable audio file"),
+        (["--session", "sem-joyful", "--clip", str(clips["answer"]), "--response-start", "99"], "outside the clip"),
+    ):
         full = ["listeners", "score", *argv] + ([] if "--response-start" in argv else ["--response-start", "2.5"]) + ["--tempo", "120"]
         assert main(full) == 2
         assert message in capsys.readouterr().err

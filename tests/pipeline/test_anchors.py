@@ -14,7 +14,7 @@ from pipeline.sim.config import DIATONIC7, PENTATONIC5
 def test_bank_has_every_style_real_corpus_seeds_images_embeddings_and_valid_plans(small_bank):
     root, stats = small_bank
     bank = AnchorBank.load(root)
-    assert len(bank.rows) == 24 and set(r["style"] for r in bank.rows) == set(STYLES)
+    assert len(bank.rows) == 24 and {r["style"] for r in bank.rows} == set(STYLES)
     corpus = [r for r in bank.rows if not r["source"].startswith("handmade/")]
     assert len(corpus) >= 8 and stats["handmade"] == 24 - len(corpus)
     assert {r["source"].split("/")[0] for r in corpus} <= {"ryansMammoth", "essenFolksong"}
@@ -83,18 +83,31 @@ def test_style_rules():
 
 
 GOOD_PLAN = {
-    "intent": "create", "style": "energetic", "tempo_bpm": 120, "meter": "4/4", "key": "C major",
-    "human_seed": ["E4", "G4", "A4", "G4"], "robot_role": "accompaniment", "available_notes": ["C4", "D4", "E4", "G4", "A4"],
-    "max_latency_ms": 500, "hand_assignment": "alternate", "dynamics": "f",
+    "intent": "create",
+    "style": "energetic",
+    "tempo_bpm": 120,
+    "meter": "4/4",
+    "key": "C major",
+    "human_seed": ["E4", "G4", "A4", "G4"],
+    "robot_role": "accompaniment",
+    "available_notes": ["C4", "D4", "E4", "G4", "A4"],
+    "max_latency_ms": 500,
+    "hand_assignment": "alternate",
+    "dynamics": "f",
 }
 
 
 @pytest.mark.parametrize(
     "change, field",
     [
-        ({"tempo_bpm": "fast"}, "tempo_bpm"), ({"tempo_bpm": 999}, "tempo_bpm"), ({"robot_role": "soloist"}, "robot_role"),
-        ({"human_seed": ["E4", "H2"]}, "human_seed"), ({"meter": "four"}, "meter"), ({"dynamics": "loud"}, "dynamics"),
-        ({"available_notes": []}, "available_notes"), ({"surprise": 1}, "surprise"),
+        ({"tempo_bpm": "fast"}, "tempo_bpm"),
+        ({"tempo_bpm": 999}, "tempo_bpm"),
+        ({"robot_role": "soloist"}, "robot_role"),
+        ({"human_seed": ["E4", "H2"]}, "human_seed"),
+        ({"meter": "four"}, "meter"),
+        ({"dynamics": "loud"}, "dynamics"),
+        ({"available_notes": []}, "available_notes"),
+        ({"surprise": 1}, "surprise"),
     ],
 )
 def test_plan_validation_names_the_bad_field(change, field):

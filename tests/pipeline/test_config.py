@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from pipeline.cli import build_parser, main
+from copolicy.cli import build_parser, main
+from copolicy.params import load_params, resolve_params
 from pipeline.config_loading import ConfigError
-from pipeline.params import load_params, resolve_params
 from pipeline.sim.constraints import CONSTRAINT_DIM, constraint_names, estimate_constraints
 
 
@@ -50,12 +50,20 @@ def test_repo_train_matrix_trains_every_checkpoint_the_pipeline_reads():
         ({"surprise": 1}, r"unknown key\(s\) \['surprise'\]"),
         ({"train_matrix": {"single": {"policies": ["gmp"]}}}, r"\['gmp'\] are in both replicated and single"),
         ({"train_matrix": {"replicated": {"seeds": []}}}, r"train_matrix\.replicated: seeds: expected at least one seed"),
-        ({"data_scaling": {"policies": ["gmp"], "train_percent": [50, 100]}}, r"data_scaling: train_percent: expected distinct shares in \[1, 99\]"),
+        (
+            {"data_scaling": {"policies": ["gmp"], "train_percent": [50, 100]}},
+            r"data_scaling: train_percent: expected distinct shares in \[1, 99\]",
+        ),
         ({"data_scaling": {"policies": ["gmp"]}}, r"data_scaling: expected an evaluation row 'gmp'"),
         ({"data_scaling": {"policies": ["gmp"], "seed": 5}}, r"'gmp' is not trained with seed 5"),
         ({"data_scaling": {"policies": ["bc_resnet"]}}, r"'bc_resnet' is not trained"),
-        ({"data_scaling": {"policies": ["gmp"], "suite": "nope"}, "evaluation_rows": {"gmp": {"policy": "gmp", "checkpoints": "runs/train/gmp"}}},
-         r"data_scaling\.suite 'nope' is not in scenario_suites"),
+        (
+            {
+                "data_scaling": {"policies": ["gmp"], "suite": "nope"},
+                "evaluation_rows": {"gmp": {"policy": "gmp", "checkpoints": "runs/train/gmp"}},
+            },
+            r"data_scaling\.suite 'nope' is not in scenario_suites",
+        ),
     ],
 )
 def test_bad_params_name_the_field(raw, message):

@@ -139,10 +139,24 @@ def test_lerobot_train_runs_diffusion_on_the_dataset(built_dataset, tmp_path):
     root, _ = built_dataset
     lerobot_train = os.path.join(os.path.dirname(sys.executable), "lerobot-train")
     cmd = [
-        lerobot_train, "--dataset.repo_id=copolicy/chime", f"--dataset.root={root}", "--dataset.video_backend=pyav",
-        "--policy.type=diffusion", "--policy.device=cpu", "--policy.push_to_hub=false", "--policy.down_dims=[32,64,128]",
-        "--policy.n_obs_steps=2", "--policy.horizon=16", "--policy.n_action_steps=8", "--steps=2", "--batch_size=2",
-        "--num_workers=0", "--save_checkpoint=false", "--eval_freq=0", "--log_freq=1", "--wandb.enable=false",
+        lerobot_train,
+        "--dataset.repo_id=copolicy/chime",
+        f"--dataset.root={root}",
+        "--dataset.video_backend=pyav",
+        "--policy.type=diffusion",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        "--policy.down_dims=[32,64,128]",
+        "--policy.n_obs_steps=2",
+        "--policy.horizon=16",
+        "--policy.n_action_steps=8",
+        "--steps=2",
+        "--batch_size=2",
+        "--num_workers=0",
+        "--save_checkpoint=false",
+        "--eval_freq=0",
+        "--log_freq=1",
+        "--wandb.enable=false",
         f"--output_dir={tmp_path / 'train'}",
     ]
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "WANDB_MODE": "disabled", "HF_LEROBOT_HOME": str(tmp_path / "lerobot_home")}

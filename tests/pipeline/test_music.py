@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from pipeline.cli import main
+from copolicy.cli import main
 from pipeline.music.instrument import Instrument
 from pipeline.music.pitch import note_to_hz
 from pipeline.music.transcribe import quantize, transcribe
@@ -39,7 +39,12 @@ def test_tuning_accuracy_at_the_instrument_edge_mirrors_the_step():
 
 
 def _session(tubes, onsets, freqs, rng, impulses=None):
-    events = [ContactEvent("strike", "left", int(k), -1, t, t + 0.004, 0.02 if impulses is None else impulses[i], (0.0, 0.0, 0.0), 0.5, 0.6, False) for i, (k, t) in enumerate(zip(tubes, onsets))]
+    events = [
+        ContactEvent(
+            "strike", "left", int(k), -1, t, t + 0.004, 0.02 if impulses is None else impulses[i], (0.0, 0.0, 0.0), 0.5, 0.6, False
+        )
+        for i, (k, t) in enumerate(zip(tubes, onsets))
+    ]
     return synthesize(events, np.asarray(freqs), (), onsets[-1] + 0.6, SoundConfig(), 22050, rng)
 
 

@@ -6,8 +6,17 @@ import mujoco
 import numpy as np
 import pytest
 
-from pipeline.dataset.perception import (CARD_FILE, FRAMES_FILE, SCENES_FILE, PerceptionConfig, perception_scene, read_perception_set,
-                                         render_perception_frames, through_dataset_codecs, write_perception_set)
+from pipeline.dataset.perception import (
+    CARD_FILE,
+    FRAMES_FILE,
+    SCENES_FILE,
+    PerceptionConfig,
+    perception_scene,
+    read_perception_set,
+    render_perception_frames,
+    through_dataset_codecs,
+    write_perception_set,
+)
 from pipeline.sim.render import SharedRenderer
 from pipeline.sim.scene import Scene
 from pipeline.sim.world import ChimeWorld
@@ -34,8 +43,10 @@ def test_a_shared_renderer_draws_every_scene_pixel_for_pixel_like_its_own_render
 
 def test_a_shared_renderer_refuses_a_model_with_other_assets(world_config):
     template = ChimeWorld(world_config, Scene.nominal(len(world_config.rack.notes))).model
-    other = mujoco.MjModel.from_xml_string('<mujoco><asset><texture name="t" type="2d" builtin="checker" width="8" height="8"/></asset>'
-                                           '<worldbody><camera name="ego" pos="0 0 1"/><geom type="sphere" size="0.1"/></worldbody></mujoco>')
+    other = mujoco.MjModel.from_xml_string(
+        '<mujoco><asset><texture name="t" type="2d" builtin="checker" width="8" height="8"/></asset>'
+        '<worldbody><camera name="ego" pos="0 0 1"/><geom type="sphere" size="0.1"/></worldbody></mujoco>'
+    )
     with SharedRenderer(template, 32, 32) as renderer:
         with pytest.raises(ValueError, match="differ from the template"):
             renderer.render(other, mujoco.MjData(other), "ego")

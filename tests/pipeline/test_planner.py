@@ -8,23 +8,40 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pipeline.cli import main
+from copolicy.cli import main
 from pipeline.music.pitch import note_to_midi
 from pipeline.music.structured_plan import validate_plan
-from pipeline.planner.parsers import AnchoredParser, OpenAIParser, TransformersParser, UnanchoredParser, estimate_key, intent_from_instruction
+from pipeline.planner.parsers import (
+    AnchoredParser,
+    OpenAIParser,
+    TransformersParser,
+    UnanchoredParser,
+    estimate_key,
+    intent_from_instruction,
+)
 from pipeline.planner.prompt import PlanParseError, build_prompt, extract_plan
 from pipeline.planner.request import PlanRequest
+from pipeline.planner.tiny_qwen2vl import make_tiny_qwen2vl
 from pipeline.planner.variation import VariationConfig, motif_similarity, respond
 from pipeline.sim.config import DIATONIC7, PENTATONIC5
-from pipeline.planner.tiny_qwen2vl import make_tiny_qwen2vl
 
 PAPER = PlanRequest("make it joyful", ("C4", "E4", "G4"), (1.0, 1.0, 2.0), DIATONIC7, occluded=("F4",))
 
 
 def valid_plan_dict(**change):
-    base = {"intent": "create", "style": "joyful", "tempo_bpm": 124, "meter": "4/4", "key": "C major", "human_seed": ["C4", "E4", "G4"],
-            "robot_role": "accompaniment", "available_notes": ["C4", "D4", "E4", "G4", "A4", "B4"], "max_latency_ms": 500,
-            "hand_assignment": "alternate", "dynamics": "mf"}
+    base = {
+        "intent": "create",
+        "style": "joyful",
+        "tempo_bpm": 124,
+        "meter": "4/4",
+        "key": "C major",
+        "human_seed": ["C4", "E4", "G4"],
+        "robot_role": "accompaniment",
+        "available_notes": ["C4", "D4", "E4", "G4", "A4", "B4"],
+        "max_latency_ms": 500,
+        "hand_assignment": "alternate",
+        "dynamics": "mf",
+    }
     return {**base, **change}
 
 
@@ -46,7 +63,9 @@ def test_intent_and_key_helpers():
 def test_anchored_parser_uses_the_bank(small_bank):
     from pipeline.anchors.bank import AnchorBank
 
-    result = AnchoredParser(AnchorBank.load(small_bank[0])).parse(PlanRequest("a sad slow mournful lament", ("A4", "G4", "E4"), (1, 1, 2), DIATONIC7))
+    result = AnchoredParser(AnchorBank.load(small_bank[0])).parse(
+        PlanRequest("a sad slow mournful lament", ("A4", "G4", "E4"), (1, 1, 2), DIATONIC7)
+    )
     assert result.plan.style == "sad" and result.backend == "anchored" and len(result.anchor_ids) == 3
     assert result.plan.dynamics == "p" and result.plan.tempo_bpm == 66.0  # 'slow' in the words: the explicit tempo term
     assert "Anchors" in result.prompt and "Motif" in result.prompt and "Task" in result.prompt
@@ -93,7 +112,14 @@ def test_transformers_backend_passes_the_frame_to_the_vision_tower(tmp_path, cap
     parser = TransformersParser(make_tiny_qwen2vl(tmp_path / "tiny-qwen2vl"), fallback=UnanchoredParser(), max_new_tokens=8)
     seen = []
     parser.model.model.visual.register_forward_hook(lambda module, args, out: seen.append(tuple(args[0].shape)))
-    frame = PlanRequest(PAPER.instruction, PAPER.seed_notes, PAPER.seed_durations_beats, PAPER.instrument, PAPER.occluded, frame_png=_png(np.random.default_rng(0)))
+    frame = PlanRequest(
+        PAPER.instruction,
+        PAPER.seed_notes,
+        PAPER.seed_durations_beats,
+        PAPER.instrument,
+        PAPER.occluded,
+        frame_png=_png(np.random.default_rng(0)),
+    )
     inputs = parser._inputs("intent create", frame)
     assert inputs["image_grid_thw"].tolist() == [[1, 8, 8]]  # a 128 x 128 frame at the tiny processor's pixel budget
     assert (inputs["input_ids"] == parser.model.config.image_token_id).sum() == 16  # 8 x 8 patches, merged 2 x 2
@@ -103,7 +129,9 @@ def test_transformers_backend_passes_the_frame_to_the_vision_tower(tmp_path, cap
     parser.parse(PAPER)
     assert len(seen) == 1  # no frame, no image input
     with caplog.at_level(logging.WARNING, logger="copolicy.planner"):
-        broken = parser.parse(PlanRequest(PAPER.instruction, PAPER.seed_notes, PAPER.seed_durations_beats, PAPER.instrument, frame_png=b"\x89PNG broken"))
+        broken = parser.parse(
+            PlanRequest(PAPER.instruction, PAPER.seed_notes, PAPER.seed_durations_beats, PAPER.instrument, frame_png=b"\x89PNG broken")
+        )
     assert "frame_png: not a readable image" in broken.fallback_reason
 
 
@@ -151,7 +179,9 @@ def test_openai_backend_against_a_local_server(chat_server):
     assert result.backend == "openai" and result.plan.style == "playful" and result.fallback_reason is None
     path, body, auth = _Handler.seen[0]
     assert path == "/v1/chat/completions" and auth == "Bearer k" and body["temperature"] == 0
-    assert body["messages"][0]["role"] == "system" and body["messages"][1]["content"][1]["image_url"]["url"].startswith("data:image/png;base64,")
+    assert body["messages"][0]["role"] == "system" and body["messages"][1]["content"][1]["image_url"]["url"].startswith(
+        "data:image/png;base64,"
+    )
     _Handler.reply = '{"intent": "create", "style": 3}'
     fallback = OpenAIParser(url, "qwen-vl", fallback=UnanchoredParser(), timeout_s=5).parse(request)
     assert fallback.backend == "unanchored" and "plan." in fallback.fallback_reason
@@ -197,7 +227,9 @@ def planning_problems(draw):
     durations = tuple(draw(st.lists(st.sampled_from([0.5, 1.0, 1.5, 2.0]), min_size=len(seed), max_size=len(seed))))
     style = draw(st.sampled_from(STYLES))
     tempo = draw(st.integers(60, 150))
-    plan = validate_plan(valid_plan_dict(style=style, tempo_bpm=tempo, key=estimate_key(seed), human_seed=list(seed), available_notes=available))
+    plan = validate_plan(
+        valid_plan_dict(style=style, tempo_bpm=tempo, key=estimate_key(seed), human_seed=list(seed), available_notes=available)
+    )
     return plan, seed, durations
 
 
@@ -227,7 +259,21 @@ def test_plan_cli_prints_json_and_writes_midi(tmp_path, capsys):
     import pretty_midi
 
     midi = tmp_path / "out.mid"
-    code = main(["plan", "--instruction", "make it joyful", "--seed-notes", "C4,E4,G4:2", "--occluded", "F4", "--planner", "unanchored", "--midi", str(midi)])
+    code = main(
+        [
+            "plan",
+            "--instruction",
+            "make it joyful",
+            "--seed-notes",
+            "C4,E4,G4:2",
+            "--occluded",
+            "F4",
+            "--planner",
+            "unanchored",
+            "--midi",
+            str(midi),
+        ]
+    )
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert out["backend"] == "unanchored" and out["plan"]["human_seed"] == ["C4", "E4", "G4"]
@@ -239,7 +285,9 @@ def test_plan_cli_prints_json_and_writes_midi(tmp_path, capsys):
 
 
 def test_prompt_has_the_papers_sections():
-    prompt = build_prompt(PAPER, [{"style": "joyful", "tempo_bpm": 120.0, "meter": "4/4", "key": "C major", "seed_notes": ["C4"], "expected_plan": "{}"}])
+    prompt = build_prompt(
+        PAPER, [{"style": "joyful", "tempo_bpm": 120.0, "meter": "4/4", "key": "C major", "seed_notes": ["C4"], "expected_plan": "{}"}]
+    )
     for section in ("Anchors", "Motif (human seed, note:beats): C4:1 E4:1 G4:2", "Vision", "occluded: F4", "Task: 'make it joyful'"):
         assert section in prompt
 
@@ -247,13 +295,16 @@ def test_prompt_has_the_papers_sections():
 def test_plan_cli_takes_the_seed_from_audio(tmp_path, capsys):
     import soundfile as sf
 
+    from pipeline.music.pitch import note_to_hz
     from pipeline.sim.audio import synthesize
     from pipeline.sim.config import SoundConfig
     from pipeline.sim.contacts import ContactEvent
-    from pipeline.music.pitch import note_to_hz
 
     rng = np.random.default_rng(0)
-    events = [ContactEvent("strike", "left", k, -1, 0.3 + 0.5 * i, 0.304 + 0.5 * i, 0.02, (0.0, 0.0, 0.0), 0.5, 0.6, False) for i, k in enumerate((0, 2, 4))]
+    events = [
+        ContactEvent("strike", "left", k, -1, 0.3 + 0.5 * i, 0.304 + 0.5 * i, 0.02, (0.0, 0.0, 0.0), 0.5, 0.6, False)
+        for i, k in enumerate((0, 2, 4))
+    ]
     wav = tmp_path / "seed.wav"
     sf.write(wav, synthesize(events, np.array([note_to_hz(n) for n in DIATONIC7]), (), 1.8, SoundConfig(), 22050, rng), 22050)
     assert main(["plan", "--instruction", "answer me", "--seed-audio", str(wav), "--tempo", "120", "--planner", "unanchored"]) == 0
@@ -289,12 +340,22 @@ def test_the_plan_service_answers_like_the_cli_and_rejects_bad_requests(small_ba
         status, record = post(json.dumps(body).encode())
         assert status == 200 and record["service_ms"] >= 0
         assert record["response"]["plan"]["notes"] and "F4" not in [n["pitch"] for n in record["response"]["plan"]["notes"]]
-        assert main(["plan", "--instruction", "make it joyful", "--seed-notes", "C4,E4,G4:2", "--occluded", "F4", "--bank", str(small_bank[0])]) == 0
+        assert (
+            main(
+                ["plan", "--instruction", "make it joyful", "--seed-notes", "C4,E4,G4:2", "--occluded", "F4", "--bank", str(small_bank[0])]
+            )
+            == 0
+        )
         cli = json.loads(capsys.readouterr().out)
         assert {k: record[k] for k in ("plan", "response", "anchors")} == {k: cli[k] for k in ("plan", "response", "anchors")}
-        for bad, field in ((b"{", "not valid JSON"), (json.dumps({"seed_notes": ["C4"]}).encode(), "instruction"),
-                           (json.dumps({**body, "occluded": "F4"}).encode(), "occluded"), (json.dumps({**body, "tempo_bpm": 1000}).encode(), "tempo_bpm"),
-                           (json.dumps({**body, "seed_notes": ["H9"]}).encode(), ""), (json.dumps({**body, "colour": 1}).encode(), "unknown field")):
+        for bad, field in (
+            (b"{", "not valid JSON"),
+            (json.dumps({"seed_notes": ["C4"]}).encode(), "instruction"),
+            (json.dumps({**body, "occluded": "F4"}).encode(), "occluded"),
+            (json.dumps({**body, "tempo_bpm": 1000}).encode(), "tempo_bpm"),
+            (json.dumps({**body, "seed_notes": ["H9"]}).encode(), ""),
+            (json.dumps({**body, "colour": 1}).encode(), "unknown field"),
+        ):
             status, reply = post(bad)
             assert status == 400 and field in reply["error"], (bad, reply)
     finally:

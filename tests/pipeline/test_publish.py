@@ -8,7 +8,11 @@ from pipeline.publish import dvc_pull, dvc_push, push_dataset_to_hub
 
 
 def digest(root):
-    return {p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(root.rglob("*")) if p.is_file() and p.name != ".gitignore"}
+    return {
+        p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob("*"))
+        if p.is_file() and p.name != ".gitignore"
+    }
 
 
 def test_push_delete_cache_pull_is_byte_identical(tmp_path, built_dataset):

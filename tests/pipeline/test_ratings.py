@@ -5,10 +5,19 @@ import pytest
 
 from pipeline.ratings.aggregate import agreement_per_axis, bootstrap_mean_ci, krippendorff_alpha, summarize
 from pipeline.ratings.schemas import ASSIGNMENTS, CLIPS, RATINGS
-from tests.helpers import make_study
 from pipeline.ratings.study import (
-    ASSIGNMENTS_FILE, CLIPS_FILE, KEY_FILE, RATINGS_FILE, ClipSpec, RatingImportError, append_ratings, create_study, import_csv, read_table,
+    ASSIGNMENTS_FILE,
+    CLIPS_FILE,
+    KEY_FILE,
+    RATINGS_FILE,
+    ClipSpec,
+    RatingImportError,
+    append_ratings,
+    create_study,
+    import_csv,
+    read_table,
 )
+from tests.helpers import make_study
 
 CONDITIONS = ("anchored/gmp", "unanchored/gmp", "anchored/diffusion")
 
@@ -45,7 +54,11 @@ def test_every_rater_gets_all_clips_in_an_own_random_order(study):
 def test_unequal_conditions_and_missing_audio_are_refused(tmp_path):
     for name in "abc":
         (tmp_path / f"{name}.wav").write_bytes(b"RIFF")
-    specs = [ClipSpec(str(tmp_path / "a.wav"), 1, "x"), ClipSpec(str(tmp_path / "b.wav"), 1, "x"), ClipSpec(str(tmp_path / "c.wav"), 1, "y")]
+    specs = [
+        ClipSpec(str(tmp_path / "a.wav"), 1, "x"),
+        ClipSpec(str(tmp_path / "b.wav"), 1, "x"),
+        ClipSpec(str(tmp_path / "c.wav"), 1, "y"),
+    ]
     with pytest.raises(ValueError, match="same number of clips"):
         create_study(tmp_path / "s", specs, ["r"], 0)
     with pytest.raises(FileNotFoundError, match="nope.wav: clip audio not found"):
@@ -59,7 +72,13 @@ def _csv(path, rows):
 
 def test_import_appends_valid_ratings(study, tmp_path):
     clip = read_table(study, CLIPS_FILE).column("clip_id")[0].as_py()
-    n = import_csv(study, _csv(tmp_path / "r.csv", [("rater0", clip, "intent", 80, "2026-12-01T10:00:00"), ("rater1", clip, "intent", 65.5, "2026-12-01T10:01:00+00:00")]))
+    n = import_csv(
+        study,
+        _csv(
+            tmp_path / "r.csv",
+            [("rater0", clip, "intent", 80, "2026-12-01T10:00:00"), ("rater1", clip, "intent", 65.5, "2026-12-01T10:01:00+00:00")],
+        ),
+    )
     table = read_table(study, RATINGS_FILE)
     assert n == 2 and table.num_rows == 2 and table.schema.equals(RATINGS)
     assert table.column("source").to_pylist() == ["human", "human"]
@@ -101,7 +120,7 @@ def test_duplicates_within_a_file_and_across_imports(study, tmp_path):
 
 def test_summary_keeps_every_rating_and_reports_cis(study):
     key = {r["clip_id"]: r["condition"] for r in read_table(study, KEY_FILE).to_pylist()}
-    now = dt.datetime(2026, 12, 1, tzinfo=dt.timezone.utc)
+    now = dt.datetime(2026, 12, 1, tzinfo=dt.UTC)
     rng = np.random.default_rng(0)
     rows = []
     for rater in ("rater0", "rater1", "rater2"):
@@ -121,12 +140,14 @@ def test_summary_keeps_every_rating_and_reports_cis(study):
 
 def test_krippendorff_alpha_matches_the_reference_example():
     n = np.nan  # Krippendorff (2011), "Computing Krippendorff's alpha-reliability", 4 coders x 12 units
-    data = np.array([
-        [1, 2, 3, 3, 2, 1, 4, 1, 2, n, n, n],
-        [1, 2, 3, 3, 2, 2, 4, 1, 2, 5, n, 3],
-        [n, 3, 3, 3, 2, 3, 4, 2, 2, 5, 1, n],
-        [1, 2, 3, 3, 2, 4, 4, 1, 2, 5, 1, n],
-    ])
+    data = np.array(
+        [
+            [1, 2, 3, 3, 2, 1, 4, 1, 2, n, n, n],
+            [1, 2, 3, 3, 2, 2, 4, 1, 2, 5, n, 3],
+            [n, 3, 3, 3, 2, 3, 4, 2, 2, 5, 1, n],
+            [1, 2, 3, 3, 2, 4, 4, 1, 2, 5, 1, n],
+        ]
+    )
     assert krippendorff_alpha(data, "nominal") == pytest.approx(0.743, abs=1e-3)
     assert krippendorff_alpha(data, "interval") == pytest.approx(0.849, abs=1e-3)
     assert krippendorff_alpha(np.array([[1.0, 2, 3], [1, 2, 3]])) == 1.0

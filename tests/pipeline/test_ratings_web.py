@@ -21,7 +21,9 @@ SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "rating-page.png"
 
 @pytest.fixture
 def study(tmp_path):
-    return make_study(tmp_path, CONDITIONS, 2, ["alice", "bob"], seed=3, seconds=0.5, brief="instruction: play something happy · seed C4 E4 G4 ({i})")
+    return make_study(
+        tmp_path, CONDITIONS, 2, ["alice", "bob"], seed=3, seconds=0.5, brief="instruction: play something happy · seed C4 E4 G4 ({i})"
+    )
 
 
 def _login(client, rater):
@@ -51,11 +53,15 @@ def test_a_submission_lands_in_the_table_and_the_next_clip_follows(study):
     assert page.status_code == 200 and 'id="saved"' in page.text
     assert _current_clip(page.text) != first
     rows = read_table(study, RATINGS_FILE).to_pylist()
-    assert {(r["rater_id"], r["clip_id"], r["axis"], r["score"], r["source"]) for r in rows} == {("alice", first, a, 70.0, "human") for a in AXES}
+    assert {(r["rater_id"], r["clip_id"], r["axis"], r["score"], r["source"]) for r in rows} == {
+        ("alice", first, a, 70.0, "human") for a in AXES
+    }
     assert client.get("/api/progress").get_json() == {"rater": "alice", "done": 1, "total": 4, "next_clip": _current_clip(page.text)}
 
 
-@pytest.mark.parametrize("field, value, message", [("novelty", "101", "outside"), ("intent", "abc", "expected a number"), ("coherence", "", "expected a number")])
+@pytest.mark.parametrize(
+    "field, value, message", [("novelty", "101", "outside"), ("intent", "abc", "expected a number"), ("coherence", "", "expected a number")]
+)
 def test_invalid_scores_are_shown_and_nothing_is_written(study, field, value, message):
     client = create_app(study, "k").test_client()
     clip = _current_clip(_login(client, "alice").text)
@@ -86,7 +92,7 @@ def test_a_rater_resumes_at_the_first_unrated_clip(study):
         page = first_session.post("/rate", data={"clip_id": order[-1], **_scores(40)})
     later = create_app(study, "other-key").test_client()  # a restarted server, a new browser
     page = _login(later, "bob")
-    assert "clip <span id=\"position\">3</span> of <span id=\"total\">4</span>" in page.text
+    assert 'clip <span id="position">3</span> of <span id="total">4</span>' in page.text
     assert _current_clip(page.text) not in order
 
 
@@ -119,7 +125,9 @@ def _browser_available() -> bool:
     return shutil.which("chromedriver") is not None and (shutil.which("chromium") or shutil.which("chromium-browser")) is not None
 
 
-@pytest.mark.skipif(not _browser_available() and not os.environ.get("COPOLICY_REQUIRE_BROWSER"), reason="needs chromium + chromedriver (apt)")
+@pytest.mark.skipif(
+    not _browser_available() and not os.environ.get("COPOLICY_REQUIRE_BROWSER"), reason="needs chromium + chromedriver (apt)"
+)
 def test_a_scripted_rater_completes_the_study_in_a_headless_browser(study, tmp_path):
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
@@ -129,7 +137,13 @@ def test_a_scripted_rater_completes_the_study_in_a_headless_browser(study, tmp_p
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     options = webdriver.ChromeOptions()
-    for flag in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=900,820", "--autoplay-policy=no-user-gesture-required"):
+    for flag in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-dev-shm-usage",
+        "--window-size=900,820",
+        "--autoplay-policy=no-user-gesture-required",
+    ):
         options.add_argument(flag)
     options.binary_location = shutil.which("chromium") or shutil.which("chromium-browser")
     driver = webdriver.Chrome(options=options, service=Service(shutil.which("chromedriver")))
@@ -141,7 +155,9 @@ def test_a_scripted_rater_completes_the_study_in_a_headless_browser(study, tmp_p
         shot = tmp_path / "rating-page.png"
         for k in range(4):
             assert driver.find_element(By.ID, "position").text == str(k + 1)
-            duration = driver.execute_script("const a = document.querySelector('audio'); return new Promise(r => a.readyState >= 1 ? r(a.duration) : a.addEventListener('loadedmetadata', () => r(a.duration)));")
+            duration = driver.execute_script(
+                "const a = document.querySelector('audio'); return new Promise(r => a.readyState >= 1 ? r(a.duration) : a.addEventListener('loadedmetadata', () => r(a.duration)));"
+            )
             assert duration == pytest.approx(0.5, abs=0.01)  # the browser decoded the served clip
             if k == 0:
                 driver.find_element(By.ID, "novelty").send_keys("150")  # the browser's own range check blocks it
@@ -165,7 +181,9 @@ def test_a_scripted_rater_completes_the_study_in_a_headless_browser(study, tmp_p
     if os.environ.get("COPOLICY_WRITE_SCREENSHOT"):
         SCREENSHOT.parent.mkdir(exist_ok=True)
         shutil.copyfile(shot, SCREENSHOT)
-    summary = subprocess.run([sys.executable, "-m", "pipeline.cli", "ratings", "summary", "--study", str(study)], capture_output=True, text=True, check=True)
+    summary = subprocess.run(
+        [sys.executable, "-m", "copolicy.cli", "ratings", "summary", "--study", str(study)], capture_output=True, text=True, check=True
+    )
     for condition in CONDITIONS:
         assert f"{condition}" in summary.stdout
     assert "n=2 (2 clips, 1 raters)" in summary.stdout and "agreement: not available yet" in summary.stdout

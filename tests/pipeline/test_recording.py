@@ -53,11 +53,12 @@ def test_collect_writes_valid_episodes_and_a_manifest(collected):
     assert manifest == result.manifest
     assert manifest["n_episodes"] == 3 and manifest["indices"] == [0, 1, 2]
     for entry in manifest["episodes"]:
-        record = read_episode(out / entry["file"])
-        assert record.meta["episode_index"] == entry["index"] and record.meta["seed"] == 7
+        record = read_episode(out / entry["source_file"])
+        assert record.meta["episode_index"] == entry["source_index"] and entry["collection_seed"] == record.meta["seed"] == 7
+        assert entry == record.summary()  # one flattening for the manifest and the dataset's side table
         assert entry["mode"] == record.meta["strike"]["mode"]
     expert = manifest["expert"]
-    assert expert["successes"] == sum(e["success"] for e in manifest["episodes"])
+    assert expert["successes"] == sum(e["expert_success"] for e in manifest["episodes"])
     assert sum(v["n"] for v in expert["per_mode"].values()) == 3
     assert "3 episodes" in result.summary_line() and "demos/s" in result.summary_line()
 

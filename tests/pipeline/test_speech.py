@@ -14,8 +14,9 @@ from pipeline.speech.recognize import SpeechError, load_speech
 from pipeline.speech.synthesize import VOICES, flite_voices, in_room, speak, split_voice, voice_available
 from pipeline.speech.vocabulary import project_vocabulary, write_unigram_arpa
 
-needs_tts = pytest.mark.skipif(not all(map(voice_available, VOICES)) and not os.environ.get("COPOLICY_REQUIRE_TTS"),
-                               reason="needs espeak-ng and flite (apt)")
+needs_tts = pytest.mark.skipif(
+    not all(map(voice_available, VOICES)) and not os.environ.get("COPOLICY_REQUIRE_TTS"), reason="needs espeak-ng and flite (apt)"
+)
 
 
 def test_the_vocabulary_holds_what_the_planners_read():
@@ -100,14 +101,16 @@ def test_a_spoken_instruction_is_transcribed_close_to_its_words(recognizer, voic
     heard = recognizer.transcribe(audio, rate)
     assert word_error_rate(text, heard.text) <= 0.4, heard
     assert {"sad", "slow", "tender"} <= set(heard.text.split())
-    assert heard.search in ("vocabulary", "open") and 0.0 <= heard.confidence <= 1.0 and heard.duration_s == pytest.approx(len(audio) / rate)
+    assert (
+        heard.search in ("vocabulary", "open") and 0.0 <= heard.confidence <= 1.0 and heard.duration_s == pytest.approx(len(audio) / rate)
+    )
 
 
 @needs_tts
 def test_plan_cli_takes_the_instruction_as_speech(tmp_path, capsys):
     import soundfile as sf
 
-    from pipeline.cli import main
+    from copolicy.cli import main
 
     audio, rate = speak("answer with a sad slow and tender phrase", VOICES[0])
     sf.write(tmp_path / "said.wav", audio, rate)
@@ -136,11 +139,20 @@ def test_a_session_file_can_give_the_instruction_as_speech(tmp_path):
 
     audio, rate = speak("make it sound mysterious", VOICES[0])
     sf.write(tmp_path / "s1.wav", audio, rate)
-    session = {"id": "sp", "kind": "semantic", "instruction": "make it sound mysterious", "intended_style": "mysterious",
-               "seed_notes": ["C4", "E4"], "seed_beats": [1, 1], "instruction_audio": "s1.wav"}
+    session = {
+        "id": "sp",
+        "kind": "semantic",
+        "instruction": "make it sound mysterious",
+        "intended_style": "mysterious",
+        "seed_notes": ["C4", "E4"],
+        "seed_beats": [1, 1],
+        "instruction_audio": "s1.wav",
+    }
     (tmp_path / "set.yaml").write_text(yaml.safe_dump({"name": "spoken", "seed": 0, "sessions": [session]}))
     loaded = load_sessions(tmp_path / "set.yaml").sessions[0]
     assert loaded.instruction_audio == str(tmp_path / "s1.wav")
-    (tmp_path / "bad.yaml").write_text(yaml.safe_dump({"name": "spoken", "seed": 0, "sessions": [{**session, "instruction_audio": "nope.wav"}]}))
+    (tmp_path / "bad.yaml").write_text(
+        yaml.safe_dump({"name": "spoken", "seed": 0, "sessions": [{**session, "instruction_audio": "nope.wav"}]})
+    )
     with pytest.raises(ConfigError, match="instruction_audio .*nope.wav not found"):
         load_sessions(tmp_path / "bad.yaml")

@@ -33,7 +33,9 @@ def test_rendering_the_demonstrated_strike_vector_reproduces_the_demonstrated_se
         plan = next((p for p in (operator.plan_strike(tube, "left", mode, 0.6) for tube in range(2, 7)) if p is not None), None)
         assert plan is not None, f"no tube of 2..6 strikable in mode {mode}"
         operator.choose_strike = lambda *_a, **_k: plan
-        commands = operator.perform(NotePlan((Note(world_config.rack.notes[plan.tube], 0.0, 1.0, 0.6, "left"),), lead_in_s=0.7), n_steps=32).commands
+        commands = operator.perform(
+            NotePlan((Note(world_config.rack.notes[plan.tube], 0.0, 1.0, 0.6, "left"),), lead_in_s=0.7), n_steps=32
+        ).commands
         target = StrikeTarget.from_vector(plan.target.to_vector())
         rendered = operator.renderer.segment(target, 0.7, teleop_config.approach_s[0], 32)
     assert np.abs(rendered - commands).max() < 1e-9
@@ -62,4 +64,7 @@ def test_consistent_demonstrations_repeat_the_same_strike_for_the_same_scene(wor
     world, operator = make_world(world_config, Scene.nominal(7), teleop_config)
     with world:
         plans = [operator.plan_strike(3, "right", "front", 0.5) for _ in range(3)]
-    assert all(np.array_equal(p.solved.q_pre, plans[0].solved.q_pre) and np.array_equal(p.solved.q_through, plans[0].solved.q_through) for p in plans)
+    assert all(
+        np.array_equal(p.solved.q_pre, plans[0].solved.q_pre) and np.array_equal(p.solved.q_through, plans[0].solved.q_through)
+        for p in plans
+    )

@@ -51,7 +51,10 @@ def test_strike_modes_produce_different_joint_trajectories(world_config, teleop_
     names = sorted(plans)
     for i, a in enumerate(names):
         for b in names[i + 1 :]:
-            gap = np.abs(np.concatenate([plans[a].solved.q_pre, plans[a].solved.q_through]) - np.concatenate([plans[b].solved.q_pre, plans[b].solved.q_through])).max()
+            gap = np.abs(
+                np.concatenate([plans[a].solved.q_pre, plans[a].solved.q_through])
+                - np.concatenate([plans[b].solved.q_pre, plans[b].solved.q_through])
+            ).max()
             speed_gap = abs(plans[a].target.speed_mps - plans[b].target.speed_mps)
             assert gap > np.radians(2.0) or speed_gap > 0.2, f"modes {a} and {b} are indistinguishable"
 
@@ -80,7 +83,9 @@ def test_a_swinging_tube_running_into_a_resting_mallet_is_a_muting_contact(world
     with world:
         # rest the right mallet 8 mm in front of the tube's resting surface at mid height
         target, _ = operator.strike_target(tube, "right", STRIKE_MODES["front"], 0.5, lambda width: 0.0)
-        rest = operator.iks["right"].solve(target.tip_touch_m - 0.008 * target.travel_dir, target.handle_axis(), operator.home_arm["right"], operator.home_arm["right"])
+        rest = operator.iks["right"].solve(
+            target.tip_touch_m - 0.008 * target.travel_dir, target.handle_axis(), operator.home_arm["right"], operator.home_arm["right"]
+        )
         assert rest.converged
         q = operator.home.copy()
         q[6:] = rest.q

@@ -28,7 +28,11 @@ def test_world_builds_and_renders(notes, teleop_config):
 def test_only_mallets_tubes_frame_and_occluders_collide(world_config):
     scene = Scene(**{**Scene.nominal(7).__dict__, "occluded": (2,)})
     model = mujoco.MjModel.from_xml_string(build_mjcf(world_config, scene))
-    colliding = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(model.ngeom) if model.geom_contype[g] or model.geom_conaffinity[g]}
+    colliding = {
+        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g)
+        for g in range(model.ngeom)
+        if model.geom_contype[g] or model.geom_conaffinity[g]
+    }
     expected = {"left_mallet", "right_mallet", "crossbar", "post_left", "post_right", "occluder2"} | {f"tube{i}" for i in range(7)}
     assert colliding == expected
 

@@ -2,7 +2,6 @@ import pytest
 import torch
 
 from tests.helpers import fit
-
 from training.policies.bc import BCConfig, BCPolicy
 from training.trainer import TrainConfig, build_policy
 
@@ -10,7 +9,9 @@ from training.trainer import TrainConfig, build_policy
 @pytest.mark.parametrize("name", ["bc_resnet", "bc_tokens"])
 def test_bc_baselines_train_predict_and_round_trip(chunk_batch, tmp_path, name):
     meta, batch = chunk_batch
-    policy, pre, post, config = build_policy(TrainConfig(policy=name, overrides={"action_space": "joints", "horizon": 16, "n_action_steps": 8}), meta)
+    policy, pre, post, config = build_policy(
+        TrainConfig(policy=name, overrides={"action_space": "joints", "horizon": 16, "n_action_steps": 8}), meta
+    )
     normalised = pre(dict(batch))
     loss, info = policy.forward(normalised)
     assert torch.isfinite(loss) and "mse" in info
@@ -28,13 +29,17 @@ def test_bc_baselines_train_predict_and_round_trip(chunk_batch, tmp_path, name):
 @pytest.mark.parametrize("name", ["bc_resnet", "bc_tokens"])
 def test_bc_baselines_fit_a_batch(chunk_batch, name):
     meta, batch = chunk_batch
-    policy, pre, _, _ = build_policy(TrainConfig(policy=name, overrides={"action_space": "joints", "horizon": 16, "n_action_steps": 8, "image_size": 64}), meta)
+    policy, pre, _, _ = build_policy(
+        TrainConfig(policy=name, overrides={"action_space": "joints", "horizon": 16, "n_action_steps": 8, "image_size": 64}), meta
+    )
     normalised = pre(dict(batch))
     losses = fit(policy, normalised, 120)
     assert losses[-1] < 0.2 * losses[0], (losses[0], losses[-1])  # overfits four real samples
 
 
-@pytest.mark.parametrize("bad, message", [({"encoder": "vit"}, "bc.encoder"), ({"image_size": 100}, "multiple of patch_size"), ({"mode": "x"}, "bc.mode")])
+@pytest.mark.parametrize(
+    "bad, message", [({"encoder": "vit"}, "bc.encoder"), ({"image_size": 100}, "multiple of patch_size"), ({"mode": "x"}, "bc.mode")]
+)
 def test_bad_bc_configs_are_rejected(bad, message):
     with pytest.raises(ValueError, match=message):
         BCConfig(device="cpu", **bad)

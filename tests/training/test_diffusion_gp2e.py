@@ -7,14 +7,21 @@ import pytest
 import torch
 
 from tests.helpers import fit
-
 from training.policies.gp2e import GP2EConfig, GP2EPolicy
 from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
 from training.trainer import TrainConfig, build_policy, train
 
 DIFFUSION_SMALL = {"action_space": "joints", "horizon": 16, "n_action_steps": 16, "down_dims": [32, 64], "diffusion_step_embed_dim": 32}
-GP2E_SMALL = {"action_space": "joints", "image_size": 64, "token_dim": 64, "token_layers": 2, "fusion_dim": 64, "horizon": 16, "n_action_steps": 16}
+GP2E_SMALL = {
+    "action_space": "joints",
+    "image_size": 64,
+    "token_dim": 64,
+    "token_layers": 2,
+    "fusion_dim": 64,
+    "horizon": 16,
+    "n_action_steps": 16,
+}
 
 
 def _with_time_axis(batch):
@@ -60,7 +67,15 @@ def test_ddim10_variant_loads_the_diffusion_weights_with_ten_ddim_steps(chunk_ba
 
 def test_diffusion_trains_through_copolicy_train_in_chunk_mode(built_dataset, tmp_path):
     root, _ = built_dataset
-    config = TrainConfig(policy="diffusion", steps=2, batch_size=2, val_every=2, checkpoint_every=2, threads=1, overrides={**DIFFUSION_SMALL, "mode": "chunk", "n_action_steps": 8})
+    config = TrainConfig(
+        policy="diffusion",
+        steps=2,
+        batch_size=2,
+        val_every=2,
+        checkpoint_every=2,
+        threads=1,
+        overrides={**DIFFUSION_SMALL, "mode": "chunk", "n_action_steps": 8},
+    )
     metrics = train(root, tmp_path / "dp", config, progress=False)
     info = json.loads((tmp_path / "dp" / "model" / "copolicy_policy.json").read_text())
     assert metrics["mode"] == "chunk" == info["mode"] and info["policy"] == "diffusion"
@@ -79,7 +94,9 @@ def test_gp2e_two_stage_training_freezes_the_stem_in_finetuning(built_dataset, t
     from safetensors.torch import load_file
 
     root, _ = built_dataset
-    config = TrainConfig(policy="gp2e", steps=4, batch_size=2, val_every=2, checkpoint_every=2, warmup_steps=1, threads=1, overrides=GP2E_SMALL)
+    config = TrainConfig(
+        policy="gp2e", steps=4, batch_size=2, val_every=2, checkpoint_every=2, warmup_steps=1, threads=1, overrides=GP2E_SMALL
+    )
     metrics = train(root, tmp_path / "g", config, progress=False)
     assert metrics["stages"] == ["pretrain", "finetune"] and set(metrics["train_samples"]) == {"chunk", "keyframe"}
     after_pretrain = load_file(str(tmp_path / "g" / "checkpoints" / "step_0000002" / "pretrained_model" / "model.safetensors"))
@@ -87,7 +104,7 @@ def test_gp2e_two_stage_training_freezes_the_stem_in_finetuning(built_dataset, t
     stem = [k for k in final if k.startswith("stem.")]
     assert stem and all(torch.equal(after_pretrain[k], final[k]) for k in stem)  # frozen in stage 2
     assert not all(torch.equal(after_pretrain[k], final[k]) for k in final if k.startswith("transformer."))
-    rows = list(csv.DictReader(open(tmp_path / "g" / "curve.csv")))
+    rows = list(csv.DictReader((tmp_path / "g" / "curve.csv").read_text().splitlines()))
     assert float(rows[2]["lr"]) < float(rows[1]["lr"])  # fine-tuning runs at finetune_lr_scale x the schedule
 
 
@@ -105,8 +122,15 @@ def test_gp2e_overfits_four_real_samples_and_round_trips(chunk_batch, tmp_path):
     torch.testing.assert_close(loaded.predict_action_chunk(normalised), chunk)
 
 
-@pytest.mark.parametrize("bad, message", [({"pretrain_fraction": 1.0}, "pretrain_fraction"), ({"pretrain_mode": "x"}, "gp2e.pretrain_mode"),
-                                          ({"image_size": 100}, "multiple of 8"), ({"finetune_lr_scale": 0.0}, "finetune_lr_scale")])
+@pytest.mark.parametrize(
+    "bad, message",
+    [
+        ({"pretrain_fraction": 1.0}, "pretrain_fraction"),
+        ({"pretrain_mode": "x"}, "gp2e.pretrain_mode"),
+        ({"image_size": 100}, "multiple of 8"),
+        ({"finetune_lr_scale": 0.0}, "finetune_lr_scale"),
+    ],
+)
 def test_bad_gp2e_configs_are_rejected(bad, message):
     with pytest.raises(ValueError, match=message):
         GP2EConfig(device="cpu", **bad)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
+from copolicy.cli import main
 from evaluation.controllers import Observation, PolicyController
-from pipeline.cli import main
 from pipeline.onnx_runtime import cpu_session
 from training.export import EXPORT_INFO, ONNX_FILE, ExportConfig, export_graph, export_onnx, run_session
 
@@ -24,7 +24,10 @@ def test_an_exported_gmp_runs_in_onnx_runtime_like_the_checkpoint(tiny_checkpoin
     rng = np.random.default_rng(0)
     observation = Observation(rng.integers(0, 256, (128, 128, 3), dtype=np.uint8), rng.normal(0, 0.3, 12), np.zeros(53))
     batch = controller._batch(observation)
-    onnx_action = run_session(cpu_session(out / ONNX_FILE), *(batch[k].numpy() for k in ("observation.images.ego", "observation.state", "observation.environment_state")))
+    onnx_action = run_session(
+        cpu_session(out / ONNX_FILE),
+        *(batch[k].numpy() for k in ("observation.images.ego", "observation.state", "observation.environment_state")),
+    )
     assert np.allclose(controller.post(torch.from_numpy(onnx_action))[0].numpy(), controller.predict(observation), atol=1e-4)
     assert info["output"]["action"] == ["batch", *onnx_action.shape[1:]]
 
@@ -38,7 +41,9 @@ def test_export_refuses_what_it_cannot_reproduce(tiny_checkpoint, built_dataset,
         export_onnx(tiny_checkpoint, tmp_path / "strict", ExportConfig(tolerance=1e-12))
     assert not (tmp_path / "strict").exists() and not list(tmp_path.glob(".*partial"))
     small = {"image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64}
-    privileged, _, _, _ = build_policy(TrainConfig(policy="gmp_privileged", overrides=small), LeRobotDatasetMetadata("copolicy/chime", root=built_dataset[0]))
+    privileged, _, _, _ = build_policy(
+        TrainConfig(policy="gmp_privileged", overrides=small), LeRobotDatasetMetadata("copolicy/chime", root=built_dataset[0])
+    )
     with pytest.raises(ValueError, match="not a one-pass image policy"):
         export_graph(privileged, tmp_path / "p.onnx")
 

@@ -55,7 +55,9 @@ def test_save_load_gives_identical_outputs(chunk_batch, tmp_path):
     torch.testing.assert_close(loaded.predict_action_chunk(normalised), before)
 
 
-@pytest.mark.parametrize("ablation", [{"use_swin": False}, {"use_densenet": False}, {"use_gsa": False}, {"head": "mse"}, {"lowrank_rank": 2}])
+@pytest.mark.parametrize(
+    "ablation", [{"use_swin": False}, {"use_densenet": False}, {"use_gsa": False}, {"head": "mse"}, {"lowrank_rank": 2}]
+)
 def test_ablations_build_and_run(chunk_batch, ablation):
     meta, batch = chunk_batch
     policy, pre, _ = make(meta, **ablation)
@@ -66,9 +68,15 @@ def test_ablations_build_and_run(chunk_batch, ablation):
 
 @pytest.mark.parametrize(
     "bad, message",
-    [({"mode": "streaming"}, "gmp.mode"), ({"head": "vae"}, "gmp.head"), ({"inference": "median"}, "gmp.inference"),
-     ({"num_components": 0}, "num_components"), ({"image_size": 100}, "multiple of 32"), ({"n_action_steps": 40}, "n_action_steps"),
-     ({"use_swin": False, "use_densenet": False}, "at least one")],
+    [
+        ({"mode": "streaming"}, "gmp.mode"),
+        ({"head": "vae"}, "gmp.head"),
+        ({"inference": "median"}, "gmp.inference"),
+        ({"num_components": 0}, "num_components"),
+        ({"image_size": 100}, "multiple of 32"),
+        ({"n_action_steps": 40}, "n_action_steps"),
+        ({"use_swin": False, "use_densenet": False}, "at least one"),
+    ],
 )
 def test_bad_configs_are_rejected(bad, message):
     with pytest.raises(ValueError, match=message):
@@ -78,10 +86,26 @@ def test_bad_configs_are_rejected(bad, message):
 def test_gmp_trains_through_lerobot_train(built_dataset, tmp_path):
     root, _ = built_dataset
     cmd = [
-        os.path.join(os.path.dirname(sys.executable), "lerobot-train"), "--dataset.repo_id=copolicy/chime", f"--dataset.root={root}",
-        "--dataset.video_backend=pyav", "--policy.discover_packages_path=training.policies.gmp", "--policy.type=gmp", "--policy.device=cpu",
-        "--policy.push_to_hub=false", "--policy.mode=chunk", "--policy.horizon=16", "--policy.n_action_steps=8", "--steps=2", "--batch_size=2",
-        "--num_workers=0", "--save_checkpoint=true", "--save_freq=2", "--eval_freq=0", "--log_freq=1", "--wandb.enable=false", f"--output_dir={tmp_path / 'out'}",
+        os.path.join(os.path.dirname(sys.executable), "lerobot-train"),
+        "--dataset.repo_id=copolicy/chime",
+        f"--dataset.root={root}",
+        "--dataset.video_backend=pyav",
+        "--policy.discover_packages_path=training.policies.gmp",
+        "--policy.type=gmp",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        "--policy.mode=chunk",
+        "--policy.horizon=16",
+        "--policy.n_action_steps=8",
+        "--steps=2",
+        "--batch_size=2",
+        "--num_workers=0",
+        "--save_checkpoint=true",
+        "--save_freq=2",
+        "--eval_freq=0",
+        "--log_freq=1",
+        "--wandb.enable=false",
+        f"--output_dir={tmp_path / 'out'}",
     ]
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "WANDB_MODE": "disabled", "HF_LEROBOT_HOME": str(tmp_path / "home")}
     result = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)

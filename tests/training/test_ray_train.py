@@ -3,11 +3,10 @@
 import json
 
 import pytest
-
 import torch
 from safetensors.torch import load_file
 
-from pipeline.cli import main
+from copolicy.cli import main
 from training.ray_train import train_on_ray
 from training.trainer import TrainConfig, train
 
@@ -28,6 +27,29 @@ def test_training_on_ray_gives_the_local_weights(ray_head, built_dataset, tmp_pa
     # the CLI path: --ray sends the run to the cluster and writes the usual outputs
     params = tmp_path / "params.yaml"
     params.write_text("train: {threads: 1, perception_batch: 0, checkpoint_every: 2, val_every: 2}\n")
-    assert main(["train", "--policy", "gmp", "--dataset", str(root), "--out", str(tmp_path / "cli"), "--steps", "2", "--batch-size", "2",
-                 "--set", "image_size=64", "--ray", ray_head, "--no-progress", "--params", str(params)]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--policy",
+                "gmp",
+                "--dataset",
+                str(root),
+                "--out",
+                str(tmp_path / "cli"),
+                "--steps",
+                "2",
+                "--batch-size",
+                "2",
+                "--set",
+                "image_size=64",
+                "--ray",
+                ray_head,
+                "--no-progress",
+                "--params",
+                str(params),
+            ]
+        )
+        == 0
+    )
     assert (tmp_path / "cli" / "model" / "model.safetensors").exists()

@@ -20,8 +20,14 @@ from training.trainer import TrainConfig, build_policy, preprocess, train
 DP_SMALL = {"down_dims": [32, 64], "diffusion_step_embed_dim": 32, "spatial_softmax_num_keypoints": 8}
 ACT_SMALL = {"dim_model": 64, "n_heads": 4, "dim_feedforward": 128, "n_encoder_layers": 1, "n_vae_encoder_layers": 1, "latent_dim": 8}
 GMP_SMALL = {"image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64}
-SMALL = {"diffusion": DP_SMALL, "act": ACT_SMALL, "gmp": GMP_SMALL, "bc_resnet": {}, "bc_tokens": {"image_size": 64},
-         "gp2e": {"image_size": 64, "token_dim": 32, "token_layers": 1, "fusion_dim": 32}}
+SMALL = {
+    "diffusion": DP_SMALL,
+    "act": ACT_SMALL,
+    "gmp": GMP_SMALL,
+    "bc_resnet": {},
+    "bc_tokens": {"image_size": 64},
+    "gp2e": {"image_size": 64, "token_dim": 32, "token_layers": 1, "fusion_dim": 32},
+}
 COMPARISON = tuple(SMALL)  # every image policy of the striking table
 
 
@@ -32,8 +38,9 @@ def _meta(root):
 
 
 def _strike_batch(root, policy_config, pre):
-    samples = SegmentSamples(root, "train", policy_config.horizon, "keyframe", policy_config.observation_delta_indices,
-                             action_key="action.strike", aux_pose=True)
+    samples = SegmentSamples(
+        root, "train", policy_config.horizon, "keyframe", policy_config.observation_delta_indices, action_key="action.strike", aux_pose=True
+    )
     return preprocess(pre, samples.batch(list(range(len(samples)))))
 
 
@@ -101,10 +108,21 @@ def test_act_over_the_strike_trains_from_scratch_with_group_norm(built_dataset):
 
 
 @pytest.mark.parametrize("name, variant", [("diffusion", "diffusion_ddim10"), ("act", "act")])
-def test_a_trained_baseline_is_executed_as_a_rendered_strike(built_dataset, perception_set, tmp_path, world_config, teleop_config, name, variant):
+def test_a_trained_baseline_is_executed_as_a_rendered_strike(
+    built_dataset, perception_set, tmp_path, world_config, teleop_config, name, variant
+):
     root, _ = built_dataset
-    config = TrainConfig(policy=name, steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1, threads=1, perception_batch=2,
-                         overrides=SMALL[name])
+    config = TrainConfig(
+        policy=name,
+        steps=3,
+        batch_size=2,
+        val_every=3,
+        checkpoint_every=3,
+        warmup_steps=1,
+        threads=1,
+        perception_batch=2,
+        overrides=SMALL[name],
+    )
     metrics = train(root, tmp_path / name, config, progress=False, perception=perception_set)
     assert metrics["perception_scenes"] == 6 and metrics["final_val_loss"] is not None
     controller = PolicyController(tmp_path / name, variant, teleop=teleop_config)
@@ -122,7 +140,7 @@ def test_a_trained_baseline_is_executed_as_a_rendered_strike(built_dataset, perc
 
 def test_the_diffusion_warm_up_schedule_is_chi_et_al_s():
     s = EMASchedule(power=0.75)
-    assert s.at(0) == 0.0 and s.at(20) == pytest.approx(1 - 21 ** -0.75) and 0.89 < s.at(20) < 0.91
+    assert s.at(0) == 0.0 and s.at(20) == pytest.approx(1 - 21**-0.75) and 0.89 < s.at(20) < 0.91
     assert s.at(10**9) == 0.9999 and EMASchedule(decay=0.99).at(5) == 0.99
     assert not EMASchedule().enabled and EMASchedule(decay=0.5).enabled
     with pytest.raises(ValueError, match="ema decay"):
@@ -149,7 +167,9 @@ def test_the_weight_average_follows_its_schedule():
 
 def test_a_policy_that_asks_for_ema_is_saved_as_its_average_and_resumes_exactly(built_dataset, tmp_path, monkeypatch):
     root, _ = built_dataset
-    config = TrainConfig(policy="diffusion", steps=4, batch_size=2, val_every=2, checkpoint_every=2, warmup_steps=1, threads=1, overrides=DP_SMALL)
+    config = TrainConfig(
+        policy="diffusion", steps=4, batch_size=2, val_every=2, checkpoint_every=2, warmup_steps=1, threads=1, overrides=DP_SMALL
+    )
     straight = train(root, tmp_path / "straight", config, progress=False)
     assert straight["ema"] == {"decay": 0.0, "power": 0.75, "inv_gamma": 1.0, "max_decay": 0.9999}
     assert straight["channels_last"]  # Diffusion Policy trains in the channels-last layout; its checkpoints are standard safetensors

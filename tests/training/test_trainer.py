@@ -9,7 +9,17 @@ from safetensors.torch import load_file
 from tests.helpers import train_killed_after_checkpoint
 from training.trainer import TrainConfig, train
 
-SMALL = {"action_space": "joints", "image_size": 64, "swin_dim": 16, "dense_growth": 8, "model_dim": 32, "cond_dim": 32, "fusion_dim": 64, "horizon": 32, "n_action_steps": 32}
+SMALL = {
+    "action_space": "joints",
+    "image_size": 64,
+    "swin_dim": 16,
+    "dense_growth": 8,
+    "model_dim": 32,
+    "cond_dim": 32,
+    "fusion_dim": 64,
+    "horizon": 32,
+    "n_action_steps": 32,
+}
 
 
 def weights(path):
@@ -29,7 +39,7 @@ def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, 
     resumed = train(root, tmp_path / "c", config, progress=False)
     wc = weights(tmp_path / "c")
     assert all(torch.equal(wa[k], wc[k]) for k in wa) and resumed["final_train_loss"] == a["final_train_loss"]
-    rows = list(csv.DictReader(open(tmp_path / "c" / "curve.csv")))
+    rows = list(csv.DictReader((tmp_path / "c" / "curve.csv").read_text().splitlines()))
     assert [int(r["step"]) for r in rows] == list(range(1, 7)) and rows[2]["val_loss"] != ""
     metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
     assert metrics["train_samples"] == {"keyframe": len(json.loads((root / "meta" / "splits.json").read_text())["episodes"]["train"])}
@@ -50,17 +60,33 @@ def test_train_percent_trains_on_nested_first_shares_of_the_train_split(built_da
     splits["episodes"] = {"train": [0, 1, 2], "val": [], "test": []}
     (root / "meta" / "splits.json").write_text(json.dumps(splits))
     full = SegmentSamples(root, "train", 32, "keyframe")
-    assert [SegmentSamples(root, "train", 32, "keyframe", percent=p).indices for p in (1, 50, 100)] == [full.indices[:1], full.indices[:2], full.indices]
-    metrics = train(root, tmp_path / "half", TrainConfig(steps=1, batch_size=2, val_every=1, checkpoint_every=1, threads=1, train_percent=50, overrides=SMALL), progress=False)
+    assert [SegmentSamples(root, "train", 32, "keyframe", percent=p).indices for p in (1, 50, 100)] == [
+        full.indices[:1],
+        full.indices[:2],
+        full.indices,
+    ]
+    metrics = train(
+        root,
+        tmp_path / "half",
+        TrainConfig(steps=1, batch_size=2, val_every=1, checkpoint_every=1, threads=1, train_percent=50, overrides=SMALL),
+        progress=False,
+    )
     assert metrics["train_samples"] == {"keyframe": 2}
 
 
 def test_gmp_overfits_a_tiny_real_dataset(built_dataset, tmp_path):
     root, _ = built_dataset
-    config = TrainConfig(steps=150, batch_size=4, val_every=150, checkpoint_every=150, warmup_steps=10, threads=2,
-                         overrides={**SMALL, "optimizer_lr": 2e-3, "optimizer_weight_decay": 0.0})
+    config = TrainConfig(
+        steps=150,
+        batch_size=4,
+        val_every=150,
+        checkpoint_every=150,
+        warmup_steps=10,
+        threads=2,
+        overrides={**SMALL, "optimizer_lr": 2e-3, "optimizer_weight_decay": 0.0},
+    )
     train(root, tmp_path / "fit", config, progress=False)
-    rows = list(csv.DictReader(open(tmp_path / "fit" / "curve.csv")))
+    rows = list(csv.DictReader((tmp_path / "fit" / "curve.csv").read_text().splitlines()))
     first = sum(float(r["train_loss"]) for r in rows[:5]) / 5
     last = sum(float(r["train_loss"]) for r in rows[-5:]) / 5
     assert last < first - 1.0, (first, last)  # the mixture's NLL per dim drops by > 1 nat
@@ -85,7 +111,12 @@ def test_training_without_a_val_scene_still_works(built_dataset, tmp_path, capsy
     splits["episodes"]["train"] += splits["episodes"]["val"]
     splits["episodes"]["val"] = []
     splits_path.write_text(_json.dumps(splits))
-    metrics = train(root, tmp_path / "out", TrainConfig(steps=2, batch_size=2, val_every=1, checkpoint_every=2, threads=1, overrides=SMALL), progress=False)
+    metrics = train(
+        root,
+        tmp_path / "out",
+        TrainConfig(steps=2, batch_size=2, val_every=1, checkpoint_every=2, threads=1, overrides=SMALL),
+        progress=False,
+    )
     assert metrics["final_val_loss"] is None and metrics["val_samples"] == 0
     assert "split 'val' is empty; training without validation loss" in capsys.readouterr().err
 
@@ -93,11 +124,17 @@ def test_training_without_a_val_scene_still_works(built_dataset, tmp_path, capsy
 def test_augment_moves_frames_and_leaves_pad_masks_and_state_alone():
     from training.trainer import augment
 
-    batch = {"observation.images.ego": torch.rand(2, 1, 3, 16, 16), "observation.images.ego_is_pad": torch.zeros(2, 1, dtype=torch.bool),
-             "observation.state": torch.rand(2, 1, 12)}
+    batch = {
+        "observation.images.ego": torch.rand(2, 1, 3, 16, 16),
+        "observation.images.ego_is_pad": torch.zeros(2, 1, dtype=torch.bool),
+        "observation.state": torch.rand(2, 1, 12),
+    }
     out = augment(batch, TrainConfig(image_shift_px=2), step=5)
     assert not torch.equal(out["observation.images.ego"], batch["observation.images.ego"])
-    assert out["observation.images.ego_is_pad"] is batch["observation.images.ego_is_pad"] and out["observation.state"] is batch["observation.state"]
+    assert (
+        out["observation.images.ego_is_pad"] is batch["observation.images.ego_is_pad"]
+        and out["observation.state"] is batch["observation.state"]
+    )
     assert torch.equal(out["observation.images.ego"], augment(batch, TrainConfig(image_shift_px=2), step=5)["observation.images.ego"])
 
 
@@ -109,12 +146,24 @@ def test_random_shift_translates_each_sample_and_is_reproducible():
     assert a.shape == images.shape and torch.equal(a, random_shift(images, 3, torch.Generator().manual_seed(1)))
     assert not torch.equal(a, random_shift(images, 3, torch.Generator().manual_seed(2)))
     for i in range(4):  # the centre of every shifted frame is the original moved by one integer offset within +-3 px
-        matches = [(dy, dx) for dy in range(-3, 4) for dx in range(-3, 4)
-                   if torch.equal(a[i, :, 4:12, 4:12], images[i, :, 4 + dy:12 + dy, 4 + dx:12 + dx])]
+        matches = [
+            (dy, dx)
+            for dy in range(-3, 4)
+            for dx in range(-3, 4)
+            if torch.equal(a[i, :, 4:12, 4:12], images[i, :, 4 + dy : 12 + dy, 4 + dx : 12 + dx])
+        ]
         assert len(matches) == 1
     timed = torch.rand(2, 2, 3, 16, 16)  # (B, T, C, H, W): both steps of a sample move together
     shifted = random_shift(timed, 2, torch.Generator().manual_seed(0))
-    offsets = [[(dy, dx) for dy in range(-2, 3) for dx in range(-2, 3) if torch.equal(shifted[0, t, :, 3:13, 3:13], timed[0, t, :, 3 + dy:13 + dy, 3 + dx:13 + dx])] for t in range(2)]
+    offsets = [
+        [
+            (dy, dx)
+            for dy in range(-2, 3)
+            for dx in range(-2, 3)
+            if torch.equal(shifted[0, t, :, 3:13, 3:13], timed[0, t, :, 3 + dy : 13 + dy, 3 + dx : 13 + dx])
+        ]
+        for t in range(2)
+    ]
     assert offsets[0] == offsets[1] and len(offsets[0]) == 1
     assert random_shift(images, 0, torch.Generator()) is images
     with pytest.raises(ValueError, match="pad must be >= 0"):
@@ -125,7 +174,9 @@ def test_random_shift_translates_each_sample_and_is_reproducible():
 
 def test_shift_augmented_training_is_deterministic_and_changes_the_run(built_dataset, tmp_path):
     root, _ = built_dataset
-    config = TrainConfig(steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1, threads=1, overrides=SMALL, image_shift_px=4)
+    config = TrainConfig(
+        steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1, threads=1, overrides=SMALL, image_shift_px=4
+    )
     train(root, tmp_path / "a", config, progress=False)
     train(root, tmp_path / "b", config, progress=False)
     train(root, tmp_path / "plain", TrainConfig(**{**config.__dict__, "image_shift_px": 0}), progress=False)
@@ -141,7 +192,9 @@ def test_bf16_training_runs_the_encoder_in_bf16_and_the_head_in_fp32(built_datas
     from training.trainer import autocast, build_policy, preprocess
 
     root, _ = built_dataset
-    config = TrainConfig(steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1, threads=1, overrides=SMALL, precision="bf16")
+    config = TrainConfig(
+        steps=3, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=1, threads=1, overrides=SMALL, precision="bf16"
+    )
     policy, pre, _, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=root))
     seen = {}
     policy.encoder.register_forward_hook(lambda m, i, o: seen.__setitem__("encoder", o.dtype))

@@ -56,8 +56,16 @@ def test_an_exported_swin_stream_holds_the_mask_as_a_constant(tmp_path):
     stream = SwinStream(GSAConfig(image_size=64, swin_dim=16)).eval()
     image = torch.rand(2, 3, 64, 64)
     path = tmp_path / "swin.onnx"
-    torch.onnx.export(stream, (image[:1],), str(path), input_names=["image"], output_names=["tokens"],
-                      dynamic_axes={"image": {0: "batch"}, "tokens": {0: "batch"}}, opset_version=17, dynamo=False)
+    torch.onnx.export(
+        stream,
+        (image[:1],),
+        str(path),
+        input_names=["image"],
+        output_names=["tokens"],
+        dynamic_axes={"image": {0: "batch"}, "tokens": {0: "batch"}},
+        opset_version=17,
+        dynamo=False,
+    )
     ops = {node.op_type for node in onnx.load(str(path)).graph.node}
     assert "ScatterND" not in ops and "Range" not in ops  # no mask built per call, no padding arithmetic
     with torch.no_grad():

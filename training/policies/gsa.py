@@ -24,7 +24,6 @@ from torchvision.models.swin_transformer import PatchMerging, SwinTransformerBlo
 
 from training.policies.window_attention import CachedWindowAttention
 
-
 POOLS = ("mean", "keypoints")
 
 
@@ -75,8 +74,9 @@ class SwinStream(nn.Module):
     def _stage(dim: int, heads: int, depth: int, window: int) -> nn.Sequential:
         """`depth` Swin blocks on (B, h, w, dim), every second one on windows shifted by half a window."""
         w, half = [window] * 2, [window // 2] * 2
-        return nn.Sequential(*[SwinTransformerBlock(dim, heads, w, [0, 0] if i % 2 == 0 else half, attn_layer=CachedWindowAttention)
-                               for i in range(depth)])
+        return nn.Sequential(
+            *[SwinTransformerBlock(dim, heads, w, [0, 0] if i % 2 == 0 else half, attn_layer=CachedWindowAttention) for i in range(depth)]
+        )
 
     def forward(self, x: Tensor) -> Tensor:
         f = self.embed(x).permute(0, 2, 3, 1)  # channels last
@@ -95,7 +95,9 @@ class DenseStream(nn.Module):
         c1 = c + cfg.dense_layers[0] * cfg.dense_growth
         trans = _Transition(c1, c1 // 2)
         block2 = _DenseBlock(cfg.dense_layers[1], c1 // 2, 4, cfg.dense_growth, 0.0)
-        self.body = nn.Sequential(block1, trans, block2, nn.BatchNorm2d(c1 // 2 + cfg.dense_layers[1] * cfg.dense_growth), nn.ReLU(inplace=True))
+        self.body = nn.Sequential(
+            block1, trans, block2, nn.BatchNorm2d(c1 // 2 + cfg.dense_layers[1] * cfg.dense_growth), nn.ReLU(inplace=True)
+        )
         self.out_dim = c1 // 2 + cfg.dense_layers[1] * cfg.dense_growth
 
     def forward(self, x: Tensor) -> Tensor:
@@ -108,7 +110,9 @@ class AWCA(nn.Module):
     def __init__(self, channels: int, reduction: int = 4):
         super().__init__()
         self.mix = nn.Parameter(torch.zeros(1))
-        self.mlp = nn.Sequential(nn.Linear(channels, max(channels // reduction, 4)), nn.ReLU(inplace=True), nn.Linear(max(channels // reduction, 4), channels))
+        self.mlp = nn.Sequential(
+            nn.Linear(channels, max(channels // reduction, 4)), nn.ReLU(inplace=True), nn.Linear(max(channels // reduction, 4), channels)
+        )
 
     def forward(self, f: Tensor) -> Tensor:
         a = torch.sigmoid(self.mix)

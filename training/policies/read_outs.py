@@ -18,7 +18,10 @@ from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, AUX_SCALES
 
 AUX_POSE_DIM = len(AUX_SCALES[AUX_POSE_KEY])  # 4: training-only target `aux.rack_pose` (training.data.rack_pose_target)
 AUX_CAMERA_DIM = len(AUX_SCALES[AUX_CAMERA_KEY])  # 6: training-only target `aux.camera_pose` (training.data.camera_pose_target)
-READ_OUTS = (("aux_pose", AUX_POSE_KEY, "aux_pose_weight", AUX_POSE_DIM), ("aux_camera", AUX_CAMERA_KEY, "aux_camera_weight", AUX_CAMERA_DIM))
+READ_OUTS = (
+    ("aux_pose", AUX_POSE_KEY, "aux_pose_weight", AUX_POSE_DIM),
+    ("aux_camera", AUX_CAMERA_KEY, "aux_camera_weight", AUX_CAMERA_DIM),
+)
 
 
 def full_precision(x: Tensor):
@@ -35,8 +38,11 @@ class ReadOutMixin:
 
     def aux_heads(self) -> list[tuple[str, nn.Module, str, float]]:
         """(name, read-out, batch key, weight) of the auxiliary perception losses this policy has."""
-        return [(name, getattr(self, name), key, getattr(self.config, weight)) for name, key, weight, _ in READ_OUTS
-                if getattr(self, name, None) is not None]
+        return [
+            (name, getattr(self, name), key, getattr(self.config, weight))
+            for name, key, weight, _ in READ_OUTS
+            if getattr(self, name, None) is not None
+        ]
 
     def read_out_loss(self, h: Tensor, batch: dict[str, Tensor], prefix: str = "") -> tuple[Tensor, dict]:
         """sum of weight x MSE(read-out(h), target) over the read-outs whose target `batch` carries
@@ -53,8 +59,10 @@ class ReadOutMixin:
         """Weighted read-out MSEs on a perception batch (frames `image_key` (B, 3, H, W) in [0, 1] with
         `aux.*` targets, no action): extra supervision of the image encoder from scenes without demonstrations."""
         if not any(key in batch for _, _, key, _ in self.aux_heads()):
-            raise ValueError(f"{self.name}: a perception batch needs an auxiliary read-out (aux_pose_weight or aux_camera_weight > 0) "
-                             "and its target in the batch")
+            raise ValueError(
+                f"{self.name}: a perception batch needs an auxiliary read-out (aux_pose_weight or aux_camera_weight > 0) "
+                "and its target in the batch"
+            )
         h = self._encode(batch)
         with full_precision(h):
             return self.read_out_loss(h.float(), batch, "perception_")

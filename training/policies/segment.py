@@ -30,7 +30,12 @@ class SegmentPolicyMixin(ReadOutMixin):
         state_dim = config.robot_state_feature.shape[0] if config.robot_state_feature is not None else 0
         cond_in = config.env_state_feature.shape[0] + state_dim
         self.cond = nn.Sequential(nn.Linear(cond_in, config.cond_dim), nn.GELU(), nn.Linear(config.cond_dim, config.cond_dim))
-        self.fuse = nn.Sequential(nn.Linear(encoder_dim + config.cond_dim, config.fusion_dim), nn.GELU(), nn.Linear(config.fusion_dim, config.fusion_dim), nn.GELU())
+        self.fuse = nn.Sequential(
+            nn.Linear(encoder_dim + config.cond_dim, config.fusion_dim),
+            nn.GELU(),
+            nn.Linear(config.fusion_dim, config.fusion_dim),
+            nn.GELU(),
+        )
         self._init_read_outs(config, encoder_dim)
 
     def get_optim_params(self) -> dict:
@@ -91,8 +96,10 @@ class SegmentPolicyMixin(ReadOutMixin):
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
         if getattr(self.config, "action_space", "joints") != "joints":
-            raise NotImplementedError(f"{self.name}: a {self.config.action_space!r}-space policy has no per-tick action; "
-                                      "execute it with evaluation.controllers.PolicyController (it renders the strike with the arm model)")
+            raise NotImplementedError(
+                f"{self.name}: a {self.config.action_space!r}-space policy has no per-tick action; "
+                "execute it with evaluation.controllers.PolicyController (it renders the strike with the arm model)"
+            )
         if not self._queue:
             chunk = self.predict_action_chunk(batch)[:, : self.config.n_action_steps]
             self._queue.extend(chunk.transpose(0, 1))

@@ -48,8 +48,10 @@ class SegmentConfigMixin:
         if self.action_space == "joints" and self.mode == "refine":
             raise ValueError(f"{policy}.mode 'refine' re-renders a strike: it needs action_space 'strike'")
         if self.action_space == "strike" and (self.horizon != 1 or self.n_action_steps != 1 or self.mode not in STRIKE_MODES):
-            raise ValueError(f"{policy}.action_space 'strike' needs horizon = n_action_steps = 1 and mode in {STRIKE_MODES}, "
-                             f"got horizon={self.horizon}, n_action_steps={self.n_action_steps}, mode={self.mode!r}")
+            raise ValueError(
+                f"{policy}.action_space 'strike' needs horizon = n_action_steps = 1 and mode in {STRIKE_MODES}, "
+                f"got horizon={self.horizon}, n_action_steps={self.n_action_steps}, mode={self.mode!r}"
+            )
 
     @property
     def action_key(self) -> str:
@@ -77,4 +79,9 @@ class SegmentConfigMixin:
         return AdamWConfig(lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay)
 
     def get_scheduler_preset(self) -> CosineDecayWithWarmupSchedulerConfig:
-        return CosineDecayWithWarmupSchedulerConfig(num_warmup_steps=self.warmup_steps, num_decay_steps=self.decay_steps, peak_lr=self.optimizer_lr, decay_lr=self.optimizer_lr * 0.05)
+        return CosineDecayWithWarmupSchedulerConfig(
+            num_warmup_steps=self.warmup_steps,
+            num_decay_steps=self.decay_steps,
+            peak_lr=self.optimizer_lr,
+            decay_lr=self.optimizer_lr * 0.05,
+        )

@@ -31,8 +31,12 @@ class CopolicyACTConfig(ACTConfig):
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the pooled backbone feature
     aux_camera_weight: float = 0.0  # > 0: the same for the recorded camera jitter
     normalization_mapping: dict[str, NormalizationMode] = field(
-        default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MEAN_STD, "ENV": NormalizationMode.MEAN_STD,
-                                 "ACTION": NormalizationMode.MEAN_STD}
+        default_factory=lambda: {
+            "VISUAL": NormalizationMode.IDENTITY,
+            "STATE": NormalizationMode.MEAN_STD,
+            "ENV": NormalizationMode.MEAN_STD,
+            "ACTION": NormalizationMode.MEAN_STD,
+        }
     )
 
     def __post_init__(self) -> None:
@@ -40,9 +44,13 @@ class CopolicyACTConfig(ACTConfig):
         if self.backbone_norm not in BACKBONE_NORMS:
             raise ValueError(f"copolicy_act.backbone_norm: expected one of {BACKBONE_NORMS}, got {self.backbone_norm!r}")
         if self.chunk_size != 1 or self.n_action_steps != 1:
-            raise ValueError(f"copolicy_act predicts one strike: needs chunk_size = n_action_steps = 1, got {self.chunk_size}, {self.n_action_steps}")
+            raise ValueError(
+                f"copolicy_act predicts one strike: needs chunk_size = n_action_steps = 1, got {self.chunk_size}, {self.n_action_steps}"
+            )
         if self.backbone_norm == "group" and self.pretrained_backbone_weights:
-            raise ValueError("copolicy_act: backbone_norm 'group' replaces the batch norm of pretrained weights; use 'frozen_batch' with them")
+            raise ValueError(
+                "copolicy_act: backbone_norm 'group' replaces the batch norm of pretrained weights; use 'frozen_batch' with them"
+            )
 
     @property
     def action_space(self) -> str:

@@ -25,7 +25,12 @@ class BCConfig(SegmentConfigMixin, PreTrainedConfig):
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
     aux_camera_weight: float = 0.0  # > 0: training-only loss on the recorded camera jitter read out from the image feature
     normalization_mapping: dict[str, NormalizationMode] = field(
-        default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MEAN_STD, "ENV": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD}
+        default_factory=lambda: {
+            "VISUAL": NormalizationMode.IDENTITY,
+            "STATE": NormalizationMode.MEAN_STD,
+            "ENV": NormalizationMode.MEAN_STD,
+            "ACTION": NormalizationMode.MEAN_STD,
+        }
     )
     encoder: str = "resnet"
     image_size: int = 128

@@ -31,8 +31,12 @@ class CopolicyDiffusionConfig(DiffusionConfig):
     ema_inv_gamma: float = 1.0
     ema_max_decay: float = 0.9999
     normalization_mapping: dict[str, NormalizationMode] = field(
-        default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MIN_MAX, "ENV": NormalizationMode.MIN_MAX,
-                                 "ACTION": NormalizationMode.MIN_MAX}
+        default_factory=lambda: {
+            "VISUAL": NormalizationMode.IDENTITY,
+            "STATE": NormalizationMode.MIN_MAX,
+            "ENV": NormalizationMode.MIN_MAX,
+            "ACTION": NormalizationMode.MIN_MAX,
+        }
     )
 
     def __post_init__(self) -> None:
@@ -40,8 +44,10 @@ class CopolicyDiffusionConfig(DiffusionConfig):
         if self.action_space not in ACTION_SPACES:
             raise ValueError(f"copolicy_diffusion.action_space: expected one of {ACTION_SPACES}, got {self.action_space!r}")
         if self.action_space == "strike" and (self.n_obs_steps != 1 or self.n_action_steps != self.horizon):
-            raise ValueError("copolicy_diffusion over the strike: needs n_obs_steps = 1 and n_action_steps = horizon (the tiled axis), "
-                             f"got n_obs_steps={self.n_obs_steps}, n_action_steps={self.n_action_steps}, horizon={self.horizon}")
+            raise ValueError(
+                "copolicy_diffusion over the strike: needs n_obs_steps = 1 and n_action_steps = horizon (the tiled axis), "
+                f"got n_obs_steps={self.n_obs_steps}, n_action_steps={self.n_action_steps}, horizon={self.horizon}"
+            )
 
     @property
     def action_key(self) -> str:

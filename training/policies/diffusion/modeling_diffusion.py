@@ -41,7 +41,9 @@ class SegmentDiffusionPolicy(ReadOutMixin, DiffusionPolicy):
             is_image = key in self.config.image_features
             if value.ndim == (4 if is_image else 2):
                 if self.config.n_obs_steps != 1:
-                    raise ValueError(f"{key}: expected a time axis of n_obs_steps={self.config.n_obs_steps}, got shape {tuple(value.shape)}")
+                    raise ValueError(
+                        f"{key}: expected a time axis of n_obs_steps={self.config.n_obs_steps}, got shape {tuple(value.shape)}"
+                    )
                 value = value.unsqueeze(1)
             batch[key] = value * 2.0 - 1.0 if is_image else value
         if self.config.image_features:
@@ -53,7 +55,11 @@ class SegmentDiffusionPolicy(ReadOutMixin, DiffusionPolicy):
         action = batch[ACTION]
         action = action[:, None] if action.ndim == 2 else action[:, :1]
         horizon = self.config.horizon
-        return {**batch, ACTION: action.expand(-1, horizon, -1), "action_is_pad": torch.zeros(action.shape[0], horizon, dtype=torch.bool, device=action.device)}
+        return {
+            **batch,
+            ACTION: action.expand(-1, horizon, -1),
+            "action_is_pad": torch.zeros(action.shape[0], horizon, dtype=torch.bool, device=action.device),
+        }
 
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
         """DDPM noise-prediction loss on a normalised batch, plus the read-outs' weighted MSEs when

@@ -7,9 +7,8 @@ from dataclasses import dataclass, field
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
 
-from training.policies.segment_config import MODES, SegmentConfigMixin
-
 from training.policies.gsa import GSAConfig
+from training.policies.segment_config import MODES, SegmentConfigMixin
 
 HEADS = ("mdn", "mse")
 INFERENCE = ("mode", "mean")
@@ -61,7 +60,7 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     num_components: int = 6  # K
     min_scale: float = 1e-3
     lowrank_rank: int = 0
-    mean_weight: float = 10.0  # lambda in L = L_MDN + lambda·||sum pi mu - tau||^2 (README row 43: 10 chosen over 1 and 100 on validation)
+    mean_weight: float = 10.0  # lambda in L = L_MDN + lambda·||sum pi mu - tau||^2 (E-043: 10 chosen over 1 and 100 on validation)
     inference: str = "mode"
     # optimisation presets (used by lerobot-train; copolicy train reads them too)
     optimizer_lr: float = 3e-4
@@ -84,9 +83,17 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
         self.gsa_config()  # validates the encoder sizes
 
     def gsa_config(self) -> GSAConfig:
-        return GSAConfig(image_size=self.image_size, swin_dim=self.swin_dim, dense_growth=self.dense_growth, model_dim=self.model_dim,
-                         heads=self.attention_heads, use_swin=self.use_swin, use_densenet=self.use_densenet, use_gsa=self.use_gsa,
-                         pool=self.pool)
+        return GSAConfig(
+            image_size=self.image_size,
+            swin_dim=self.swin_dim,
+            dense_growth=self.dense_growth,
+            model_dim=self.model_dim,
+            heads=self.attention_heads,
+            use_swin=self.use_swin,
+            use_densenet=self.use_densenet,
+            use_gsa=self.use_gsa,
+            pool=self.pool,
+        )
 
     def validate_features(self) -> None:
         if len(self.image_features) != 1:

@@ -5,10 +5,10 @@ from __future__ import annotations
 from lerobot.policies.pretrained import PreTrainedPolicy
 from torch import Tensor, nn
 
+from training.data import AUX_POSE_KEY
 from training.policies.gmp.configuration_gmp import GMPConfig
 from training.policies.gsa import GSAEncoder
 from training.policies.mdn import MixtureDensityHead, MSEHead
-from training.data import AUX_POSE_KEY
 from training.policies.read_outs import AUX_POSE_DIM
 from training.policies.segment import SegmentPolicyMixin
 

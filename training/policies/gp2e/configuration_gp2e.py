@@ -24,7 +24,12 @@ class GP2EConfig(SegmentConfigMixin, PreTrainedConfig):
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the stem's patch-token grid
     aux_camera_weight: float = 0.0  # > 0: the same for the recorded camera jitter
     normalization_mapping: dict[str, NormalizationMode] = field(
-        default_factory=lambda: {"VISUAL": NormalizationMode.IDENTITY, "STATE": NormalizationMode.MEAN_STD, "ENV": NormalizationMode.MEAN_STD, "ACTION": NormalizationMode.MEAN_STD}
+        default_factory=lambda: {
+            "VISUAL": NormalizationMode.IDENTITY,
+            "STATE": NormalizationMode.MEAN_STD,
+            "ENV": NormalizationMode.MEAN_STD,
+            "ACTION": NormalizationMode.MEAN_STD,
+        }
     )
     image_size: int = 128
     stem_channels: tuple[int, ...] = (32, 64)  # stride-2 conv stages before the 2x2 patch embedding
@@ -53,7 +58,9 @@ class GP2EConfig(SegmentConfigMixin, PreTrainedConfig):
         if not 0.0 < self.finetune_lr_scale <= 1.0:
             raise ValueError(f"gp2e.finetune_lr_scale must be in (0, 1], got {self.finetune_lr_scale}")
         if self.image_size % (2 ** (len(self.stem_channels) + 1)):
-            raise ValueError(f"gp2e.image_size ({self.image_size}) must be a multiple of {2 ** (len(self.stem_channels) + 1)} for {len(self.stem_channels)} stem stages")
+            raise ValueError(
+                f"gp2e.image_size ({self.image_size}) must be a multiple of {2 ** (len(self.stem_channels) + 1)} for {len(self.stem_channels)} stem stages"
+            )
         if self.token_dim % self.token_heads:
             raise ValueError(f"gp2e.token_dim ({self.token_dim}) must be a multiple of token_heads ({self.token_heads})")
         if not 1 <= self.n_action_steps <= self.horizon:
@@ -62,7 +69,9 @@ class GP2EConfig(SegmentConfigMixin, PreTrainedConfig):
     def training_stages(self, total_steps: int) -> tuple[TrainingStage, ...]:
         """Pre-training on `pretrain_mode` samples, then fine-tuning (always >= 1 step) on `mode` samples."""
         pretrain = min(int(round(self.pretrain_fraction * total_steps)), total_steps - 1)
-        finetune = TrainingStage("finetune", max(pretrain, 0), self.mode, self.finetune_lr_scale, ("stem.",) if self.finetune_freeze_stem else ())
+        finetune = TrainingStage(
+            "finetune", max(pretrain, 0), self.mode, self.finetune_lr_scale, ("stem.",) if self.finetune_freeze_stem else ()
+        )
         return (TrainingStage("pretrain", 0, self.pretrain_mode), finetune) if pretrain > 0 else (finetune,)
 
     def validate_features(self) -> None:

@@ -6,7 +6,8 @@ import argparse
 import logging
 from pathlib import Path
 
-from pipeline.anchors.commands import DEFAULT_BANK
+from copolicy.commands.anchors import DEFAULT_BANK
+from copolicy.options import add_params_options
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,12 +20,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "contact time, call latency, timing error) and prints the latency from the end of the seed to the first robot onset.",
     )
     seed = p.add_mutually_exclusive_group(required=True)
-    seed.add_argument("--seed-notes", help="the human's seed, synthesised on the beat grid: comma-separated, optional :beats, e.g. C4,E4,G4:2")
+    seed.add_argument(
+        "--seed-notes", help="the human's seed, synthesised on the beat grid: comma-separated, optional :beats, e.g. C4,E4,G4:2"
+    )
     seed.add_argument("--seed-audio", type=Path, help="the human's seed as audio (beat 0 at --lead-in-s)")
     p.add_argument("--seed-beats", type=float, help="--seed-audio: the seed's length in beats (default: it ends with the file)")
     said = p.add_mutually_exclusive_group(required=True)
     said.add_argument("--instruction", help="the instruction as text")
-    said.add_argument("--speech", "--instruction-audio", dest="speech", type=Path, help="the instruction as speech (WAV/FLAC), transcribed offline")
+    said.add_argument(
+        "--speech", "--instruction-audio", dest="speech", type=Path, help="the instruction as speech (WAV/FLAC), transcribed offline"
+    )
     p.add_argument("--policy", default="expert", help="'expert' or a registry name (with --checkpoint)")
     p.add_argument("--checkpoint", type=Path, help="a trained run, e.g. runs/train/gmp/0")
     p.add_argument("--planner", default="anchored", choices=["anchored", "unanchored"])
@@ -35,8 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lead-in-s", type=float, default=0.5, help="beat 0 of the grid (s into the seed audio)")
     p.add_argument("--scene-seed", type=int, default=0, help="the simulated scene (rack pose, lighting, detuning)")
     p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--params", type=Path)
-    p.add_argument("--profile")
+    add_params_options(p)
     p.set_defaults(handler=run)
 
 
@@ -55,13 +59,13 @@ def run(args: argparse.Namespace) -> int:
     import soundfile as sf
     import torch
 
+    from copolicy.params import params_from_args
     from evaluation.cocreate.perform import reachability
     from evaluation.evaluate import ControllerSpec
     from evaluation.live import LiveConfig, run_live, synthesize_seed, write_midi
     from pipeline.anchors.bank import AnchorBank
     from pipeline.atomic import atomic_open, atomic_write_json
     from pipeline.music.transcribe import load_audio
-    from pipeline.params import params_from_args
     from pipeline.planner.parsers import AnchoredParser, UnanchoredParser
     from pipeline.sim.scene import sample_scene
 
@@ -70,7 +74,9 @@ def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     world, teleop = params.world, params.teleop
     config = LiveConfig(args.tempo, args.lead_in_s, args.chunk_s, args.commit)
-    scene = sample_scene(world.rack, world.randomization, world.sound.detune_cents_max, np.random.default_rng(np.random.SeedSequence([args.scene_seed, 7])))
+    scene = sample_scene(
+        world.rack, world.randomization, world.sound.detune_cents_max, np.random.default_rng(np.random.SeedSequence([args.scene_seed, 7]))
+    )
     speech = None
     instruction = args.instruction
     if args.speech is not None:
@@ -86,30 +92,56 @@ def run(args: argparse.Namespace) -> int:
         audio, rate = load_audio(args.seed_audio)
         seed_end_s = config.lead_in_s + args.seed_beats * config.beat_s if args.seed_beats else len(audio) / rate
         if seed_end_s > len(audio) / rate + 1e-9:
-            raise ValueError(f"--seed-beats {args.seed_beats}: the seed would end at {seed_end_s:.2f} s, after the file's {len(audio) / rate:.2f} s")
+            raise ValueError(
+                f"--seed-beats {args.seed_beats}: the seed would end at {seed_end_s:.2f} s, after the file's {len(audio) / rate:.2f} s"
+            )
     if args.policy != "expert" and args.checkpoint is None:
         raise ValueError(f"--policy {args.policy} needs --checkpoint (a trained run)")
     spec = ControllerSpec("expert") if args.policy == "expert" else ControllerSpec("policy", str(args.checkpoint), args.policy)
     spec.validate()
     controller = spec.build(teleop)
     parser = AnchoredParser(AnchorBank.load(args.bank, params.anchors)) if args.planner == "anchored" else UnanchoredParser()
-    result = run_live(controller, parser, instruction, audio, rate, seed_end_s, world, teleop, scene, reachability(world, scene, teleop), config, args.scene_seed)
-    timeline = {**result.timeline, "policy": args.policy, "checkpoint": None if args.checkpoint is None else str(args.checkpoint),
-                "instruction": instruction, **({"instruction_speech": speech.to_dict()} if speech else {})}
+    result = run_live(
+        controller,
+        parser,
+        instruction,
+        audio,
+        rate,
+        seed_end_s,
+        world,
+        teleop,
+        scene,
+        reachability(world, scene, teleop),
+        config,
+        args.scene_seed,
+    )
+    timeline = {
+        **result.timeline,
+        "policy": args.policy,
+        "checkpoint": None if args.checkpoint is None else str(args.checkpoint),
+        "instruction": instruction,
+        **({"instruction_speech": speech.to_dict()} if speech else {}),
+    }
     args.out.mkdir(parents=True, exist_ok=True)
     with atomic_open(args.out / "heard.wav", "wb") as handle:
         sf.write(handle, result.audio, result.sample_rate, format="WAV")
     write_midi(args.out / "interaction.mid", result.human_notes, result.robot_notes, config.tempo_bpm, config.beat_s)
     atomic_write_json(args.out / "timeline.json", timeline)
-    print(f"{'note':>4s} {'pitch':>5s} {'planned s':>9s} {'call s':>7s} {'call ms':>7s} {'command s':>9s} {'start s':>7s} {'contact s':>9s} {'error ms':>8s}  outcome")
+    print(
+        f"{'note':>4s} {'pitch':>5s} {'planned s':>9s} {'call s':>7s} {'call ms':>7s} {'command s':>9s} {'start s':>7s} {'contact s':>9s} {'error ms':>8s}  outcome"
+    )
     for r in timeline["notes"]:
         contact = "-" if r["contact_s"] is None else f"{r['contact_s']:.3f}"
         error = "-" if r["timing_error_s"] is None else f"{r['timing_error_s'] * 1e3:+.0f}"
-        print(f"{r['note']:4d} {r['pitch']:>5s} {r['planned_s']:9.3f} {r['call_s']:7.3f} {r['call_latency_s'] * 1e3:7.1f} {r['command_s']:9.3f} {r['start_s']:7.3f} "
-              f"{contact:>9s} {error:>8s}  {r['reason']}")
+        print(
+            f"{r['note']:4d} {r['pitch']:>5s} {r['planned_s']:9.3f} {r['call_s']:7.3f} {r['call_latency_s'] * 1e3:7.1f} {r['command_s']:9.3f} {r['start_s']:7.3f} "
+            f"{contact:>9s} {error:>8s}  {r['reason']}"
+        )
     latency = "no onset" if timeline["latency_s"] is None else f"{timeline['latency_s']:.3f} s"
-    print(f"live: {args.policy}, {config.tempo_bpm:g} BPM, commit {config.commit} at {timeline['commit_s']:.2f} s (seed ends {seed_end_s:.2f} s); "
-          f"transcribe {timeline['transcribe_ms']:.0f} ms, plan {timeline['plan_ms']:.0f} ms; seed end -> first robot onset {latency} "
-          f"({'on' if timeline['on_next_beat'] else 'not on'} the next beat, {timeline['beats_after_target']} beat(s) after it); "
-          f"{timeline['notes_struck']}/{len(timeline['notes'])} notes struck; wrote {args.out}")
+    print(
+        f"live: {args.policy}, {config.tempo_bpm:g} BPM, commit {config.commit} at {timeline['commit_s']:.2f} s (seed ends {seed_end_s:.2f} s); "
+        f"transcribe {timeline['transcribe_ms']:.0f} ms, plan {timeline['plan_ms']:.0f} ms; seed end -> first robot onset {latency} "
+        f"({'on' if timeline['on_next_beat'] else 'not on'} the next beat, {timeline['beats_after_target']} beat(s) after it); "
+        f"{timeline['notes_struck']}/{len(timeline['notes'])} notes struck; wrote {args.out}"
+    )
     return 0

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "collect",
@@ -19,8 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--episodes", type=int, help="total number of episodes (default: the profile's collect.episodes)")
     p.add_argument("--seed", type=int, help="collection seed; episode i depends only on (seed, i)")
-    p.add_argument("--profile", help="params profile: smoke, default or paper (default: params.yaml's `profile`)")
-    p.add_argument("--params", type=Path, help="params file (default: ./params.yaml if present, else built-in defaults)")
+    add_params_options(p)
     p.add_argument("--workers", type=int, help="worker processes (default: the profile's collect.workers)")
     p.add_argument("--shard", type=int, help="collect only block SHARD of len(collect.shards) equal blocks")
     p.add_argument("--preview", type=Path, metavar="PNG", help="also write a contact sheet of the first episodes' pre-action frames")
@@ -30,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.params import params_from_args
+    from copolicy.params import params_from_args
     from pipeline.record.collect import collect, episode_filename, shard_indices
     from pipeline.record.preview import write_contact_sheet
 

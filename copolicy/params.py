@@ -13,14 +13,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pipeline.config_loading import ConfigError, build_config, read_yaml
+from evaluation.config import CocreateConfig, EvaluateConfig, LadderConfig
 from pipeline.anchors.bank import AnchorConfig
+from pipeline.config_loading import ConfigError, build_config, read_yaml
 from pipeline.dataset.build import BuildConfig
 from pipeline.dataset.perception import PerceptionConfig
-from training.config import TrainConfig
-from evaluation.config import CocreateConfig, EvaluateConfig, LadderConfig
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.operator import TeleopConfig
+from training.config import TrainConfig
 
 PROFILES = ("smoke", "default", "paper")
 
@@ -75,8 +75,10 @@ class TrainMatrix:
         for group in (self.replicated, self.single):
             if policy in group.policies:
                 return group.seeds
-        raise ValueError(f"train_matrix: policy {policy!r} is not trained (replicated {list(self.replicated.policies)}, "
-                         f"single {list(self.single.policies)})")
+        raise ValueError(
+            f"train_matrix: policy {policy!r} is not trained (replicated {list(self.replicated.policies)}, "
+            f"single {list(self.single.policies)})"
+        )
 
 
 @dataclass(frozen=True)
@@ -106,13 +108,14 @@ class DataScaling:
     def __post_init__(self) -> None:
         if len(set(self.policies)) != len(self.policies):
             raise ValueError(f"policies: duplicates in {list(self.policies)}")
-        if not self.train_percent or any(not 1 <= p <= 99 for p in self.train_percent) or len(set(self.train_percent)) != len(self.train_percent):
-            raise ValueError(f"train_percent: expected distinct shares in [1, 99] (100 % is the train_matrix run), got {list(self.train_percent)}")
-
-
-def scaling_run_name(policy: str, percent: int) -> str:
-    """Directory name of one data-scaling point under runs/scaling and runs/eval_scaling (dvc.yaml's pattern)."""
-    return f"{policy}-{percent}"
+        if (
+            not self.train_percent
+            or any(not 1 <= p <= 99 for p in self.train_percent)
+            or len(set(self.train_percent)) != len(self.train_percent)
+        ):
+            raise ValueError(
+                f"train_percent: expected distinct shares in [1, 99] (100 % is the train_matrix run), got {list(self.train_percent)}"
+            )
 
 
 @dataclass(frozen=True)
@@ -139,10 +142,14 @@ class ProjectParams:
             raise ValueError(f"data_scaling.suite {scaling.suite!r} is not in scenario_suites {list(self.scenario_suites)}")
         for policy in scaling.policies:
             if scaling.seed not in self.train_matrix.seeds_of(policy):
-                raise ValueError(f"data_scaling: policy {policy!r} is not trained with seed {scaling.seed} in train_matrix (its 100 % point)")
+                raise ValueError(
+                    f"data_scaling: policy {policy!r} is not trained with seed {scaling.seed} in train_matrix (its 100 % point)"
+                )
             row = self.evaluation_rows.get(policy)
             if row is None or row.policy != policy or scaling.suite not in row.suites:
-                raise ValueError(f"data_scaling: expected an evaluation row {policy!r} (policy {policy!r}) on suite {scaling.suite!r} for the 100 % point")
+                raise ValueError(
+                    f"data_scaling: expected an evaluation row {policy!r} (policy {policy!r}) on suite {scaling.suite!r} for the 100 % point"
+                )
 
 
 def _deep_merge(base: dict, override: dict) -> dict:

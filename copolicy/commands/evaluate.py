@@ -7,18 +7,23 @@ import dataclasses
 import sys
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    s = sub.add_parser("scenarios", help="expand a scenario suite into fully specified trials (JSON)",
-                       description="Draw every trial of a suite (built-in name or YAML/JSON file) from its seed and write them to --out.")
+    s = sub.add_parser(
+        "scenarios",
+        help="expand a scenario suite into fully specified trials (JSON)",
+        description="Draw every trial of a suite (built-in name or YAML/JSON file) from its seed and write them to --out.",
+    )
     s.add_argument("--suite", required=True, help="built-in suite (default, ablation, generalisation) or a suite file")
     s.add_argument("--out", type=Path, required=True)
-    s.add_argument("--params", type=Path)
-    s.add_argument("--profile")
+    add_params_options(s)
     s.set_defaults(handler=run_scenarios)
 
     e = sub.add_parser(
-        "evaluate", help="closed-loop striking evaluation of a checkpoint or the scripted expert",
+        "evaluate",
+        help="closed-loop striking evaluation of a checkpoint or the scripted expert",
         description="Per trial: pre-action frame, one timed policy call, execution in the simulator, contacts, audio, "
         "transcription; writes trials.parquet, audio/, metrics.json (Acc_a, Acc_t, Acc with bootstrap 95%% CIs, Freq). "
         "--row NAME runs a whole row of params.yaml's evaluation_rows (every seed x suite).",
@@ -34,10 +39,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--scenarios-dir", type=Path, default=Path("runs/scenarios"), help="with --row: where <suite>.json files are")
     e.add_argument("--trials", type=int, help="evaluate only the first N trials")
     e.add_argument("--workers", type=int)
-    e.add_argument("--ray", metavar="ADDRESS", help="run the trials as Ray tasks on this cluster (e.g. auto, ray://head:10001); overrides evaluate.ray_address")
+    e.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run the trials as Ray tasks on this cluster (e.g. auto, ray://head:10001); overrides evaluate.ray_address",
+    )
     e.add_argument("--out", type=Path, required=True)
-    e.add_argument("--params", type=Path)
-    e.add_argument("--profile")
+    add_params_options(e)
     e.add_argument("--no-progress", action="store_true")
     e.set_defaults(handler=run_evaluate)
 
@@ -50,7 +58,7 @@ def _suite_scenarios(suite_arg: str, params, max_trials: int | None = None):
 
 
 def run_scenarios(args: argparse.Namespace) -> int:
-    from pipeline.params import params_from_args
+    from copolicy.params import params_from_args
     from evaluation.scenarios import write_scenarios
 
     params = params_from_args(args)
@@ -63,13 +71,15 @@ def run_scenarios(args: argparse.Namespace) -> int:
 
 def _summary(metrics: dict, out: Path) -> str:
     lat = metrics["latency"]
-    return (f"evaluate: {metrics['controller']} on {metrics['suite']} (n={metrics['n']}): Acc_a {metrics['acc_a']['mean']:.3f}, "
-            f"Acc_t {metrics['acc_t']['mean']:.3f}, Acc {metrics['acc']['mean']:.3f}, Freq {lat['freq_hz']:.1f} Hz "
-            f"(median {lat['median_ms']:.1f} ms, {lat['threads']} thread) -> {out}")
+    return (
+        f"evaluate: {metrics['controller']} on {metrics['suite']} (n={metrics['n']}): Acc_a {metrics['acc_a']['mean']:.3f}, "
+        f"Acc_t {metrics['acc_t']['mean']:.3f}, Acc {metrics['acc']['mean']:.3f}, Freq {lat['freq_hz']:.1f} Hz "
+        f"(median {lat['median_ms']:.1f} ms, {lat['threads']} thread) -> {out}"
+    )
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-    from pipeline.params import params_from_args
+    from copolicy.params import params_from_args
     from evaluation.evaluate import ControllerSpec, evaluate
     from evaluation.scenarios import read_scenarios
     from training.registry import policy_spec
@@ -98,8 +108,16 @@ def run_evaluate(args: argparse.Namespace) -> int:
         jobs = [(ControllerSpec("expert"), suite, args.out / suite, {"seed": None}) for suite in params.scenario_suites]
     elif args.row in params.evaluation_rows:
         row = params.evaluation_rows[args.row]
-        jobs = [(ControllerSpec("policy", str(Path(row.checkpoints) / str(seed)), row.policy), suite, args.out / suite / f"seed-{seed}", {"seed": seed})
-                for suite in row.suites for seed in params.train_matrix.seeds_of(policy_spec(row.policy).trained_as)]
+        jobs = [
+            (
+                ControllerSpec("policy", str(Path(row.checkpoints) / str(seed)), row.policy),
+                suite,
+                args.out / suite / f"seed-{seed}",
+                {"seed": seed},
+            )
+            for suite in row.suites
+            for seed in params.train_matrix.seeds_of(policy_spec(row.policy).trained_as)
+        ]
     else:
         raise ValueError(f"--row {args.row!r}: not in evaluation_rows {sorted(params.evaluation_rows)} (or 'expert')")
     for spec, suite, out, extra in jobs:

@@ -12,14 +12,22 @@ import argparse
 import json
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("listeners", help="computational listeners (proxy raters): score any clip",
-                       description="Audit the computational panel on your own recordings.")
+    p = sub.add_parser(
+        "listeners",
+        help="computational listeners (proxy raters): score any clip",
+        description="Audit the computational panel on your own recordings.",
+    )
     inner = p.add_subparsers(dest="listeners_command", required=True, metavar="ACTION")
-    s = inner.add_parser("score", help="rate one WAV/FLAC clip with the panel, as a session's brief",
-                         description="Transcribes the clip, removes the briefed human part and rates the robot's part with every computational "
-                         "listener (a PROXY for human experts). Prints JSON to stdout.")
+    s = inner.add_parser(
+        "score",
+        help="rate one WAV/FLAC clip with the panel, as a session's brief",
+        description="Transcribes the clip, removes the briefed human part and rates the robot's part with every computational "
+        "listener (a PROXY for human experts). Prints JSON to stdout.",
+    )
     s.add_argument("--session", required=True, help="session id in the sessions file")
     s.add_argument("--clip", type=Path, required=True, help="audio file (WAV, FLAC, ...; mono or mixed down)")
     s.add_argument("--tempo", type=float, required=True, help="BPM of the clip")
@@ -27,8 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--sessions", help="built-in session set or a YAML/JSON file (default: params cocreate.sessions)")
     s.add_argument("--seed-start", type=float, help="seconds: where the human's seed starts (default: the session set's lead_in_s)")
     s.add_argument("--meter-beats", type=float, default=4.0, help="beats per bar (default 4)")
-    s.add_argument("--params", type=Path)
-    s.add_argument("--profile")
+    add_params_options(s)
     s.set_defaults(handler=run)
 
 
@@ -45,16 +52,21 @@ def score_clip(audio, sample_rate: int, brief, raters: int, panel_seed: int) -> 
     for i, listener in enumerate(make_panel(raters, panel_seed)):
         rows.append({"rater_id": listener.rater_id, **listener.rate(feats, brief.kind, np.random.default_rng([panel_seed, i]))})
     axes = {axis: round(float(np.mean([r[axis] for r in rows])), 2) for axis in rows[0] if axis != "rater_id"}
-    return {"axes": axes, "raters": rows, "features": {k: round(v, 4) for k, v in feats.items()}, "heard": [{"onset_s": round(t, 3), "note": n} for t, n in heard]}
+    return {
+        "axes": axes,
+        "raters": rows,
+        "features": {k: round(v, 4) for k, v in feats.items()},
+        "heard": [{"onset_s": round(t, 3), "note": n} for t, n in heard],
+    }
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.music.transcribe import load_audio
-    from pipeline.params import params_from_args
-    from pipeline.sim.scene import Scene, tube_frequencies_hz
+    from copolicy.params import params_from_args
     from evaluation.cocreate.listeners import Brief
     from evaluation.cocreate.sessions import load_sessions
     from evaluation.cocreate.study import human_part
+    from pipeline.music.transcribe import load_audio
+    from pipeline.sim.scene import Scene, tube_frequencies_hz
 
     params = params_from_args(args)
     sessions = load_sessions(args.sessions or params.cocreate.sessions)
@@ -74,9 +86,19 @@ def run(args: argparse.Namespace) -> int:
     beat_s = 60.0 / args.tempo
     human = human_part(session, args.meter_beats, (args.response_start - seed_start) / beat_s, (duration_s - seed_start) / beat_s)
     rack = params.world.rack
-    brief = Brief(session.kind, session.intended_style, session.seed_notes, session.seed_beats, args.tempo, args.meter_beats, args.response_start,
-                  tuple(n for n, _ in human), tuple(seed_start + b * beat_s for _, b in human), rack.notes,
-                  tuple(float(f) for f in tube_frequencies_hz(rack, Scene.nominal(len(rack.notes)))))
+    brief = Brief(
+        session.kind,
+        session.intended_style,
+        session.seed_notes,
+        session.seed_beats,
+        args.tempo,
+        args.meter_beats,
+        args.response_start,
+        tuple(n for n, _ in human),
+        tuple(seed_start + b * beat_s for _, b in human),
+        rack.notes,
+        tuple(float(f) for f in tube_frequencies_hz(rack, Scene.nominal(len(rack.notes)))),
+    )
     result = score_clip(audio, sr, brief, params.cocreate.raters, params.cocreate.panel_seed)
     print(json.dumps({"session": session.id, "clip": str(args.clip), "proxy": True, **result}, indent=2))
     return 0

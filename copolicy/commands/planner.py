@@ -7,7 +7,8 @@ import json
 import logging
 from pathlib import Path
 
-from pipeline.anchors.commands import DEFAULT_BANK
+from copolicy.commands.anchors import DEFAULT_BANK
+from copolicy.options import add_params_options
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -20,8 +21,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     said = p.add_mutually_exclusive_group(required=True)
     said.add_argument("--instruction", help="the instruction as text")
-    said.add_argument("--instruction-audio", type=Path, help="the instruction as speech (WAV/FLAC), transcribed offline "
-                      "(pocketsphinx, constrained to the project's vocabulary with an open-vocabulary fallback)")
+    said.add_argument(
+        "--instruction-audio",
+        type=Path,
+        help="the instruction as speech (WAV/FLAC), transcribed offline "
+        "(pocketsphinx, constrained to the project's vocabulary with an open-vocabulary fallback)",
+    )
     seed = p.add_mutually_exclusive_group(required=True)
     seed.add_argument("--seed-notes", help="comma-separated, optional :beats, e.g. C4,E4,G4:2")
     seed.add_argument("--seed-audio", type=Path, help="transcribe the seed from this audio file")
@@ -36,8 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--endpoint", help="openai: base URL, e.g. http://127.0.0.1:8000/v1")
     p.add_argument("--model", default="Qwen/Qwen2.5-VL-7B-Instruct", help="openai: served model name")
     p.add_argument("--midi", type=Path, help="also write seed + response as MIDI")
-    p.add_argument("--params", type=Path)
-    p.add_argument("--profile")
+    add_params_options(p)
     p.set_defaults(handler=run)
 
     v = sub.add_parser(
@@ -51,8 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--bank", type=Path, default=DEFAULT_BANK)
     v.add_argument("--host", default="127.0.0.1")
     v.add_argument("--port", type=int, default=8765)
-    v.add_argument("--params", type=Path)
-    v.add_argument("--profile")
+    add_params_options(v)
     v.set_defaults(handler=run_serve)
 
 
@@ -102,10 +105,10 @@ def _frame_png(path: Path) -> bytes:
 def run(args: argparse.Namespace) -> int:
     from functools import lru_cache
 
+    from copolicy.params import params_from_args
     from pipeline.anchors.bank import AnchorBank
     from pipeline.music.instrument import Instrument
     from pipeline.music.transcribe import load_audio, transcribe
-    from pipeline.params import params_from_args
     from pipeline.planner.midi import write_midi
     from pipeline.planner.request import PlanRequest
     from pipeline.planner.service import plan_record
@@ -130,8 +133,17 @@ def run(args: argparse.Namespace) -> int:
 
         speech = transcribe_file(args.instruction_audio)
         instruction = speech.text
-    request = PlanRequest(instruction, seed, durations, instrument, _notes(args.occluded), _notes(args.vibrating), _notes(args.unreachable), args.tempo,
-                          frame_png=_frame_png(args.frame) if args.frame else None)
+    request = PlanRequest(
+        instruction,
+        seed,
+        durations,
+        instrument,
+        _notes(args.occluded),
+        _notes(args.vibrating),
+        _notes(args.unreachable),
+        args.tempo,
+        frame_png=_frame_png(args.frame) if args.frame else None,
+    )
     bank = lru_cache(maxsize=1)(lambda: AnchorBank.load(args.bank, params.anchors))
     parsed = PLANNERS[args.planner](args, bank).parse(request)
     response = respond(parsed.plan, seed, durations)
@@ -145,8 +157,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_serve(args: argparse.Namespace) -> int:
+    from copolicy.params import params_from_args
     from pipeline.anchors.bank import AnchorBank
-    from pipeline.params import params_from_args
     from pipeline.planner.service import PlanService, make_server
     from pipeline.serving import serve_until_interrupted
 

@@ -6,10 +6,13 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "cocreate", help="co-creation study: every planner x policy performs every session; a blinded panel rates the heard clips",
+        "cocreate",
+        help="co-creation study: every planner x policy performs every session; a blinded panel rates the heard clips",
         description="Plans each session with each planner, performs the response note by note with each policy in the simulator, "
         "records what is heard, builds a blinded randomised rating study and rates it with computational listeners "
         "(a PROXY for human experts; human ratings can be imported into out/study with `copolicy ratings import`).",
@@ -18,15 +21,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--bank", type=Path, default=Path("datasets/anchors"))
     p.add_argument("--sessions", help="built-in session set or a YAML/JSON file (default: params cocreate.sessions)")
     p.add_argument("--policies", help="comma-separated registry names and/or 'expert' (default: params cocreate.policies)")
-    p.add_argument("--params", type=Path)
-    p.add_argument("--profile")
-    p.add_argument("--summary-only", action="store_true", help="only recompute summary.json from out/study (after `copolicy ratings import`)")
+    add_params_options(p)
+    p.add_argument(
+        "--summary-only", action="store_true", help="only recompute summary.json from out/study (after `copolicy ratings import`)"
+    )
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.params import params_from_args
+    from copolicy.params import params_from_args
     from evaluation.cocreate.study import resummarize, run_cocreate
 
     params = params_from_args(args)
@@ -39,8 +43,12 @@ def run(args: argparse.Namespace) -> int:
         config = dataclasses.replace(config, sessions=args.sessions)
     if args.policies:
         config = dataclasses.replace(config, policies=tuple(p.strip() for p in args.policies.split(",") if p.strip()))
-    summary = run_cocreate(config, params.world, params.teleop, params.evaluate.rollout, args.bank, params.anchors, args.out, not args.no_progress)
+    summary = run_cocreate(
+        config, params.world, params.teleop, params.evaluate.rollout, args.bank, params.anchors, args.out, not args.no_progress
+    )
     best = max(summary["averages"], key=lambda a: a["mean"])
-    print(f"cocreate: {len(summary['sessions'])} sessions x {len(config.planners)} planners x {len(config.policies)} policies, "
-          f"{config.raters} computational raters (proxy): best AVG {best['mean']:.1f} ({best['condition']}) -> {args.out}")
+    print(
+        f"cocreate: {len(summary['sessions'])} sessions x {len(config.planners)} planners x {len(config.policies)} policies, "
+        f"{config.raters} computational raters (proxy): best AVG {best['mean']:.1f} ({best['condition']}) -> {args.out}"
+    )
     return 0

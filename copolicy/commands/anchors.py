@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
 DEFAULT_BANK = Path("datasets/anchors")
 
 
@@ -22,8 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     b.add_argument("--out", type=Path, default=DEFAULT_BANK)
-    b.add_argument("--params", type=Path, help="params file (default: ./params.yaml if present)")
-    b.add_argument("--profile", help="params profile")
+    add_params_options(b)
     b.add_argument("--count", type=int, help="number of anchors (default: params anchors.count)")
     b.add_argument("--no-progress", action="store_true")
     b.set_defaults(handler=run_build)
@@ -39,22 +40,26 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_build(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from copolicy.params import params_from_args
     from pipeline.anchors.bank import build_bank
-    from pipeline.params import params_from_args
 
     params = params_from_args(args)
     config = params.anchors if args.count is None else replace(params.anchors, count=args.count)
     stats = build_bank(args.out, params.world.rack.notes, config, progress=not args.no_progress)
     styles = ", ".join(f"{k} {v}" for k, v in stats["styles"].items())
-    print(f"anchors: {stats['count']} anchors ({styles}) from {stats['tunes_read']} corpus tunes, {stats['handmade']} hand-made, in {stats['seconds']:.1f} s -> {args.out}")
+    print(
+        f"anchors: {stats['count']} anchors ({styles}) from {stats['tunes_read']} corpus tunes, {stats['handmade']} hand-made, in {stats['seconds']:.1f} s -> {args.out}"
+    )
     return 0
 
 
 def run_query(args: argparse.Namespace) -> int:
+    from copolicy.params import params_from_args
     from pipeline.anchors.bank import AnchorBank
-    from pipeline.params import params_from_args
 
     bank = AnchorBank.load(args.bank, params_from_args(args).anchors)
     for score, row in bank.query(args.text, args.k, args.tempo, args.meter):
-        print(f"{score:.3f}  {row['anchor_id']}  {row['style']:<10s} {row['tempo_bpm']:.0f} bpm {row['meter']:<5s} {row['key']:<10s} seed {' '.join(row['seed_notes'])}  [{row['title'][:40]}]")
+        print(
+            f"{score:.3f}  {row['anchor_id']}  {row['style']:<10s} {row['tempo_bpm']:.0f} bpm {row['meter']:<5s} {row['key']:<10s} seed {' '.join(row['seed_notes'])}  [{row['title'][:40]}]"
+        )
     return 0

@@ -48,7 +48,9 @@ def run_summary(args: argparse.Namespace) -> int:
     from pipeline.ratings.aggregate import agreement_per_axis, summarize
 
     for cell in summarize(args.study):
-        print(f"{cell.condition:<28s} {cell.axis:<16s} {cell.mean:6.1f} [{cell.ci_low:5.1f}, {cell.ci_high:5.1f}]  n={cell.n_ratings} ({cell.n_clips} clips, {cell.n_raters} raters)")
+        print(
+            f"{cell.condition:<28s} {cell.axis:<16s} {cell.mean:6.1f} [{cell.ci_low:5.1f}, {cell.ci_high:5.1f}]  n={cell.n_ratings} ({cell.n_clips} clips, {cell.n_raters} raters)"
+        )
     try:
         agreement = agreement_per_axis(args.study)
     except ValueError as exc:  # e.g. one rater so far: no clip is rated twice

@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     t = sub.add_parser(
@@ -19,15 +21,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--tempo", type=float, required=True, help="session tempo, quarter-note BPM")
     t.add_argument("--instrument", type=Path, help="instrument JSON")
     t.add_argument("--unknown-instrument", action="store_true", help="no instrument model: pitch by yin")
-    t.add_argument("--params", type=Path)
-    t.add_argument("--profile")
+    add_params_options(t)
     t.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from copolicy.params import params_from_args
     from pipeline.music.instrument import Instrument
     from pipeline.music.transcribe import load_audio, transcribe
-    from pipeline.params import params_from_args
 
     if args.unknown_instrument:
         instrument = None
@@ -37,5 +38,15 @@ def run(args: argparse.Namespace) -> int:
         instrument = Instrument.nominal(params_from_args(args).world.rack.notes)
     audio, sr = load_audio(args.audio)
     notes = transcribe(audio, sr, args.tempo, instrument)
-    print(json.dumps({"audio": str(args.audio), "tempo_bpm": args.tempo, "instrument": instrument.to_dict() if instrument else None, "notes": [n.to_dict() for n in notes]}, indent=2))
+    print(
+        json.dumps(
+            {
+                "audio": str(args.audio),
+                "tempo_bpm": args.tempo,
+                "instrument": instrument.to_dict() if instrument else None,
+                "notes": [n.to_dict() for n in notes],
+            },
+            indent=2,
+        )
+    )
     return 0

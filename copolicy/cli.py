@@ -1,6 +1,7 @@
-"""`copolicy`: one console script, a subcommand per pipeline stage.
+"""`copolicy`: one console script, a subcommand per pipeline stage (the composition root).
 
-Each stage module exposes `register(subparsers)`, which adds its parser and sets `handler`.
+Each module of `copolicy.commands` exposes `register(subparsers)`, which adds its parser and
+sets `handler`; the packages below (`pipeline`, `training`, `evaluation`) know nothing of it.
 """
 
 from __future__ import annotations
@@ -12,7 +13,26 @@ import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must be set before mujoco is imported
 
-COMMAND_MODULES = ("pipeline.record.collect_command", "pipeline.dataset.commands", "pipeline.anchors.commands", "pipeline.ratings.commands", "pipeline.publish_command", "pipeline.music.commands", "pipeline.planner.commands", "training.commands", "evaluation.commands", "evaluation.openloop", "evaluation.ladder_command", "evaluation.live_command", "evaluation.cocreate.commands", "evaluation.cocreate.score_command", "evaluation.reporting.commands")
+COMMAND_MODULES = tuple(
+    f"copolicy.commands.{name}"
+    for name in (
+        "collect",
+        "dataset",
+        "anchors",
+        "ratings",
+        "publish",
+        "music",
+        "planner",
+        "train",
+        "evaluate",
+        "openloop",
+        "ladder",
+        "live",
+        "cocreate",
+        "listeners",
+        "report",
+    )
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

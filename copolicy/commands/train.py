@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
 
 def _value(text: str):
     try:
@@ -31,12 +33,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int)
     p.add_argument("--steps", type=int)
     p.add_argument("--batch-size", type=int)
-    p.add_argument("--train-percent", type=int, help="train on the first PERCENT %% of the train split's demonstrations (data-scaling curve; default 100)")
+    p.add_argument(
+        "--train-percent",
+        type=int,
+        help="train on the first PERCENT %% of the train split's demonstrations (data-scaling curve; default 100)",
+    )
     p.add_argument("--device", choices=["cpu", "cuda"])
-    p.add_argument("--precision", choices=["auto", "fp32", "bf16"], help="forward passes in fp32 or under bf16 autocast; auto: bf16 where the device has native bf16 (overrides train.precision)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="policy config field, e.g. mode=chunk, num_components=4 (JSON values)")
-    p.add_argument("--params", type=Path)
-    p.add_argument("--profile")
+    p.add_argument(
+        "--precision",
+        choices=["auto", "fp32", "bf16"],
+        help="forward passes in fp32 or under bf16 autocast; auto: bf16 where the device has native bf16 (overrides train.precision)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="policy config field, e.g. mode=chunk, num_components=4 (JSON values)",
+    )
+    add_params_options(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=run)
 
@@ -58,7 +73,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from pipeline.params import params_from_args
+    from copolicy.params import params_from_args
     from training.trainer import train
 
     config = params_from_args(args).train
@@ -68,8 +83,20 @@ def run(args: argparse.Namespace) -> int:
         if not sep or not key:
             raise ValueError(f"--set {item!r}: expected KEY=VALUE")
         overrides[key] = _value(value)
-    changes = {k: v for k, v in (("policy", args.policy), ("seed", args.seed), ("steps", args.steps), ("batch_size", args.batch_size), ("train_percent", args.train_percent),
-                                 ("device", args.device), ("precision", args.precision), ("ray_address", args.ray)) if v is not None}
+    changes = {
+        k: v
+        for k, v in (
+            ("policy", args.policy),
+            ("seed", args.seed),
+            ("steps", args.steps),
+            ("batch_size", args.batch_size),
+            ("train_percent", args.train_percent),
+            ("device", args.device),
+            ("precision", args.precision),
+            ("ray_address", args.ray),
+        )
+        if v is not None
+    }
     config = replace(config, overrides=overrides, **changes)
     if config.ray_address:
         from training.ray_train import train_on_ray
@@ -78,8 +105,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         metrics = train(args.dataset, args.out, config, progress=not args.no_progress, perception=args.perception)
     val = "n/a (empty val split)" if metrics["final_val_loss"] is None else f"{metrics['final_val_loss']:.4f}"
-    print(f"train: {metrics['policy']} seed {metrics['seed']} {metrics['steps']} steps ({metrics['mode']}), train loss {metrics['final_train_loss']:.4f}, "
-          f"val loss {val}, {metrics['parameters']:,} parameters, {metrics['samples_per_s']:.1f} samples/s -> {args.out}")
+    print(
+        f"train: {metrics['policy']} seed {metrics['seed']} {metrics['steps']} steps ({metrics['mode']}), train loss {metrics['final_train_loss']:.4f}, "
+        f"val loss {val}, {metrics['parameters']:,} parameters, {metrics['samples_per_s']:.1f} samples/s -> {args.out}"
+    )
     return 0
 
 
@@ -87,6 +116,8 @@ def run_export(args: argparse.Namespace) -> int:
     from training.export import ExportConfig, export_onnx
 
     info = export_onnx(args.checkpoint, args.out, ExportConfig(opset=args.opset, tolerance=args.tolerance))
-    print(f"export: {info['policy']} -> {args.out}/model.onnx (opset {info['opset']}), max |onnxruntime - eager| "
-          f"{info['verified']['max_abs_error']:.2e} over {info['verified']['samples']} inputs")
+    print(
+        f"export: {info['policy']} -> {args.out}/model.onnx (opset {info['opset']}), max |onnxruntime - eager| "
+        f"{info['verified']['max_abs_error']:.2e} over {info['verified']['samples']} inputs"
+    )
     return 0

@@ -9,23 +9,31 @@ import io
 import shutil
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("report", help="write the paper's tables and figures from this pipeline's runs",
-                       description="Reads runs/eval, runs/cocreate and runs/train; writes <out>/report.md, <out>/report.html (images embedded) "
-                       "and <out>/figures/*.png, and the DVC metrics/plots files.")
+    p = sub.add_parser(
+        "report",
+        help="write the paper's tables and figures from this pipeline's runs",
+        description="Reads runs/eval, runs/cocreate and runs/train; writes <out>/report.md, <out>/report.html (images embedded) "
+        "and <out>/figures/*.png, and the DVC metrics/plots files.",
+    )
     p.add_argument("--eval", type=Path, default=Path("runs/eval"))
     p.add_argument("--cocreate", type=Path, default=Path("runs/cocreate"))
     p.add_argument("--train", type=Path, default=Path("runs/train"))
-    p.add_argument("--ladder", type=Path, default=Path("runs/ladder"), help="`copolicy diagnose ladder` output (section skipped when absent)")
+    p.add_argument(
+        "--ladder", type=Path, default=Path("runs/ladder"), help="`copolicy diagnose ladder` output (section skipped when absent)"
+    )
     p.add_argument("--scaling", type=Path, default=Path("runs/eval_scaling"), help="the data-scaling evaluations (params data_scaling)")
-    p.add_argument("--dataset", type=Path, default=Path("datasets/chime"), help="the LeRobot dataset (its meta/splits.json counts the demonstrations)")
+    p.add_argument(
+        "--dataset", type=Path, default=Path("datasets/chime"), help="the LeRobot dataset (its meta/splits.json counts the demonstrations)"
+    )
     p.add_argument("--out", type=Path, default=Path("evaluation/reports"))
     p.add_argument("--metrics", type=Path, default=Path("evaluation/report_metrics.json"))
     p.add_argument("--plots", type=Path, default=Path("evaluation/report_plots"))
     p.add_argument("--bootstrap", type=int, help="bootstrap resamples for the CIs (default: params evaluate.bootstrap)")
-    p.add_argument("--params", type=Path)
-    p.add_argument("--profile")
+    add_params_options(p)
     p.set_defaults(handler=run)
 
 
@@ -41,25 +49,39 @@ def _csv(path: Path, fieldnames: list[str], rows: list[dict]) -> None:
 
 
 def headline_metrics(data, n_boot: int) -> dict:
-    from evaluation.reporting.tables import ablation_table, striking_table
-
-    from evaluation.reporting.tables import gmp_differences, scaling_table
+    from evaluation.reporting.tables import ablation_table, gmp_differences, scaling_table, striking_table
 
     out = {"striking": {}, "ablation": {}, "cocreate": {}, "data_scaling": {}}
     deltas = gmp_differences(data, "default", n_boot)
     for r in striking_table(data, "default", n_boot):
         if r.metrics is not None:
             d = deltas.get(r.row)
-            out["striking"][r.row] = {"acc_a": round(r.metrics["acc_a"]["mean"], 4), "acc_t": round(r.metrics["acc_t"]["mean"], 4),
-                                      "acc": round(r.metrics["acc"]["mean"], 4), "freq_hz": round(r.freq_hz, 2), "n": r.metrics["n"],
-                                      **({"gmp_minus_acc": round(d["mean"], 4), "gmp_minus_acc_ci95": [round(v, 4) for v in d["ci95"]]} if d is not None else {})}
-    for flags, r, delta in ablation_table(data, n_boot):
+            out["striking"][r.row] = {
+                "acc_a": round(r.metrics["acc_a"]["mean"], 4),
+                "acc_t": round(r.metrics["acc_t"]["mean"], 4),
+                "acc": round(r.metrics["acc"]["mean"], 4),
+                "freq_hz": round(r.freq_hz, 2),
+                "n": r.metrics["n"],
+                **({"gmp_minus_acc": round(d["mean"], 4), "gmp_minus_acc_ci95": [round(v, 4) for v in d["ci95"]]} if d is not None else {}),
+            }
+    for _, r, delta in ablation_table(data, n_boot):
         if r is not None:
-            out["ablation"][r.row] = {"acc": round(r.metrics["acc"]["mean"], 4), "n": r.metrics["n"],
-                                      **({"delta_acc": round(delta["mean"], 4), "delta_acc_ci95": [round(v, 4) for v in delta["ci95"]]} if delta is not None else {})}
+            out["ablation"][r.row] = {
+                "acc": round(r.metrics["acc"]["mean"], 4),
+                "n": r.metrics["n"],
+                **(
+                    {"delta_acc": round(delta["mean"], 4), "delta_acc_ci95": [round(v, 4) for v in delta["ci95"]]}
+                    if delta is not None
+                    else {}
+                ),
+            }
     for r in scaling_table(data, n_boot):
-        out["data_scaling"][f"{r['policy']}.{r['percent']}pct"] = {"demos": r["demos"], "acc_a": round(r["metrics"]["acc_a"]["mean"], 4),
-                                                                  "acc": round(r["metrics"]["acc"]["mean"], 4), "n": r["metrics"]["n"]}
+        out["data_scaling"][f"{r['policy']}.{r['percent']}pct"] = {
+            "demos": r["demos"],
+            "acc_a": round(r["metrics"]["acc_a"]["mean"], 4),
+            "acc": round(r["metrics"]["acc"]["mean"], 4),
+            "n": r["metrics"]["n"],
+        }
     for a in (data.cocreate or {}).get("averages", []):
         out["cocreate"][f"{a['policy']}.{a['planner']}.{a['kind']}_avg_proxy"] = round(a["mean"], 2)
     checks = ((data.cocreate or {}).get("validity") or {}).get("checks", [])
@@ -69,20 +91,24 @@ def headline_metrics(data, n_boot: int) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.atomic import atomic_open, atomic_write_json
-    from pipeline.params import params_from_args
+    from copolicy.params import params_from_args
     from evaluation.reporting.collect import read_all
     from evaluation.reporting.render import build, to_html, to_markdown
+    from pipeline.atomic import atomic_open, atomic_write_json
 
     params = params_from_args(args)
     n_boot = args.bootstrap or params.evaluate.bootstrap
-    data = read_all(args.eval, args.cocreate, args.train, args.ladder, args.scaling, args.dataset / "meta" / "splits.json", params.data_scaling)
+    data = read_all(
+        args.eval, args.cocreate, args.train, args.ladder, args.scaling, args.dataset / "meta" / "splits.json", params.data_scaling
+    )
     staging = args.out.parent / f".{args.out.name}.partial"
     shutil.rmtree(staging, ignore_errors=True)
     sections = build(data, staging / "figures", n_boot, params.profile)
     title = "Co-policy: reproduced tables and figures"
-    preamble = [f"Profile `{params.profile}`. Every number below comes from this pipeline's runs (`dvc repro`); nothing is copied from the paper. "
-                "π0.5 and GR00T are listed as not run: their pretrained weights cannot be obtained offline."]
+    preamble = [
+        f"Profile `{params.profile}`. Every number below comes from this pipeline's runs (`dvc repro`); nothing is copied from the paper. "
+        "π0.5 and GR00T are listed as not run: their pretrained weights cannot be obtained offline."
+    ]
     with atomic_open(staging / "report.md", "w") as handle:
         handle.write(to_markdown(sections, title, preamble))
     with atomic_open(staging / "report.html", "w") as handle:
@@ -93,10 +119,21 @@ def run(args: argparse.Namespace) -> int:
     atomic_write_json(args.metrics, metrics)
     args.plots.mkdir(parents=True, exist_ok=True)
     columns = ["acc_a", "acc_t", "acc", "freq_hz", "n"]
-    _csv(args.plots / "striking.csv", ["policy", *columns], [{"policy": k, **{c: v[c] for c in columns}} for k, v in metrics["striking"].items()])
-    _csv(args.plots / "training_curves.csv", ["policy", "seed", "step", "train_loss", "val_loss"],
-         [{"policy": p, "seed": s, "step": int(r["step"]), "train_loss": float(r["train_loss"]), "val_loss": r.get("val_loss") or ""}
-          for p, by_seed in data.curves.items() for s, rows in by_seed.items() for r in rows])
+    _csv(
+        args.plots / "striking.csv",
+        ["policy", *columns],
+        [{"policy": k, **{c: v[c] for c in columns}} for k, v in metrics["striking"].items()],
+    )
+    _csv(
+        args.plots / "training_curves.csv",
+        ["policy", "seed", "step", "train_loss", "val_loss"],
+        [
+            {"policy": p, "seed": s, "step": int(r["step"]), "train_loss": float(r["train_loss"]), "val_loss": r.get("val_loss") or ""}
+            for p, by_seed in data.curves.items()
+            for s, rows in by_seed.items()
+            for r in rows
+        ],
+    )
     figures = sorted(p.name for p in (args.out / "figures").glob("*.png"))
     print(f"report: {len(sections)} sections, {len(figures)} figures -> {args.out}/report.md, {args.out}/report.html")
     return 0

@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from copolicy.options import add_params_options
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -20,8 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--raw", type=Path, required=True, help="directory with collected sessions (searched recursively)")
     p.add_argument("--out", type=Path, required=True, help="dataset root to write (replaced atomically)")
-    p.add_argument("--params", type=Path, help="params file (default: ./params.yaml if present)")
-    p.add_argument("--profile", help="params profile")
+    add_params_options(p)
     p.add_argument("--repo-id", help="dataset repo id (default: params build.repo_id)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=run_build)
@@ -37,8 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     s.add_argument("--out", type=Path, required=True, help="directory to write (replaced atomically)")
-    s.add_argument("--params", type=Path, help="params file (default: ./params.yaml if present)")
-    s.add_argument("--profile", help="params profile")
+    add_params_options(s)
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(handler=run_perception)
 
@@ -53,8 +53,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_build(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from copolicy.params import params_from_args
     from pipeline.dataset.build import build_dataset
-    from pipeline.params import params_from_args
 
     config = params_from_args(args).build
     if args.repo_id:
@@ -65,13 +65,16 @@ def run_build(args: argparse.Namespace) -> int:
 
 
 def run_perception(args: argparse.Namespace) -> int:
+    from copolicy.params import params_from_args
     from pipeline.dataset.perception import write_perception_set
-    from pipeline.params import params_from_args
 
     params = params_from_args(args)
-    card = write_perception_set(args.out, params.world, params.teleop, params.perception, params.build.vcodec,
-                                progress=not args.no_progress)
-    print(f"perception: {card['scenes']} scenes (seed {card['seed']}) -> {args.out} in {card['wall_s']:.1f} s ({card['ms_per_scene']:.1f} ms/scene)")
+    card = write_perception_set(
+        args.out, params.world, params.teleop, params.perception, params.build.vcodec, progress=not args.no_progress
+    )
+    print(
+        f"perception: {card['scenes']} scenes (seed {card['seed']}) -> {args.out} in {card['wall_s']:.1f} s ({card['ms_per_scene']:.1f} ms/scene)"
+    )
     return 0
 
 
