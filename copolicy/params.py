@@ -190,7 +190,9 @@ DEFAULT_PARAMS = Path("params.yaml")
 def params_from_args(args: Any) -> ProjectParams:
     """Params for a CLI command: `--params` (default ./params.yaml when present, else the
     built-in defaults) with `--profile` applied."""
-    path = getattr(args, "params", None)
+    path, profile = getattr(args, "params", None), getattr(args, "profile", None)
     if path is None and DEFAULT_PARAMS.exists():
         path = DEFAULT_PARAMS
-    return load_params(path, getattr(args, "profile", None))
+    if path is None and profile is not None:
+        raise ConfigError(f"--profile {profile}: no params file to take it from (no ./params.yaml); pass --params FILE")
+    return load_params(path, profile)

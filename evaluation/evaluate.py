@@ -26,6 +26,7 @@ from evaluation.rollout import scenario_world
 from evaluation.scenarios import Scenario
 from evaluation.trial_worker import init_worker, release_renderer, run_one
 from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partials
+from pipeline.outputs import own_output
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.operator import TeleopConfig
@@ -140,14 +141,15 @@ def evaluate(
     config: EvaluateConfig = EvaluateConfig(),
     progress: bool = True,
     extra: dict | None = None,
+    force: bool = False,
 ) -> dict:
-    """Run (or resume) every trial, write trials.parquet / metrics.json under `out`; returns the metrics."""
+    """Run (or resume) every trial, write trials.parquet / metrics.json under `out` (an evaluate
+    output of its own, or a new folder: `pipeline.outputs.own_output`); returns the metrics."""
     import pyarrow as pa
     import pyarrow.parquet as pq
     from tqdm import tqdm
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = own_output(out, "evaluate", force=force)
     for folder in (out, out / "trials", out / "audio"):
         if folder.exists():
             remove_stale_partials(folder)

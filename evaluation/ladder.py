@@ -105,12 +105,14 @@ def run_ladder(
     config: LadderConfig = LadderConfig(),
     policies: tuple[PolicyRung, ...] = (),
     progress: bool = True,
+    force: bool = False,
 ) -> dict:
     """Every rung on the same scenarios (resumable: each rung is an `evaluate` output folder)."""
     from evaluation.evaluate import ControllerSpec, evaluate
     from evaluation.scenarios import expand, load_suite
+    from pipeline.outputs import own_output
 
-    out = Path(out)
+    out = own_output(out, "ladder", force=force)
     suite = load_suite(config.suite)
     scenarios = expand(suite, world, teleop, config.trials)
     rows = []

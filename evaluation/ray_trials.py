@@ -7,9 +7,11 @@ trial seeds torch from its scenario, so the rows and audio do not depend on wher
 order a trial ran (tested against the local run). The driver writes each finished trial as it
 arrives, so an interrupted run resumes like a local one.
 
-Every worker process compiles librosa's numba kernels into a cache directory of its own
+Every worker process keeps librosa's numba kernels in a cache directory of its own
 (`<NUMBA_CACHE_DIR or tmp>/ray-<pid>`): two processes writing one cache at once can crash with
-SIGSEGV. The task's arguments therefore travel as one pickled payload that the worker opens
+SIGSEGV. The worker's directory starts as a copy of the base cache (what the driver's machine
+already compiled), so a fresh worker loads the kernels instead of compiling them again (minutes
+on a loaded 2-core machine). The task's arguments therefore travel as one pickled payload that the worker opens
 only after setting that directory (unpickling them imports librosa, and numba reads the
 variable once, on import).
 """
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import shutil
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -29,7 +32,10 @@ def _run_chunk(payload: bytes) -> list:
     """[(row, audio)] of the trials in `payload` = pickle of (spec, world, teleop, rollout, threads, scenarios)."""
     if "numba" not in sys.modules:
         base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(tempfile.gettempdir(), "copolicy-numba")
-        os.environ["NUMBA_CACHE_DIR"] = os.path.join(base, f"ray-{os.getpid()}")
+        own = os.path.join(base, f"ray-{os.getpid()}")
+        if os.path.isdir(base) and not os.path.exists(own):
+            shutil.copytree(base, own, ignore=shutil.ignore_patterns("ray-*"), dirs_exist_ok=True)
+        os.environ["NUMBA_CACHE_DIR"] = own
     spec, world, teleop, rollout, threads, chunk = pickle.loads(payload)
     from evaluation.trial_worker import init_worker, release_renderer, run_one
 

@@ -38,7 +38,8 @@ def atomic_open(path: Path | str, mode: str = "wb") -> Iterator[IO[Any]]:
 @contextlib.contextmanager
 def atomic_directory(path: Path | str) -> Iterator[Path]:
     """Yield an empty temp directory that replaces `path` only if the block completes; otherwise
-    it is removed and `path` is left as it was."""
+    it is removed and `path` is left as it was. Commands write through
+    `pipeline.outputs.atomic_output`, which first checks that `path` is theirs to replace."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}{TEMP_SUFFIX}")
     shutil.rmtree(tmp, ignore_errors=True)

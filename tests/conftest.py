@@ -133,8 +133,10 @@ def ray_head():
     token = temp_dir / "auth_token"
     token.write_text(secrets.token_hex(32))
     token.chmod(0o600)
-    saved = {k: os.environ.get(k) for k in ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN_PATH")}
-    os.environ.update(RAY_AUTH_MODE="token", RAY_AUTH_TOKEN_PATH=str(token))
+    saved = {k: os.environ.get(k) for k in ("RAY_AUTH_MODE", "RAY_AUTH_TOKEN_PATH", "RAY_worker_niceness")}
+    # Ray starts its workers 15 nice levels below the head by default: beside a busy process (CI's
+    # smoke pipeline) they then starve, and one 3-trial test took 14-20 min. Workers run as the head does.
+    os.environ.update(RAY_AUTH_MODE="token", RAY_AUTH_TOKEN_PATH=str(token), RAY_worker_niceness="0")
     log = (temp_dir / "head.log").open("w")
     head = subprocess.Popen(
         [

@@ -57,9 +57,7 @@ def fit(policy, batch: dict, steps: int, lr: float = 1e-3) -> list[float]:
     return losses
 
 
-def make_study(
-    tmp_path, conditions: tuple[str, ...], clips_per_condition: int, raters: list[str], seed: int, seconds: float = 0.1, brief: str = ""
-):
+def make_study(tmp_path, conditions: tuple[str, ...], clips_per_condition: int, raters: list[str], seconds: float = 0.1, brief: str = ""):
     """A rating study under `tmp_path / "study"` from decaying-tone clips whose source file names
     reveal their condition (so the tests can check the study hides it)."""
     import soundfile as sf
@@ -76,5 +74,5 @@ def make_study(
             sf.write(path, (0.2 * np.sin(2 * np.pi * (440 + 110 * i) * t) * np.exp(-3 * t)).astype(np.float32), 22050)
             clips.append(ClipSpec(str(path), seconds, c, brief=brief.format(i=i)))
     root = tmp_path / "study"
-    create_study(root, clips, raters, seed=seed)
+    create_study(root, clips, raters)
     return root

@@ -35,8 +35,14 @@ def checked_checkpoint(checkpoint: Path | str, policy: str | None = None):
     """(model dir, copolicy_policy.json contents, registry spec) after checking the files and that
     `policy` (default: the trained one) is a variant of the trained policy. Loads no weights."""
     model_dir = model_dir_of(checkpoint)
-    info = json.loads((model_dir / RUN_INFO).read_text())
-    spec = policy_spec(policy or info["policy"])
+    try:
+        info = json.loads((model_dir / RUN_INFO).read_text())
+        trained = info["policy"]
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise CheckpointError(
+            f"{model_dir / RUN_INFO}: not a copolicy run record ({type(exc).__name__}: {exc}); re-run `copolicy train`"
+        ) from None
+    spec = policy_spec(policy or trained)
     if spec.trained_as != info["policy"]:
         raise CheckpointError(f"{model_dir}: trained as {info['policy']!r}; policy {spec.name!r} needs a {spec.trained_as!r} checkpoint")
     return model_dir, info, spec
@@ -51,6 +57,8 @@ def _load_config(config_cls, model_dir: Path):
         saved, tempfile.tempdir = tempfile.tempdir, scratch
         try:
             return config_cls.from_pretrained(model_dir)
+        except Exception as exc:  # draccus / json errors of a damaged config.json
+            raise CheckpointError(f"{model_dir / 'config.json'}: not a readable policy config ({type(exc).__name__}: {exc})") from None
         finally:
             tempfile.tempdir = saved
 

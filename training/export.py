@@ -22,9 +22,10 @@ import numpy as np
 import torch
 from torch import nn
 
-from pipeline.atomic import atomic_directory, atomic_write_json
+from pipeline.atomic import atomic_write_json
 from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
 from pipeline.onnx_runtime import cpu_session
+from pipeline.outputs import atomic_output
 
 ONNX_FILE, EXPORT_INFO = "model.onnx", "export.json"
 INPUT_NAMES, OUTPUT_NAME = ("image", "state", "env_state"), "action"
@@ -108,7 +109,7 @@ def export_onnx(checkpoint: Path | str, out: Path | str, config: ExportConfig = 
 
     loaded = load_checkpoint(checkpoint)
     model_dir = loaded.model_dir
-    with atomic_directory(out) as tmp:
+    with atomic_output(out, "export", inputs=[checkpoint]) as tmp:
         try:
             error, shapes = export_graph(loaded.policy, tmp / ONNX_FILE, config)
         except (ValueError, RuntimeError) as exc:

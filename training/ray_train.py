@@ -15,7 +15,7 @@ import tarfile
 import tempfile
 from pathlib import Path
 
-from pipeline.atomic import atomic_directory
+from pipeline.outputs import atomic_output
 from pipeline.ray_cluster import connect
 from training.config import TrainConfig
 
@@ -39,7 +39,9 @@ def _train_task(dataset: str, config: TrainConfig, perception: str | None) -> by
         return buffer.getvalue()
 
 
-def train_on_ray(address: str, dataset: Path | str, out: Path | str, config: TrainConfig, perception: Path | str | None = None) -> dict:
+def train_on_ray(
+    address: str, dataset: Path | str, out: Path | str, config: TrainConfig, perception: Path | str | None = None, force: bool = False
+) -> dict:
     """Train on the Ray cluster at `address` and unpack the results into `out`; returns the metrics."""
     import json
 
@@ -48,6 +50,9 @@ def train_on_ray(address: str, dataset: Path | str, out: Path | str, config: Tra
     connect(address)
     task = ray.remote(num_cpus=config.threads, num_gpus=1 if config.device == "cuda" else 0)(_train_task)
     archive = ray.get(task.remote(str(Path(dataset).resolve()), config, None if perception is None else str(Path(perception).resolve())))
-    with atomic_directory(out) as tmp, tarfile.open(fileobj=io.BytesIO(archive), mode="r") as tar:
+    with (
+        atomic_output(out, "train", inputs=[dataset, perception], force=force) as tmp,
+        tarfile.open(fileobj=io.BytesIO(archive), mode="r") as tar,
+    ):
         tar.extractall(tmp, filter="data")
     return json.loads((Path(out) / "metrics.json").read_text())

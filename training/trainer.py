@@ -25,6 +25,7 @@ import torch
 from tqdm import tqdm
 
 from pipeline.atomic import atomic_open, atomic_write_json
+from pipeline.outputs import own_output
 from training.augment import random_shift
 from training.config import TrainConfig
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
@@ -283,12 +284,18 @@ def _perception_samples(policy, perception: Path | str | None, config: TrainConf
     return PerceptionSamples(perception, policy.image_key)
 
 
-def train(dataset: Path | str, out: Path | str, config: TrainConfig, progress: bool = True, perception: Path | str | None = None) -> dict:
+def train(
+    dataset: Path | str,
+    out: Path | str,
+    config: TrainConfig,
+    progress: bool = True,
+    perception: Path | str | None = None,
+    force: bool = False,
+) -> dict:
     """Train and write `out/model/` (final weights, EMA if enabled), `metrics.json`, `curve.csv`.
     `perception`: a perception set directory, used when `config.perception_batch` > 0."""
     torch.set_num_threads(config.threads)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = own_output(out, "train", inputs=[dataset, perception], force=force)  # resumes its own run; never writes into another folder
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
     policy, pre, post, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=Path(dataset)))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options, positive_int, positive_number
 
 DEFAULT_BANK = Path("datasets/anchors")
 
@@ -25,14 +25,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     b.add_argument("--out", type=Path, default=DEFAULT_BANK)
     add_params_options(b)
-    b.add_argument("--count", type=int, help="number of anchors (default: params anchors.count)")
+    add_force_option(b)
+    b.add_argument("--count", type=positive_int, help="number of anchors (default: params anchors.count)")
     b.add_argument("--no-progress", action="store_true")
     b.set_defaults(handler=run_build)
     q = asub.add_parser("query", help="print the top-k anchors for a text query with their scores")
     q.add_argument("text")
-    q.add_argument("-k", type=int, default=3)
+    q.add_argument("-k", type=positive_int, default=3)
     q.add_argument("--bank", type=Path, default=DEFAULT_BANK)
-    q.add_argument("--tempo", type=float, help="explicit tempo (BPM) for the tempo term; default parsed from the text")
+    q.add_argument("--tempo", type=positive_number, help="explicit tempo (BPM) for the tempo term; default parsed from the text")
     q.add_argument("--meter", help="explicit metre, e.g. 3/4; default parsed from the text")
     q.set_defaults(handler=run_query)
 
@@ -45,7 +46,7 @@ def run_build(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     config = params.anchors if args.count is None else replace(params.anchors, count=args.count)
-    stats = build_bank(args.out, params.world.rack.notes, config, progress=not args.no_progress)
+    stats = build_bank(args.out, params.world.rack.notes, config, progress=not args.no_progress, force=args.force)
     styles = ", ".join(f"{k} {v}" for k, v in stats["styles"].items())
     print(
         f"anchors: {stats['count']} anchors ({styles}) from {stats['tunes_read']} corpus tunes, {stats['handmade']} hand-made, in {stats['seconds']:.1f} s -> {args.out}"

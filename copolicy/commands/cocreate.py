@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,6 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--sessions", help="built-in session set or a YAML/JSON file (default: params cocreate.sessions)")
     p.add_argument("--policies", help="comma-separated registry names and/or 'expert' (default: params cocreate.policies)")
     add_params_options(p)
+    add_force_option(p)
     p.add_argument(
         "--summary-only", action="store_true", help="only recompute summary.json from out/study (after `copolicy ratings import`)"
     )
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     if args.policies:
         config = dataclasses.replace(config, policies=tuple(p.strip() for p in args.policies.split(",") if p.strip()))
     summary = run_cocreate(
-        config, params.world, params.teleop, params.evaluate.rollout, args.bank, params.anchors, args.out, not args.no_progress
+        config, params.world, params.teleop, params.evaluate.rollout, args.bank, params.anchors, args.out, not args.no_progress, args.force
     )
     best = max(summary["averages"], key=lambda a: a["mean"])
     print(

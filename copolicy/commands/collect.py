@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options, non_negative_int, positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -20,13 +20,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--out", type=Path, required=True, help="output directory")
-    p.add_argument("--episodes", type=int, help="total number of episodes (default: the profile's collect.episodes)")
-    p.add_argument("--seed", type=int, help="collection seed; episode i depends only on (seed, i)")
+    p.add_argument("--episodes", type=positive_int, help="total number of episodes (default: the profile's collect.episodes)")
+    p.add_argument("--seed", type=non_negative_int, help="collection seed; episode i depends only on (seed, i)")
     add_params_options(p)
-    p.add_argument("--workers", type=int, help="worker processes (default: the profile's collect.workers)")
-    p.add_argument("--shard", type=int, help="collect only block SHARD of len(collect.shards) equal blocks")
+    add_force_option(p)
+    p.add_argument("--workers", type=positive_int, help="worker processes (default: the profile's collect.workers)")
+    p.add_argument("--shard", type=non_negative_int, help="collect only block SHARD of len(collect.shards) equal blocks")
     p.add_argument("--preview", type=Path, metavar="PNG", help="also write a contact sheet of the first episodes' pre-action frames")
-    p.add_argument("--preview-count", type=int, default=12, help="episodes on the contact sheet (default 12)")
+    p.add_argument("--preview-count", type=positive_int, default=12, help="episodes on the contact sheet (default 12)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.set_defaults(handler=run)
 
@@ -36,6 +37,8 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.record.collect import collect, episode_filename, shard_indices
     from pipeline.record.preview import write_contact_sheet
 
+    if args.preview is not None and args.preview.is_dir():
+        raise ValueError(f"--preview {args.preview}: is a folder; expected the path of a PNG file to write")
     params = params_from_args(args)
     episodes = args.episodes if args.episodes is not None else params.collect.episodes
     seed = args.seed if args.seed is not None else params.collect.seed
@@ -46,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         indices = shard_indices(episodes, args.shard, len(params.collect.shards))
     else:
         indices = range(episodes)
-    result = collect(args.out, indices, seed, params.world, params.teleop, workers, progress=not args.no_progress)
+    result = collect(args.out, indices, seed, params.world, params.teleop, workers, progress=not args.no_progress, force=args.force)
     print(result.summary_line())
     if args.preview is not None:
         shown = [args.out / episode_filename(i) for i in list(indices)[: args.preview_count]]

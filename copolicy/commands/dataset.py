@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--raw", type=Path, required=True, help="directory with collected sessions (searched recursively)")
     p.add_argument("--out", type=Path, required=True, help="dataset root to write (replaced atomically)")
     add_params_options(p)
+    add_force_option(p)
     p.add_argument("--repo-id", help="dataset repo id (default: params build.repo_id)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=run_build)
@@ -39,6 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument("--out", type=Path, required=True, help="directory to write (replaced atomically)")
     add_params_options(s)
+    add_force_option(s)
     s.add_argument("--no-progress", action="store_true")
     s.set_defaults(handler=run_perception)
 
@@ -59,7 +61,7 @@ def run_build(args: argparse.Namespace) -> int:
     config = params_from_args(args).build
     if args.repo_id:
         config = replace(config, repo_id=args.repo_id)
-    report = build_dataset(args.raw, args.out, config, progress=not args.no_progress)
+    report = build_dataset(args.raw, args.out, config, progress=not args.no_progress, force=args.force)
     print(report.summary_line())
     return 0
 
@@ -70,7 +72,7 @@ def run_perception(args: argparse.Namespace) -> int:
 
     params = params_from_args(args)
     card = write_perception_set(
-        args.out, params.world, params.teleop, params.perception, params.build.vcodec, progress=not args.no_progress
+        args.out, params.world, params.teleop, params.perception, params.build.vcodec, progress=not args.no_progress, force=args.force
     )
     print(
         f"perception: {card['scenes']} scenes (seed {card['seed']}) -> {args.out} in {card['wall_s']:.1f} s ({card['ms_per_scene']:.1f} ms/scene)"

@@ -7,7 +7,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options, positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -37,8 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     what.add_argument("--suite", help="built-in suite name or a suite file (expanded on the fly)")
     what.add_argument("--scenarios", type=Path, help="an expanded scenarios file from `copolicy scenarios`")
     e.add_argument("--scenarios-dir", type=Path, default=Path("runs/scenarios"), help="with --row: where <suite>.json files are")
-    e.add_argument("--trials", type=int, help="evaluate only the first N trials")
-    e.add_argument("--workers", type=int)
+    e.add_argument("--trials", type=positive_int, help="evaluate only the first N trials")
+    e.add_argument("--workers", type=positive_int)
     e.add_argument(
         "--ray",
         metavar="ADDRESS",
@@ -46,6 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     e.add_argument("--out", type=Path, required=True)
     add_params_options(e)
+    add_force_option(e)
     e.add_argument("--no-progress", action="store_true")
     e.set_defaults(handler=run_evaluate)
 
@@ -82,6 +83,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from copolicy.params import params_from_args
     from evaluation.evaluate import ControllerSpec, evaluate
     from evaluation.scenarios import read_scenarios
+    from pipeline.outputs import own_output
     from training.registry import policy_spec
 
     params = params_from_args(args)
@@ -102,7 +104,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
     if args.row is None:
         spec = ControllerSpec("expert") if args.expert else ControllerSpec("policy", str(args.checkpoint), args.policy)
         _, scenarios = scenarios_for(args.suite, args.scenarios)
-        print(_summary(evaluate(spec, scenarios, params.world, params.teleop, args.out, config, not args.no_progress), args.out))
+        metrics = evaluate(spec, scenarios, params.world, params.teleop, args.out, config, not args.no_progress, force=args.force)
+        print(_summary(metrics, args.out))
         return 0
     if args.row == "expert":
         jobs = [(ControllerSpec("expert"), suite, args.out / suite, {"seed": None}) for suite in params.scenario_suites]
@@ -120,6 +123,9 @@ def run_evaluate(args: argparse.Namespace) -> int:
         ]
     else:
         raise ValueError(f"--row {args.row!r}: not in evaluation_rows {sorted(params.evaluation_rows)} (or 'expert')")
+    own_output(
+        args.out, "evaluate", inputs=[args.scenarios_dir], force=args.force
+    )  # the row's folder holds one evaluate output per suite and seed
     for spec, suite, out, extra in jobs:
         _, scenarios = scenarios_for(None, args.scenarios_dir / f"{suite}.json")
         metrics = evaluate(spec, scenarios, params.world, params.teleop, out, config, not args.no_progress, {"row": args.row, **extra})

@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options, positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -27,9 +27,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="NAME=DIR[:VARIANT]",
         help="a policy rung besides params ladder.policies: a `copolicy train` output, optionally a registry variant (repeatable)",
     )
-    lad.add_argument("--trials", type=int, help="first N trials of the suite (default: ladder.trials)")
-    lad.add_argument("--workers", type=int)
+    lad.add_argument("--trials", type=positive_int, help="first N trials of the suite (default: ladder.trials)")
+    lad.add_argument("--workers", type=positive_int)
     add_params_options(lad)
+    add_force_option(lad)
     lad.add_argument("--no-progress", action="store_true")
     lad.set_defaults(handler=run_ladder_command)
 

@@ -7,7 +7,7 @@ import logging
 from pathlib import Path
 
 from copolicy.commands.anchors import DEFAULT_BANK
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options, non_negative_int, non_negative_number, positive_number
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--seed-notes", help="the human's seed, synthesised on the beat grid: comma-separated, optional :beats, e.g. C4,E4,G4:2"
     )
     seed.add_argument("--seed-audio", type=Path, help="the human's seed as audio (beat 0 at --lead-in-s)")
-    p.add_argument("--seed-beats", type=float, help="--seed-audio: the seed's length in beats (default: it ends with the file)")
+    p.add_argument("--seed-beats", type=positive_number, help="--seed-audio: the seed's length in beats (default: it ends with the file)")
     said = p.add_mutually_exclusive_group(required=True)
     said.add_argument("--instruction", help="the instruction as text")
     said.add_argument(
@@ -34,13 +34,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint", type=Path, help="a trained run, e.g. runs/train/gmp/0")
     p.add_argument("--planner", default="anchored", choices=["anchored", "unanchored"])
     p.add_argument("--bank", type=Path, default=DEFAULT_BANK)
-    p.add_argument("--tempo", type=float, default=120.0, help="BPM of the seed's beat grid and the response")
+    p.add_argument("--tempo", type=positive_number, default=120.0, help="BPM of the seed's beat grid and the response")
     p.add_argument("--commit", default="anticipate", choices=["anticipate", "end"])
-    p.add_argument("--chunk-s", type=float, default=0.05, help="the seed audio arrives in chunks of this length (s)")
-    p.add_argument("--lead-in-s", type=float, default=0.5, help="beat 0 of the grid (s into the seed audio)")
-    p.add_argument("--scene-seed", type=int, default=0, help="the simulated scene (rack pose, lighting, detuning)")
+    p.add_argument("--chunk-s", type=positive_number, default=0.05, help="the seed audio arrives in chunks of this length (s)")
+    p.add_argument("--lead-in-s", type=non_negative_number, default=0.5, help="beat 0 of the grid (s into the seed audio)")
+    p.add_argument("--scene-seed", type=non_negative_int, default=0, help="the simulated scene (rack pose, lighting, detuning)")
     p.add_argument("--out", type=Path, required=True)
     add_params_options(p)
+    add_force_option(p)
     p.set_defaults(handler=run)
 
 
@@ -66,8 +67,11 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.anchors.bank import AnchorBank
     from pipeline.atomic import atomic_open, atomic_write_json
     from pipeline.music.transcribe import load_audio
+    from pipeline.outputs import own_output
     from pipeline.planner.parsers import AnchoredParser, UnanchoredParser
     from pipeline.sim.scene import sample_scene
+
+    own_output(args.out, "live", force=args.force)
 
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     torch.set_num_threads(1)
@@ -122,7 +126,6 @@ def run(args: argparse.Namespace) -> int:
         "instruction": instruction,
         **({"instruction_speech": speech.to_dict()} if speech else {}),
     }
-    args.out.mkdir(parents=True, exist_ok=True)
     with atomic_open(args.out / "heard.wav", "wb") as handle:
         sf.write(handle, result.audio, result.sample_rate, format="WAV")
     write_midi(args.out / "interaction.mid", result.human_notes, result.robot_notes, config.tempo_bpm, config.beat_s)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_params_options, positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -19,8 +19,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     o.add_argument("--policy", help="registry variant of the checkpoint's policy, e.g. diffusion_ddim10")
     o.add_argument("--dataset", type=Path, default=Path("datasets/chime"))
     o.add_argument("--split", default="val")
-    o.add_argument("--samples", type=int, help="only the first N samples of the split")
-    o.add_argument("--threads", type=int, default=1, help="torch threads")
+    o.add_argument("--samples", type=positive_int, help="only the first N samples of the split")
+    o.add_argument("--threads", type=positive_int, default=1, help="torch threads")
     o.add_argument(
         "--approach", action="store_true", help="strike space: also the touch error of predictions from every approach frame, by lead time"
     )

@@ -8,7 +8,7 @@ import logging
 from pathlib import Path
 
 from copolicy.commands.anchors import DEFAULT_BANK
-from copolicy.options import add_params_options
+from copolicy.options import add_params_options, positive_number
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--occluded", default="", help="comma-separated tubes hidden by occluders")
     p.add_argument("--vibrating", default="", help="comma-separated tubes still swinging")
     p.add_argument("--unreachable", default="", help="comma-separated tubes no arm can reach")
-    p.add_argument("--tempo", type=float, help="tempo in BPM (default: the planner's choice)")
+    p.add_argument("--tempo", type=positive_number, help="tempo in BPM (default: the planner's choice)")
     p.add_argument("--frame", type=Path, help="the egocentric frame (PNG) for the vision-language backends (transformers, openai)")
     p.add_argument("--planner", default="anchored", choices=sorted(PLANNERS))
     p.add_argument("--bank", type=Path, default=DEFAULT_BANK)
@@ -152,7 +152,7 @@ def run(args: argparse.Namespace) -> int:
     record = plan_record(parsed, response)
     if speech is not None:
         record["instruction_speech"] = speech.to_dict()
-    print(json.dumps(record, indent=2))
+    print(json.dumps(record, indent=2, allow_nan=False))
     return 0
 
 

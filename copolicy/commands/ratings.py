@@ -1,11 +1,14 @@
-"""`copolicy ratings import` and `copolicy ratings summary`."""
+"""`copolicy ratings import / summary / links / serve`: the listening study's tables and page."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from copolicy.options import positive_int
+
 DEFAULT_STUDY = Path("datasets/ratings")
+REFERENCE, ANCHOR = "control:planned_clean", "control:flail"  # the hidden reference and low anchor of a cocreate study
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,16 +26,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     summ = rsub.add_parser("summary", help="per condition x axis mean, bootstrap 95%% CI and Krippendorff's alpha")
     summ.add_argument("--study", type=Path, default=DEFAULT_STUDY)
     summ.set_defaults(handler=run_summary)
+    links = rsub.add_parser("links", help="print each rater's personal link (secret: send each rater only their own)")
+    links.add_argument("--study", type=Path, default=DEFAULT_STUDY)
+    links.add_argument("--base-url", default="http://127.0.0.1:8766", help="where the page is served")
+    links.set_defaults(handler=run_links)
     serve = rsub.add_parser(
         "serve",
         help="the rating page for human raters (local web server)",
-        description="Raters log in with their rater id, hear their blinded clips in their assigned order and score each axis 0-100; "
-        "submissions are validated like `ratings import` and written atomically; a rater resumes where they stopped. "
+        description="Each rater opens their personal link (`copolicy ratings links`), hears their blinded clips in their assigned "
+        "order, plays each to its end and scores the clip's axes 0-100; submissions are validated like `ratings import` and written "
+        "atomically under a lock shared with `ratings import`; sessions survive a restart and end at logout. "
         "Binds 127.0.0.1 unless --host says otherwise. The condition key is never read.",
     )
     serve.add_argument("--study", type=Path, default=DEFAULT_STUDY)
     serve.add_argument("--host", default="127.0.0.1")
-    serve.add_argument("--port", type=int, default=8766)
+    serve.add_argument("--port", type=positive_int, default=8766)
     serve.set_defaults(handler=run_serve)
 
 
@@ -45,19 +53,31 @@ def run_import(args: argparse.Namespace) -> int:
 
 
 def run_summary(args: argparse.Namespace) -> int:
-    from pipeline.ratings.aggregate import agreement_per_axis, summarize
+    from pipeline.ratings.aggregate import agreement_per_axis, rater_screen, summarize
 
     for cell in summarize(args.study):
         print(
             f"{cell.condition:<28s} {cell.axis:<16s} {cell.mean:6.1f} [{cell.ci_low:5.1f}, {cell.ci_high:5.1f}]  n={cell.n_ratings} ({cell.n_clips} clips, {cell.n_raters} raters)"
         )
-    try:
-        agreement = agreement_per_axis(args.study)
-    except ValueError as exc:  # e.g. one rater so far: no clip is rated twice
-        print(f"agreement: not available yet ({exc})")
-        return 0
-    for axis, alpha in agreement.items():
-        print(f"agreement {axis:<16s} Krippendorff alpha (interval) {alpha:.3f}")
+    for human, label in ((True, "human raters"), (False, "computational raters (proxy)")):
+        try:
+            agreement = agreement_per_axis(args.study, human=human)
+        except ValueError as exc:  # e.g. one rater so far: no clip is rated twice
+            print(f"agreement, {label}: not available yet ({exc})")
+            continue
+        for axis, alpha in agreement.items():
+            print(f"agreement, {label}: {axis:<16s} Krippendorff alpha (interval) {alpha:.3f}")
+    for row in rater_screen(args.study, REFERENCE, ANCHOR):
+        verdict = "passes" if row["passed"] else "FLAGGED (kept)"
+        print(f"screen {row['rater_id']}: hidden reference {row['reference']:.1f} vs low anchor {row['anchor']:.1f}: {verdict}")
+    return 0
+
+
+def run_links(args: argparse.Namespace) -> int:
+    from pipeline.ratings.web import rater_links
+
+    for rater, url in rater_links(args.study, args.base_url).items():
+        print(f"{rater}\t{url}")
     return 0
 
 
@@ -65,4 +85,9 @@ def run_serve(args: argparse.Namespace) -> int:
     from pipeline.ratings.web import make_server
     from pipeline.serving import serve_until_interrupted
 
-    return serve_until_interrupted(make_server(args.study, args.host, args.port), f"ratings serve: {args.study}")
+    server = make_server(args.study, args.host, args.port)
+    print(
+        f"ratings serve: http://{args.host}:{server.server_port}/ — each rater's link: copolicy ratings links --study {args.study} "
+        f"--base-url http://{args.host}:{server.server_port}"
+    )
+    return serve_until_interrupted(server, f"ratings serve: {args.study}")

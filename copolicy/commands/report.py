@@ -6,10 +6,9 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import shutil
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options, positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,8 +31,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("evaluation/reports"))
     p.add_argument("--metrics", type=Path, default=Path("evaluation/report_metrics.json"))
     p.add_argument("--plots", type=Path, default=Path("evaluation/report_plots"))
-    p.add_argument("--bootstrap", type=int, help="bootstrap resamples for the CIs (default: params evaluate.bootstrap)")
+    p.add_argument("--bootstrap", type=positive_int, help="bootstrap resamples for the CIs (default: params evaluate.bootstrap)")
     add_params_options(p)
+    add_force_option(p)
     p.set_defaults(handler=run)
 
 
@@ -95,26 +95,25 @@ def run(args: argparse.Namespace) -> int:
     from evaluation.reporting.collect import read_all
     from evaluation.reporting.render import build, to_html, to_markdown
     from pipeline.atomic import atomic_open, atomic_write_json
+    from pipeline.outputs import atomic_output
 
     params = params_from_args(args)
     n_boot = args.bootstrap or params.evaluate.bootstrap
     data = read_all(
         args.eval, args.cocreate, args.train, args.ladder, args.scaling, args.dataset / "meta" / "splits.json", params.data_scaling
     )
-    staging = args.out.parent / f".{args.out.name}.partial"
-    shutil.rmtree(staging, ignore_errors=True)
-    sections = build(data, staging / "figures", n_boot, params.profile)
+    inputs = [args.eval, args.cocreate, args.train, args.ladder, args.scaling, args.dataset]
     title = "Co-policy: reproduced tables and figures"
     preamble = [
         f"Profile `{params.profile}`. Every number below comes from this pipeline's runs (`dvc repro`); nothing is copied from the paper. "
         "π0.5 and GR00T are listed as not run: their pretrained weights cannot be obtained offline."
     ]
-    with atomic_open(staging / "report.md", "w") as handle:
-        handle.write(to_markdown(sections, title, preamble))
-    with atomic_open(staging / "report.html", "w") as handle:
-        handle.write(to_html(sections, title, preamble))
-    shutil.rmtree(args.out, ignore_errors=True)
-    staging.rename(args.out)
+    with atomic_output(args.out, "report", inputs=inputs, force=args.force) as staging:
+        sections = build(data, staging / "figures", n_boot, params.profile)
+        with atomic_open(staging / "report.md", "w") as handle:
+            handle.write(to_markdown(sections, title, preamble))
+        with atomic_open(staging / "report.html", "w") as handle:
+            handle.write(to_html(sections, title, preamble))
     metrics = headline_metrics(data, n_boot)
     atomic_write_json(args.metrics, metrics)
     args.plots.mkdir(parents=True, exist_ok=True)

@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from copolicy.options import add_params_options
+from copolicy.options import add_force_option, add_params_options, non_negative_int, positive_int, positive_number
 
 
 def _value(text: str):
@@ -30,9 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--ray", metavar="ADDRESS", help="run this training as a Ray task on that cluster (overrides train.ray_address)")
     p.add_argument("--perception", type=Path, help="perception set directory (`copolicy perception`), used when train.perception_batch > 0")
-    p.add_argument("--seed", type=int)
-    p.add_argument("--steps", type=int)
-    p.add_argument("--batch-size", type=int)
+    p.add_argument("--seed", type=non_negative_int)
+    p.add_argument("--steps", type=positive_int)
+    p.add_argument("--batch-size", type=positive_int)
     p.add_argument(
         "--train-percent",
         type=int,
@@ -52,6 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="policy config field, e.g. mode=chunk, num_components=4 (JSON values)",
     )
     add_params_options(p)
+    add_force_option(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=run)
 
@@ -65,8 +66,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--checkpoint", type=Path, required=True, help="a `copolicy train` run or its model/ directory")
     e.add_argument("--format", choices=["onnx"], default="onnx")
     e.add_argument("--out", type=Path, required=True, help="export directory (replaced atomically)")
-    e.add_argument("--opset", type=int, default=17)
-    e.add_argument("--tolerance", type=float, default=1e-4, help="max abs difference allowed, normalised units")
+    e.add_argument("--opset", type=positive_int, default=17)
+    e.add_argument("--tolerance", type=positive_number, default=1e-4, help="max abs difference allowed, normalised units")
     e.set_defaults(handler=run_export)
 
 
@@ -101,9 +102,9 @@ def run(args: argparse.Namespace) -> int:
     if config.ray_address:
         from training.ray_train import train_on_ray
 
-        metrics = train_on_ray(config.ray_address, args.dataset, args.out, config, args.perception)
+        metrics = train_on_ray(config.ray_address, args.dataset, args.out, config, args.perception, force=args.force)
     else:
-        metrics = train(args.dataset, args.out, config, progress=not args.no_progress, perception=args.perception)
+        metrics = train(args.dataset, args.out, config, progress=not args.no_progress, perception=args.perception, force=args.force)
     val = "n/a (empty val split)" if metrics["final_val_loss"] is None else f"{metrics['final_val_loss']:.4f}"
     print(
         f"train: {metrics['policy']} seed {metrics['seed']} {metrics['steps']} steps ({metrics['mode']}), train loss {metrics['final_train_loss']:.4f}, "

@@ -19,6 +19,7 @@ from __future__ import annotations
 import datetime as dt
 import json
 import multiprocessing
+import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -282,23 +283,32 @@ def brief_of(planned: PlannedSession, world: WorldConfig) -> Brief:
 
 
 def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
-    """Every computational listener rates its assigned clips in its presentation order."""
+    """Every computational listener rates its assigned clips, each against the clip's full brief
+    (from the key: a proxy is not a blinded human). A listener's noise is drawn per clip from
+    (panel seed, listener, the clip's audio hash), so the scores depend neither on the secret
+    clip ids nor on the presentation order."""
     import pyarrow.parquet as pq
 
     from pipeline.music.transcribe import load_audio
-    from pipeline.ratings.study import ASSIGNMENTS_FILE, CLIPS_FILE, append_ratings
+    from pipeline.ratings.study import ASSIGNMENTS_FILE, CLIPS_FILE, KEY_FILE, append_ratings
 
     panel = make_panel(raters, panel_seed)
-    clips = {r["clip_id"]: r for r in pq.read_table(study / CLIPS_FILE).to_pylist()}
+    key = {r["clip_id"]: r for r in pq.read_table(study / KEY_FILE).to_pylist()}
+    clips = {
+        r["clip_id"]: {**r, "listener_brief": key[r["clip_id"]]["listener_brief"], "sha": key[r["clip_id"]]["source_sha256"]}
+        for r in pq.read_table(study / CLIPS_FILE).to_pylist()
+    }
     cache: dict[str, dict] = {}
     assignments = sorted(pq.read_table(study / ASSIGNMENTS_FILE).to_pylist(), key=lambda a: (a["rater_id"], a["position"]))
     rows = []
     t0 = dt.datetime(2026, 1, 1, tzinfo=dt.UTC)
     for listener in panel:
-        rng = np.random.default_rng([panel_seed, int(listener.rater_id.split("-")[1])])
         for a in (x for x in assignments if x["rater_id"] == listener.rater_id):
             clip = clips[a["clip_id"]]
-            brief = Brief(**{k: tuple(v) if isinstance(v, list) else v for k, v in json.loads(clip["brief"]).items() if k != "session"})
+            rng = np.random.default_rng([panel_seed, int(listener.rater_id.split("-")[1]), int(clip["sha"][:12], 16)])
+            brief = Brief(
+                **{k: tuple(v) if isinstance(v, list) else v for k, v in json.loads(clip["listener_brief"]).items() if k != "session"}
+            )
             if a["clip_id"] not in cache:
                 audio, sr = load_audio(study / clip["audio_path"])
                 cache[a["clip_id"]] = features(robot_part(audio, sr, brief), brief)
@@ -376,15 +386,32 @@ def summarize_study(study: Path, n_boot: int, seed: int, calibration: Path | Non
     return {"cells": cells, "averages": averages, "sources": sources, "agreement_alpha": agreement_per_axis(study), "validity": validity}
 
 
-def _human_ratings(study: Path) -> list[dict]:
-    """Non-proxy ratings of an existing study (same clip ids when re-run with the same seed and clips)."""
+def _human_ratings(study: Path) -> tuple[list[dict], dict[str, str]]:
+    """(non-proxy ratings of an existing study, each with the (condition, audio hash) of its clip
+    instead of the clip's secret id; the raters' link tokens), to carry over to a rebuilt study."""
     import pyarrow.parquet as pq
 
-    from pipeline.ratings.study import RATINGS_FILE
+    from pipeline.ratings.study import KEY_FILE, RATINGS_FILE, rater_tokens
 
     if not (study / RATINGS_FILE).exists():
-        return []
-    return [r for r in pq.read_table(study / RATINGS_FILE).to_pylist() if r["source"] != PROXY_SOURCE]
+        return [], {}
+    key = {r["clip_id"]: (r["condition"], r["source_sha256"]) for r in pq.read_table(study / KEY_FILE).to_pylist()}
+    rows = [{**r, "clip": key[r["clip_id"]]} for r in pq.read_table(study / RATINGS_FILE).to_pylist() if r["source"] != PROXY_SOURCE]
+    return rows, rater_tokens(study)
+
+
+def _carried_over(study: Path, kept: list[dict]) -> list[dict]:
+    """The kept human ratings on the rebuilt study's ids: a clip whose audio is unchanged keeps its ratings."""
+    import pyarrow.parquet as pq
+
+    from pipeline.ratings.study import KEY_FILE
+
+    new_id = {(r["condition"], r["source_sha256"]): r["clip_id"] for r in pq.read_table(study / KEY_FILE).to_pylist()}
+    out = [{k: v for k, v in {**r, "clip_id": new_id.get(r["clip"])}.items() if k != "clip"} for r in kept]
+    dropped = sum(r["clip_id"] is None for r in out)
+    if dropped:
+        print(f"cocreate: {dropped} human ratings not carried over (their clips' audio changed)", file=sys.stderr)
+    return [r for r in out if r["clip_id"] is not None]
 
 
 def resummarize(out: Path, bootstrap: int, panel_seed: int) -> dict:
@@ -398,14 +425,29 @@ def resummarize(out: Path, bootstrap: int, panel_seed: int) -> dict:
 
 def _clip_spec(out: Path, policy: str, planned: PlannedSession, world: WorldConfig):
     """The rating study's entry for one written clip: its audio, duration, condition
-    "<policy>|<planner>|<kind>" and the listener's brief."""
+    "<policy>|<planner>|<kind>", the kind's axes, the brief raters see (only what every condition
+    of the session shares: the instruction, the kind, the seed and the instrument; the planners'
+    tempo, metre and response start differ, so they are not shown) and the full brief the
+    computational listeners score against (kept in the key)."""
     from pipeline.ratings.study import ClipSpec
 
     stem = _clip_stem(out, policy, planned)
     info = json.loads(stem.with_suffix(".json").read_text())
-    brief = {**asdict(brief_of(planned, world)), "session": planned.session.id}
+    session = planned.session
+    shown = {
+        "instruction": session.instruction,
+        "kind": session.kind,
+        "seed_notes": list(session.seed_notes),
+        "instrument": list(world.rack.notes),
+    }
+    listener = {**asdict(brief_of(planned, world)), "session": session.id}
     return ClipSpec(
-        str(stem.with_suffix(".flac")), info["duration_s"], f"{policy}|{planned.planner}|{planned.session.kind}", json.dumps(brief)
+        str(stem.with_suffix(".flac")),
+        info["duration_s"],
+        f"{policy}|{planned.planner}|{session.kind}",
+        json.dumps(shown),
+        AXES_BY_KIND[session.kind],
+        json.dumps(listener),
     )
 
 
@@ -435,7 +477,7 @@ def _calibration_study(
     if study.exists():
         shutil.rmtree(study)
     clips = [_clip_spec(out, f"{CONTROL_PREFIX}{c}", p, world) for c in config.controls for p in planned]
-    create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)], config.panel_seed)
+    create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)])
     rate_study(study, config.raters, config.panel_seed)
     return study
 
@@ -449,13 +491,15 @@ def run_cocreate(
     anchors_config,
     out: Path,
     progress: bool = True,
+    force: bool = False,
 ) -> dict:
     from tqdm import tqdm
 
+    from pipeline.outputs import own_output
     from pipeline.ratings.study import append_ratings, create_study
     from training.registry import policy_spec
 
-    out = Path(out)
+    out = own_output(out, "cocreate", inputs=[bank_dir], force=force)
     sessions = load_sessions(config.sessions).limited(config.max_sessions_per_kind)
     planned = plan_sessions(sessions, world, teleop, config.planners, bank_dir, anchors_config)
     atomic_write_json(
@@ -489,7 +533,7 @@ def run_cocreate(
     bar.close()
     render_controls(planned, config.controls, world, out)
     study = out / "study"
-    kept = _human_ratings(study)
+    kept, tokens = _human_ratings(study)
     if study.exists():  # the study is rebuilt from the clips; proxy ratings are regenerated, human ratings kept
         import shutil
 
@@ -499,10 +543,10 @@ def run_cocreate(
         for policy in [job.policy for job in jobs] + [f"{CONTROL_PREFIX}{c}" for c in config.controls]
         for p in planned
     ]
-    create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)] + list(config.human_raters), config.panel_seed)
+    create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)] + list(config.human_raters), tokens)
     atomic_write_json(out / "panel.json", {"source": PROXY_SOURCE, "listeners": rate_study(study, config.raters, config.panel_seed)})
     if kept:
-        append_ratings(study, kept, where="human ratings kept from the previous study")
+        append_ratings(study, _carried_over(study, kept), where="human ratings kept from the previous study")
     calibration = _calibration_study(config, world, teleop, bank_dir, anchors_config, {p.session.id for p in planned}, out)
     summary = summarize_study(study, config.bootstrap, config.panel_seed, calibration)
     executions = []

@@ -34,6 +34,7 @@ from pipeline.anchors.styles import HANDMADE_MOTIFS, STYLES, style_for
 from pipeline.atomic import atomic_open, atomic_write_json
 from pipeline.music.pitch import note_to_midi
 from pipeline.music.structured_plan import StructuredPlan
+from pipeline.outputs import own_output
 
 BANK_FORMAT = "copolicy-anchors/1"
 EMBEDDER_DIR = "embedder"  # the ONNX sentence model inside a bank (pipeline.anchors.embedding.OnnxEmbedder)
@@ -245,8 +246,8 @@ def build_anchors(instrument: tuple[str, ...], config: AnchorConfig, progress: b
     return anchors, stats
 
 
-def write_bank(anchors: list[Anchor], stats: dict, out: Path | str, instrument: tuple[str, ...]) -> None:
-    out = Path(out)
+def write_bank(anchors: list[Anchor], stats: dict, out: Path | str, instrument: tuple[str, ...], force: bool = False) -> None:
+    out = own_output(out, "anchors", force=force)
     (out / "scores").mkdir(parents=True, exist_ok=True)
     for a in anchors:
         image = render_score(
@@ -311,6 +312,10 @@ class AnchorBank:
             embeddings = np.load(root / "embeddings.npy")
         except FileNotFoundError as exc:
             raise FileNotFoundError(f"{root}: not an anchor bank ({exc.filename} missing); run `copolicy anchors build`") from None
+        except (ValueError, OSError, json.JSONDecodeError) as exc:  # numpy / parquet / json errors of a damaged file
+            raise ValueError(
+                f"{root}: a file of the anchor bank is damaged ({type(exc).__name__}: {exc}); rebuild it with `copolicy anchors build`"
+            ) from None
         if meta.get("format") != BANK_FORMAT or embeddings.shape != (len(rows), DIM):
             raise ValueError(
                 f"{root}: bank.json format {meta.get('format')!r} / embeddings {embeddings.shape} do not match {len(rows)} anchors"
@@ -349,8 +354,10 @@ def parse_meter(text: str) -> str | None:
     return "3/4" if re.search(r"\bwaltz\b", text.lower()) else None
 
 
-def build_bank(out: Path | str, instrument: tuple[str, ...], config: AnchorConfig = AnchorConfig(), progress: bool = True) -> dict:
+def build_bank(
+    out: Path | str, instrument: tuple[str, ...], config: AnchorConfig = AnchorConfig(), progress: bool = True, force: bool = False
+) -> dict:
     start = time.perf_counter()
     anchors, stats = build_anchors(instrument, config, progress)
-    write_bank(anchors, stats, out, instrument)
+    write_bank(anchors, stats, out, instrument, force)
     return {**stats, "count": len(anchors), "seconds": time.perf_counter() - start}

@@ -24,6 +24,7 @@ from pipeline.atomic import atomic_write_json
 from pipeline.dataset.card import dataset_card
 from pipeline.dataset.layout import ACTION_KEY, ENV_KEY, IMAGE_KEY, STATE_KEY, STRIKE_KEY, environment_state, features, task_string
 from pipeline.dataset.splits import SPLITS, assign_split
+from pipeline.outputs import claim_output, mark_output
 from pipeline.record.mcap_io import EpisodeRecord, read_episode
 from pipeline.sim.mjcf import JOINT_RANGES_DEG
 from pipeline.teleop.strike import STRIKE_DIM
@@ -134,11 +135,17 @@ def _side_row(record: EpisodeRecord, episode_index: int, split: str) -> dict:
     return {"episode_index": episode_index, "split": split, **summary, "scene_json": json.dumps(scene, sort_keys=True)}
 
 
-def build_dataset(raw: Path | str, out: Path | str, config: BuildConfig = BuildConfig(), progress: bool = True) -> BuildReport:
+def build_dataset(
+    raw: Path | str, out: Path | str, config: BuildConfig = BuildConfig(), progress: bool = True, force: bool = False
+) -> BuildReport:
+    """Validate every session under `raw`, then write the dataset to `out`, replaced atomically.
+    `out` must not be or contain `raw`, and an existing non-empty `out` must be a previous build
+    output unless `force` (`pipeline.outputs.claim_output`)."""
     os.environ.setdefault("SVT_LOG", "1")  # SVT-AV1 logs every encoder setting unless told errors only
     from lerobot.datasets.lerobot_dataset import LeRobotDataset  # heavy import, only when building
 
     raw, out = Path(raw), Path(out)
+    claim_output(out, "build", inputs=[raw], force=force)
     start = time.perf_counter()
     paths = discover_sessions(raw)
     limits = joint_limits_rad()
@@ -216,6 +223,7 @@ def build_dataset(raw: Path | str, out: Path | str, config: BuildConfig = BuildC
     )
     pq.write_table(pa.Table.from_pylist(side_rows), tmp / SIDE_TABLE)
     (tmp / "README.md").write_text(dataset_card(tmp, config, side_rows, first))
+    mark_output(tmp, "build")
 
     if out.exists():
         old = out.parent / f".{out.name}.old"

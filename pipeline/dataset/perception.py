@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pipeline.atomic import atomic_directory, atomic_write_json
+from pipeline.atomic import atomic_write_json
+from pipeline.outputs import atomic_output, claim_output
 from pipeline.record.mcap_io import JPEG_QUALITY, decode_jpeg, encode_jpeg
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.render import SharedRenderer
@@ -104,17 +105,24 @@ def through_dataset_codecs(frames: np.ndarray, vcodec: str, fps: int) -> np.ndar
 
 
 def write_perception_set(
-    out: Path | str, world: WorldConfig, teleop: TeleopConfig, config: PerceptionConfig, vcodec: str, progress: bool = True
+    out: Path | str,
+    world: WorldConfig,
+    teleop: TeleopConfig,
+    config: PerceptionConfig,
+    vcodec: str,
+    progress: bool = True,
+    force: bool = False,
 ) -> dict:
     """Render the set, pass it through the dataset's codecs (`vcodec`: params build.vcodec) and
     write it to `out` (replaced atomically); returns the card."""
     from safetensors.numpy import save_file
 
+    claim_output(out, "perception", force=force)  # before minutes of rendering
     start = time.perf_counter()
     scenes = [perception_scene(world, config.seed, i) for i in range(config.scenes)]
     frames = through_dataset_codecs(render_perception_frames(world, teleop, scenes, progress), vcodec, int(round(world.physics.control_hz)))
     seconds = time.perf_counter() - start
-    with atomic_directory(out) as tmp:
+    with atomic_output(out, "perception", force=force) as tmp:
         save_file({"frames": frames}, str(tmp / FRAMES_FILE))
         atomic_write_json(tmp / SCENES_FILE, [s.to_dict() for s in scenes])
         card = {

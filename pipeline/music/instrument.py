@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +26,8 @@ class Instrument:
             raise ValueError(
                 f"instrument needs >= 2 notes with one fundamental each, got {len(self.notes)} notes, {len(self.fundamentals_hz)} fundamentals"
             )
+        if not all(math.isfinite(f) and f > 0 for f in self.fundamentals_hz):
+            raise ValueError(f"fundamentals_hz must be positive frequencies in Hz, got {self.fundamentals_hz}")
         if any(b <= a for a, b in zip(self.fundamentals_hz, self.fundamentals_hz[1:])):
             raise ValueError(f"fundamentals_hz must be strictly ascending, got {self.fundamentals_hz}")
 

@@ -177,7 +177,9 @@ def transcribe(
     config: TranscriberConfig = TranscriberConfig(),
     t0_s: float | None = None,
 ) -> list[TranscribedNote]:
-    """Notes heard in mono audio `y` (float, any scale) at `sr` Hz."""
+    """Notes heard in mono audio `y` (float, any scale) at `sr` Hz, quantised at `tempo_bpm` (> 0)."""
+    if not (math.isfinite(tempo_bpm) and tempo_bpm > 0):
+        raise ValueError(f"tempo_bpm: expected a positive tempo in BPM, got {tempo_bpm}")
     y = np.asarray(y, dtype=np.float32)
     if y.ndim != 1:
         raise ValueError(f"expected mono audio, got shape {y.shape}")

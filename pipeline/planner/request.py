@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from pipeline.music.pitch import note_to_midi
@@ -27,6 +28,10 @@ class PlanRequest:
             raise ValueError("seed_notes: expected at least one note")
         if len(self.seed_durations_beats) != len(self.seed_notes):
             raise ValueError(f"seed_durations_beats: expected {len(self.seed_notes)} values, got {len(self.seed_durations_beats)}")
+        if not all(math.isfinite(d) and d > 0 for d in self.seed_durations_beats):
+            raise ValueError(f"seed_durations_beats: expected positive durations in beats, got {list(self.seed_durations_beats)}")
+        if self.tempo_bpm is not None and not (math.isfinite(self.tempo_bpm) and self.tempo_bpm > 0):
+            raise ValueError(f"tempo_bpm: expected a positive tempo in BPM (or none: the planner chooses), got {self.tempo_bpm}")
         for n in (*self.seed_notes, *self.instrument, *self.occluded, *self.vibrating, *self.unreachable):
             note_to_midi(n)
         for field in ("occluded", "vibrating", "unreachable"):

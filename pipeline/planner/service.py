@@ -113,6 +113,8 @@ def make_server(service: PlanService, host: str = "127.0.0.1", port: int = 8765)
                 self._reply(200, service.plan(body))
             except json.JSONDecodeError as exc:
                 self._reply(400, {"error": f"request: not valid JSON ({exc})"})
+            except RecursionError:
+                self._reply(400, {"error": "request: JSON nested too deeply"})
             except ValueError as exc:
                 self._reply(400, {"error": str(exc)})
 

@@ -75,9 +75,17 @@ def krippendorff_alpha(data: np.ndarray, metric: str = "interval") -> float:
     return 1.0 if expected == 0 else float(1.0 - observed / expected)
 
 
-def agreement_per_axis(root) -> dict[str, float]:
-    """Interval alpha per axis, raters × clips."""
-    ratings = read_table(root, RATINGS_FILE).to_pylist()
+PROXY_PREFIX = "proxy:"  # ratings from computational listeners carry source "proxy:<panel>"
+
+
+def is_human(row: dict) -> bool:
+    return not row["source"].startswith(PROXY_PREFIX)
+
+
+def agreement_per_axis(root, human: bool | None = None) -> dict[str, float]:
+    """Interval alpha per axis, raters × clips; `human` True / False: the human or the
+    computational raters alone (the two are never pooled in a report), None: every rating."""
+    ratings = [r for r in read_table(root, RATINGS_FILE).to_pylist() if human is None or is_human(r) == human]
     out = {}
     for axis in sorted({r["axis"] for r in ratings}):
         rows = [r for r in ratings if r["axis"] == axis]
@@ -87,4 +95,27 @@ def agreement_per_axis(root) -> dict[str, float]:
         for r in rows:
             grid[raters.index(r["rater_id"]), clips.index(r["clip_id"])] = r["score"]
         out[axis] = krippendorff_alpha(grid)
+    return out
+
+
+def rater_screen(root, reference: str, anchor: str) -> list[dict]:
+    """Post-screening of each human rater (BS.1534 practice): their mean score on the hidden
+    reference's clips (conditions starting with `reference`) against the low anchor's (`anchor`);
+    a rater who does not score the reference above the anchor is flagged, never dropped."""
+    condition_of = {r["clip_id"]: r["condition"] for r in read_table(root, KEY_FILE).to_pylist()}
+    out = []
+    ratings = [r for r in read_table(root, RATINGS_FILE).to_pylist() if is_human(r)]
+    for rater in sorted({r["rater_id"] for r in ratings}):
+        mine = [r for r in ratings if r["rater_id"] == rater]
+        ref = [r["score"] for r in mine if condition_of[r["clip_id"]].startswith(reference)]
+        low = [r["score"] for r in mine if condition_of[r["clip_id"]].startswith(anchor)]
+        if ref and low:
+            out.append(
+                {
+                    "rater_id": rater,
+                    "reference": float(np.mean(ref)),
+                    "anchor": float(np.mean(low)),
+                    "passed": bool(np.mean(ref) > np.mean(low)),
+                }
+            )
     return out

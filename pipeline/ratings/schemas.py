@@ -1,5 +1,6 @@
 """Arrow schemas of the rating study. Rater-facing tables live in `<study>/blind/`; the key that
-maps clips to conditions lives in `<study>/key/` and is never written to a rater-facing file."""
+maps clips to conditions lives in `<study>/key/`, and the raters' secret links in
+`<study>/private/`; neither is ever written to a rater-facing file."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ CLIPS = pa.schema(
         pa.field("clip_id", pa.string(), nullable=False),  # anonymised, random; reveals nothing about the condition
         pa.field("audio_path", pa.string(), nullable=False),  # audio/<clip_id>.<ext>, relative to the study root
         pa.field("duration_s", pa.float64(), nullable=False),
-        pa.field("brief", pa.string(), nullable=False),  # what raters are told about the clip (JSON or text); never the condition
+        pa.field("brief", pa.string(), nullable=False),  # what raters are told: only what every condition of the clip's session shares
+        pa.field("axes", pa.list_(pa.string()), nullable=False),  # the axes this clip is rated on (the study design's, per kind)
     ]
 )
 
@@ -40,5 +42,11 @@ KEY = pa.schema(
     [
         pa.field("clip_id", pa.string(), nullable=False),
         pa.field("condition", pa.string(), nullable=False),
+        pa.field(
+            "listener_brief", pa.string(), nullable=False
+        ),  # the full brief computational listeners score against (may differ by condition)
+        pa.field(
+            "source_sha256", pa.string(), nullable=False
+        ),  # the audio's content hash: the same clip keeps its id when a study is rebuilt
     ]
 )

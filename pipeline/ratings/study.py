@@ -1,15 +1,32 @@
 """Create a blinded, randomised rating study and append validated ratings to it.
 
-Layout: `<study>/audio/<clip_id>.wav`, `<study>/blind/clips.parquet`, `<study>/blind/assignments.parquet`,
-`<study>/ratings.parquet`, `<study>/key/key.parquet`. Every write is atomic; a rejected import
-writes nothing.
+Layout: `<study>/audio/<clip_id>.<ext>`, `<study>/blind/clips.parquet`,
+`<study>/blind/assignments.parquet`, `<study>/ratings.parquet` (rater-facing),
+`<study>/key/key.parquet` (clip -> condition) and `<study>/private/` (the raters' secret link
+tokens and the rating page's session key). Blinded by construction:
+
+- clip ids and every rater's presentation order come from a secret drawn at creation
+  (`secrets`), never from a public seed, so nothing in params recovers which clip is which;
+- the audio is copied under the id with one modification time for every file, so no file
+  attribute orders the clips by condition;
+- a clip's brief holds only what the caller says every condition of its session shares.
+
+Every write is atomic and runs under a lock that holds across processes (`study_lock`), so the
+rating page and `copolicy ratings import` can run at once; a rejected import writes nothing.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import datetime as dt
+import fcntl
+import hashlib
+import json
+import os
+import secrets
 from collections import Counter
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,14 +34,17 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from pipeline.atomic import atomic_open
+from pipeline.atomic import atomic_open, remove_stale_partials
 from pipeline.ratings.schemas import ASSIGNMENTS, AXES, CLIPS, KEY, RATINGS, SCORE_RANGE
 
 CLIPS_FILE = "blind/clips.parquet"
 ASSIGNMENTS_FILE = "blind/assignments.parquet"
 RATINGS_FILE = "ratings.parquet"
 KEY_FILE = "key/key.parquet"
+RATERS_FILE = "private/raters.json"  # rater id -> secret link token
+LOCK_FILE = ".lock"
 CSV_COLUMNS = ("rater_id", "clip_id", "axis", "score", "time")
+STUDY_FOLDERS = ("", "audio", "blind", "key", "private")
 
 
 class RatingImportError(ValueError):
@@ -33,10 +53,16 @@ class RatingImportError(ValueError):
 
 @dataclass(frozen=True)
 class ClipSpec:
+    """A clip to present. `brief` is shown to raters with it and must hold only what every
+    condition of its session shares; `listener_brief` (kept in the key, never shown) is what a
+    computational listener scores against; `axes` are the study design's axes for this clip."""
+
     source_path: str  # audio file to present; copied into the study under the anonymous id
     duration_s: float
     condition: str
-    brief: str = ""  # shown to raters with the clip (e.g. the session's instruction and seed)
+    brief: str = ""
+    axes: tuple[str, ...] = AXES
+    listener_brief: str = ""
 
 
 def _write(table: pa.Table, path: Path) -> None:
@@ -44,47 +70,90 @@ def _write(table: pa.Table, path: Path) -> None:
         pq.write_table(table, handle)
 
 
-def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], seed: int) -> None:
-    """Every rater rates every clip, each in an independent random order; clip ids are random and
-    the audio is copied to `audio/<clip_id><ext>`, so no rater-facing name reveals a condition.
-    Requires the same number of clips in every condition."""
+@contextlib.contextmanager
+def study_lock(root: Path | str) -> Iterator[None]:
+    """An exclusive lock on the study that holds across processes (flock on `<study>/.lock`):
+    every read-modify-write of the ratings table runs inside it."""
+    path = Path(root) / LOCK_FILE
+    with open(path, "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def remove_study_partials(root: Path | str) -> list[Path]:
+    """Temp files left in the study's folders by an interrupted writer (call before serving)."""
+    return [p for folder in STUDY_FOLDERS if (Path(root) / folder).is_dir() for p in remove_stale_partials(Path(root) / folder)]
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], tokens: dict[str, str] | None = None) -> dict[str, str]:
+    """Every rater rates every clip, each in an independent random order drawn from a secret;
+    clip ids are secret random tokens; the audio is copied to `audio/<clip_id><ext>` with one
+    modification time for all files. Requires the same number of clips in every condition and
+    design axes for every clip. Returns each rater's secret link token (also in `private/`);
+    `tokens` keeps the links of raters of a previous build of the study."""
     root = Path(root)
     for c in clips:
         if not Path(c.source_path).is_file():
             raise FileNotFoundError(f"{c.source_path}: clip audio not found (condition {c.condition!r})")
+        if not c.axes or any(a not in AXES for a in c.axes):
+            raise ValueError(f"{c.source_path}: axes {list(c.axes)} must be a non-empty subset of {list(AXES)}")
     per_condition = Counter(c.condition for c in clips)
     if len(set(per_condition.values())) > 1:
         raise ValueError(f"every condition needs the same number of clips, got {dict(per_condition)}")
     if len(set(raters)) != len(raters) or not raters:
         raise ValueError(f"raters must be unique and non-empty, got {raters}")
-    rng = np.random.default_rng(seed)
-    ids = [f"clip-{rng.integers(16**8):08x}" for _ in clips]
-    while len(set(ids)) < len(ids):  # astronomically rare, but ids must be unique
-        ids = [f"clip-{rng.integers(16**8):08x}" for _ in clips]
+    rng = np.random.default_rng(int.from_bytes(secrets.token_bytes(16), "big"))  # the order's secret
+    ids = [f"clip-{secrets.token_hex(8)}" for _ in clips]
     audio = [f"audio/{ids[i]}{Path(c.source_path).suffix}" for i, c in enumerate(clips)]
+    stamp = dt.datetime.now(dt.UTC).replace(microsecond=0).timestamp()
     for c, rel in zip(clips, audio):
         with atomic_open(root / rel, "wb") as handle:
             handle.write(Path(c.source_path).read_bytes())
+        os.utime(root / rel, (stamp, stamp))  # every file the same time: no order by mtime
     shuffled = rng.permutation(len(clips))  # the clip table's row order carries no condition either
-    _write(
-        pa.Table.from_pylist(
-            [
-                {"clip_id": ids[i], "audio_path": audio[i], "duration_s": float(clips[i].duration_s), "brief": clips[i].brief}
-                for i in shuffled
-            ],
-            schema=CLIPS,
-        ),
-        root / CLIPS_FILE,
-    )
-    _write(
-        pa.Table.from_pylist([{"clip_id": ids[i], "condition": clips[i].condition} for i in range(len(clips))], schema=KEY), root / KEY_FILE
-    )
+    clip_rows = [
+        {
+            "clip_id": ids[i],
+            "audio_path": audio[i],
+            "duration_s": float(clips[i].duration_s),
+            "brief": clips[i].brief,
+            "axes": list(clips[i].axes),
+        }
+        for i in shuffled
+    ]
+    _write(pa.Table.from_pylist(clip_rows, schema=CLIPS), root / CLIPS_FILE)
+    key_rows = [
+        {"clip_id": ids[i], "condition": c.condition, "listener_brief": c.listener_brief, "source_sha256": _sha256(Path(c.source_path))}
+        for i, c in enumerate(clips)
+    ]
+    _write(pa.Table.from_pylist([key_rows[i] for i in shuffled], schema=KEY), root / KEY_FILE)
     rows = []
     for rater in raters:
         for position, i in enumerate(rng.permutation(len(clips))):
             rows.append({"rater_id": rater, "clip_id": ids[i], "position": position})
     _write(pa.Table.from_pylist(rows, schema=ASSIGNMENTS), root / ASSIGNMENTS_FILE)
     _write(RATINGS.empty_table(), root / RATINGS_FILE)
+    tokens = {rater: (tokens or {}).get(rater) or secrets.token_urlsafe(24) for rater in raters}
+    with atomic_open(root / RATERS_FILE, "w") as handle:
+        json.dump(tokens, handle, indent=2, sort_keys=True)
+    os.chmod(root / RATERS_FILE, 0o600)
+    return tokens
+
+
+def rater_tokens(root: Path | str) -> dict[str, str]:
+    """Rater id -> secret link token (`private/raters.json`)."""
+    path = Path(root) / RATERS_FILE
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: missing; the study has no rater links (create it with `create_study`)") from None
 
 
 def read_table(root: Path | str, name: str) -> pa.Table:
@@ -96,38 +165,40 @@ def read_table(root: Path | str, name: str) -> pa.Table:
 
 def append_ratings(root: Path | str, rows: list[dict], where: str = "ratings") -> int:
     """Validate `rows` (rater_id, clip_id, axis, score, time: datetime, source) against the study
-    and append them. Raises RatingImportError naming the row and field; writes nothing on error."""
+    and append them, under the study's lock. Raises RatingImportError naming the row and field;
+    writes nothing on error. A clip takes only its own design axes."""
     root = Path(root)
-    clips = set(read_table(root, CLIPS_FILE).column("clip_id").to_pylist())
+    clip_axes = {c["clip_id"]: tuple(c["axes"]) for c in read_table(root, CLIPS_FILE).select(["clip_id", "axes"]).to_pylist()}
     assignments = read_table(root, ASSIGNMENTS_FILE).to_pylist()
     raters = {a["rater_id"] for a in assignments}
     assigned = {(a["rater_id"], a["clip_id"]) for a in assignments}
-    existing = read_table(root, RATINGS_FILE)
-    seen = {(r["rater_id"], r["clip_id"], r["axis"]) for r in existing.select(["rater_id", "clip_id", "axis"]).to_pylist()}
-    for n, row in enumerate(rows, start=1):
-        label = f"{where} row {n}"
-        if row["clip_id"] not in clips:
-            raise RatingImportError(f"{label}: clip_id {row['clip_id']!r} is not a clip of this study")
-        if row["rater_id"] not in raters:
-            raise RatingImportError(f"{label}: rater_id {row['rater_id']!r} is not a rater of this study")
-        if (row["rater_id"], row["clip_id"]) not in assigned:
-            raise RatingImportError(f"{label}: clip {row['clip_id']!r} is not assigned to rater {row['rater_id']!r}")
-        if row["axis"] not in AXES:
-            raise RatingImportError(f"{label}: axis {row['axis']!r} is not one of {AXES}")
-        score = row["score"]
-        if (
-            not isinstance(score, (int, float))
-            or isinstance(score, bool)
-            or not np.isfinite(score)
-            or not SCORE_RANGE[0] <= score <= SCORE_RANGE[1]
-        ):
-            raise RatingImportError(f"{label}: score {score!r} is outside {list(SCORE_RANGE)}")
-        key = (row["rater_id"], row["clip_id"], row["axis"])
-        if key in seen:
-            raise RatingImportError(f"{label}: duplicate rating for rater {key[0]!r}, clip {key[1]!r}, axis {key[2]!r}")
-        seen.add(key)
-    new = pa.Table.from_pylist([{**r, "score": float(r["score"])} for r in rows], schema=RATINGS)
-    _write(pa.concat_tables([existing, new]), root / RATINGS_FILE)
+    with study_lock(root):
+        existing = read_table(root, RATINGS_FILE)
+        seen = {(r["rater_id"], r["clip_id"], r["axis"]) for r in existing.select(["rater_id", "clip_id", "axis"]).to_pylist()}
+        for n, row in enumerate(rows, start=1):
+            label = f"{where} row {n}"
+            if row["clip_id"] not in clip_axes:
+                raise RatingImportError(f"{label}: clip_id {row['clip_id']!r} is not a clip of this study")
+            if row["rater_id"] not in raters:
+                raise RatingImportError(f"{label}: rater_id {row['rater_id']!r} is not a rater of this study")
+            if (row["rater_id"], row["clip_id"]) not in assigned:
+                raise RatingImportError(f"{label}: clip {row['clip_id']!r} is not assigned to rater {row['rater_id']!r}")
+            if row["axis"] not in clip_axes[row["clip_id"]]:
+                raise RatingImportError(f"{label}: axis {row['axis']!r} is not one of this clip's axes {list(clip_axes[row['clip_id']])}")
+            score = row["score"]
+            if (
+                not isinstance(score, (int, float))
+                or isinstance(score, bool)
+                or not np.isfinite(score)
+                or not SCORE_RANGE[0] <= score <= SCORE_RANGE[1]
+            ):
+                raise RatingImportError(f"{label}: score {score!r} is outside {list(SCORE_RANGE)}")
+            key = (row["rater_id"], row["clip_id"], row["axis"])
+            if key in seen:
+                raise RatingImportError(f"{label}: duplicate rating for rater {key[0]!r}, clip {key[1]!r}, axis {key[2]!r}")
+            seen.add(key)
+        new = pa.Table.from_pylist([{**r, "score": float(r["score"])} for r in rows], schema=RATINGS)
+        _write(pa.concat_tables([existing, new]), root / RATINGS_FILE)
     return len(rows)
 
 

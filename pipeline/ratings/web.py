@@ -1,23 +1,50 @@
-"""The rating page for human experts (`copolicy ratings serve`): a rater logs in with their id,
-hears their blinded clips in their assigned order and scores each axis 0–100.
+"""The rating page for human experts (`copolicy ratings serve`), built the way listening tests
+are (ITU-R BS.1534 / MUSHRA pages): a rater opens their personal link, hears their blinded clips
+in their assigned order, plays each to its end, and scores the clip's own axes on 0–100 sliders
+with labelled ranges.
 
-Submissions go through `study.append_ratings` (the validation of `copolicy ratings import`:
-unknown rater or clip, unassigned clip, out-of-range score, duplicate → the message is shown on
-the page and nothing is written), under a lock so concurrent raters cannot interleave the
-table's read-modify-write. A rater who comes back resumes at their first unrated clip. The app
-reads only the rater-facing tables (`blind/`, `ratings.parquet`) and serves audio only through
-the clip table; the condition key (`key/`) is never opened.
+- **Who rates:** each rater has a secret link token (`create_study` draws it; `copolicy ratings
+  links` prints the links). The link opens a server-side session kept in the study's
+  `private/sessions.json`, so sessions survive a restart and end at logout; the cookie is
+  HttpOnly and SameSite=Strict, and every form carries the session's CSRF token.
+- **What they see:** only the rater-facing tables (`blind/`, `ratings.parquet`); the condition
+  key (`key/`) is never opened. Audio goes out without validators (no ETag, no Last-Modified,
+  no caching), and only the rater's current clip is served.
+- **What is kept:** a submission is accepted only for the rater's next clip in their assigned
+  order, only on that clip's design axes, and only once the clip has been played to its end
+  (the page enables the button on the audio's `ended` event; the server checks that the clip's
+  duration has passed since it served the audio). It goes through `study.append_ratings` (the
+  validation of `copolicy ratings import`) under the study's cross-process lock, so no
+  acknowledged rating is lost and none is stored twice.
 """
 
 from __future__ import annotations
 
 import datetime as dt
+import hmac
+import json
 import secrets
-import threading
+import time
 from pathlib import Path
 
-from pipeline.ratings.schemas import AXES, SCORE_RANGE
-from pipeline.ratings.study import ASSIGNMENTS_FILE, CLIPS_FILE, RATINGS_FILE, RatingImportError, append_ratings, read_table
+from pipeline.atomic import atomic_open
+from pipeline.ratings.schemas import SCORE_RANGE
+from pipeline.ratings.study import (
+    ASSIGNMENTS_FILE,
+    CLIPS_FILE,
+    RATINGS_FILE,
+    RatingImportError,
+    append_ratings,
+    rater_tokens,
+    read_table,
+    remove_study_partials,
+    study_lock,
+)
+
+SESSIONS_FILE = "private/sessions.json"
+COOKIE = "copolicy_rater_session"
+PLAYBACK_SLACK_S = 0.25  # a submission may come this much before the clip's duration has passed since it was served
+SCALE = ((0, "bad"), (20, "poor"), (40, "fair"), (60, "good"), (80, "excellent"))  # BS.1534's labelled ranges
 
 AXIS_HELP = {
     "intent": "how well the response follows the instruction",
@@ -32,39 +59,112 @@ PAGE = """<!doctype html>
 body {{ font-family: system-ui, sans-serif; max-width: 42rem; margin: 2rem auto; padding: 0 1rem; color: #222; }}
 .error {{ background: #fde8e8; border: 1px solid #d33; padding: .6rem; border-radius: 4px; }}
 .note {{ background: #eef6ee; border: 1px solid #4a4; padding: .6rem; border-radius: 4px; }}
-label {{ display: block; margin-top: .8rem; font-weight: 600; }} small {{ font-weight: normal; color: #555; }}
-input[type=number] {{ width: 5rem; }} audio {{ width: 100%; margin: .8rem 0; }} .brief {{ color: #333; font-style: italic; }}
+label {{ display: block; margin-top: 1rem; font-weight: 600; }} small {{ font-weight: normal; color: #555; }}
+input[type=range] {{ width: 100%; }} .scale {{ display: flex; justify-content: space-between; font-size: .8rem; color: #555; }}
+output {{ font-weight: 600; }} audio {{ width: 100%; margin: .8rem 0; }} .brief {{ color: #333; font-style: italic; }}
+progress {{ width: 100%; }}
 </style></head><body>
 <h1>Listening study</h1>
 {body}
 </body></html>"""
+
+SCRIPT = """<script>
+const audio = document.getElementById("clip"), submit = document.getElementById("submit");
+const sliders = Array.from(document.querySelectorAll("input[type=range]"));
+const touched = new Set();
+function update() {
+  const ready = document.getElementById("played").value === "1" && touched.size === sliders.length;
+  submit.disabled = !ready;
+  document.getElementById("hint").textContent = ready ? "" :
+    (document.getElementById("played").value !== "1" ? "Play the clip to its end to rate it." : "Move every slider.");
+}
+audio.addEventListener("ended", () => { document.getElementById("played").value = "1"; update(); });
+for (const s of sliders) {
+  s.addEventListener("input", () => { touched.add(s.name); document.getElementById(s.name + "-value").textContent = s.value; update(); });
+}
+update();
+</script>"""
 
 
 def _esc(text: str) -> str:
     return str(text).replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")
 
 
+class SessionStore:
+    """Rater sessions on disk (`private/sessions.json`, written atomically under the study lock):
+    session id -> rater, CSRF token, and when the rater's current clip was served."""
+
+    def __init__(self, study: Path):
+        self.study, self.path = study, study / SESSIONS_FILE
+
+    def _read(self) -> dict:
+        try:
+            return json.loads(self.path.read_text())
+        except FileNotFoundError:
+            return {}
+
+    def _write(self, sessions: dict) -> None:
+        with atomic_open(self.path, "w") as handle:
+            json.dump(sessions, handle, indent=1, sort_keys=True)
+        self.path.chmod(0o600)
+
+    def create(self, rater: str) -> str:
+        sid = secrets.token_urlsafe(32)
+        with study_lock(self.study):
+            sessions = self._read()
+            sessions[sid] = {"rater": rater, "csrf": secrets.token_urlsafe(24), "served": {}}
+            self._write(sessions)
+        return sid
+
+    def get(self, sid: str | None) -> dict | None:
+        return self._read().get(sid) if sid else None
+
+    def served(self, sid: str, clip_id: str) -> None:
+        """Note the first time the rater's current clip was served in this session."""
+        with study_lock(self.study):
+            sessions = self._read()
+            if sid in sessions:
+                sessions[sid]["served"].setdefault(clip_id, time.time())
+                self._write(sessions)
+
+    def delete(self, sid: str) -> None:
+        with study_lock(self.study):
+            sessions = self._read()
+            if sessions.pop(sid, None) is not None:
+                self._write(sessions)
+
+
 class RatingSite:
-    """The study's rater-facing state: clips, each rater's order, and who rated what."""
+    """The study's rater-facing state: clips, each rater's order, who rated what, the links."""
 
     def __init__(self, study: Path | str):
         self.study = Path(study)
+        remove_study_partials(self.study)  # temp files of a writer that was killed
         clips = read_table(self.study, CLIPS_FILE).to_pylist()
         self.clips = {c["clip_id"]: c for c in clips}
         self.order: dict[str, list[str]] = {}
         for a in sorted(read_table(self.study, ASSIGNMENTS_FILE).to_pylist(), key=lambda a: (a["rater_id"], a["position"])):
             self.order.setdefault(a["rater_id"], []).append(a["clip_id"])
         read_table(self.study, RATINGS_FILE)  # the ratings table must exist before raters write to it
-        self.lock = threading.Lock()
+        self.tokens = rater_tokens(self.study)
+        self.sessions = SessionStore(self.study)
+
+    def rater_of_token(self, token: str) -> str | None:
+        """The rater whose secret link token this is (compared in constant time), else None."""
+        found = None
+        for rater, secret in self.tokens.items():
+            if hmac.compare_digest(secret.encode(), token.encode()):
+                found = rater
+        return found
 
     def rated(self, rater: str) -> set[str]:
-        """Clips `rater` has scored on every axis."""
+        """Clips `rater` has scored on every one of the clip's axes."""
         rows = read_table(self.study, RATINGS_FILE).select(["rater_id", "clip_id", "axis"]).to_pylist()
         axes: dict[str, set[str]] = {}
         for r in rows:
             if r["rater_id"] == rater:
                 axes.setdefault(r["clip_id"], set()).add(r["axis"])
-        return {c for c, a in axes.items() if a >= set(AXES)}
+        return {c for c, a in axes.items() if a >= set(self.clips[c]["axes"])}
 
     def next_clip(self, rater: str) -> tuple[str | None, int, int]:
         """(first unrated clip in the rater's order or None, clips done, clips assigned)."""
@@ -73,128 +173,163 @@ class RatingSite:
         pending = [c for c in order if c not in done]
         return (pending[0] if pending else None), len(order) - len(pending), len(order)
 
-    def submit(self, rater: str, clip_id: str, scores: dict[str, str]) -> int:
+    def submit(self, rater: str, session: dict, clip_id: str, form: dict[str, str]) -> int:
         """Validate and append one clip's scores (form strings) for `rater`; RatingImportError
         (nothing written) names what is wrong."""
+        expected, _, _ = self.next_clip(rater)
+        if clip_id != expected:
+            raise RatingImportError(f"clip {clip_id!r} is not your next clip; clips are rated in your assigned order")
+        clip = self.clips[clip_id]
+        served = session["served"].get(clip_id)
+        if form.get("played") != "1" or served is None or time.time() - served < clip["duration_s"] - PLAYBACK_SLACK_S:
+            raise RatingImportError("play the clip to its end before rating it")
         rows = []
         now = dt.datetime.now(dt.UTC)
-        for axis in AXES:
-            raw = scores.get(axis, "").strip()
+        for axis in clip["axes"]:
+            raw = form.get(axis, "").strip()
             try:
                 score = float(raw)
             except ValueError:
                 raise RatingImportError(f"{axis}: expected a number in {list(SCORE_RANGE)}, got {raw!r}") from None
             rows.append({"rater_id": rater, "clip_id": clip_id, "axis": axis, "score": score, "time": now, "source": "human"})
-        with self.lock:
-            return append_ratings(self.study, rows, where="submission")
+        return append_ratings(self.study, rows, where="submission")
 
     def audio_path(self, rater: str, clip_id: str) -> Path | None:
-        """The audio of a clip assigned to `rater`, inside the study's audio folder; else None."""
-        if clip_id not in self.order.get(rater, ()):
+        """The audio of the rater's current clip, inside the study's audio folder; else None."""
+        if self.next_clip(rater)[0] != clip_id:
             return None
         path = (self.study / self.clips[clip_id]["audio_path"]).resolve()
         audio_root = (self.study / "audio").resolve()
         return path if path.is_file() and audio_root in path.parents else None
 
 
-def create_app(study: Path | str, secret_key: str | None = None):
+def _slider(axis: str) -> str:
+    ticks = "".join(f"<span>{low}–{low + 20} {name}</span>" for low, name in SCALE)
+    return (
+        f'<label for="{axis}">{axis} <small>({_esc(AXIS_HELP[axis])})</small> <output id="{axis}-value">–</output></label>'
+        f'<input type="range" id="{axis}" name="{axis}" min="{SCORE_RANGE[0]:g}" max="{SCORE_RANGE[1]:g}" step="1" value="50">'
+        f'<div class="scale">{ticks}</div>'
+    )
+
+
+def create_app(study: Path | str):
     """The Flask app of the rating page for `study`."""
-    from flask import Flask, abort, jsonify, redirect, request, send_file, session, url_for
+    from flask import Flask, abort, jsonify, make_response, redirect, request, send_file, url_for
 
     site = RatingSite(study)
     app = Flask("copolicy.ratings")
-    app.secret_key = secret_key or secrets.token_hex(32)
 
     def page(body: str, status: int = 200):
-        return PAGE.format(body=body), status, {"Content-Type": "text/html; charset=utf-8"}
+        response = make_response(PAGE.format(body=body), status)
+        response.headers.update({"Content-Type": "text/html; charset=utf-8", "Cache-Control": "no-store", "X-Frame-Options": "DENY"})
+        return response
 
-    def login_form(message: str = "", status: int = 200):
+    def current() -> tuple[str | None, dict | None, str | None]:
+        sid = request.cookies.get(COOKIE)
+        session = site.sessions.get(sid)
+        if session is None or session["rater"] not in site.order:
+            return None, None, None
+        return session["rater"], session, sid
+
+    def csrf_ok(session: dict) -> bool:
+        return hmac.compare_digest(session["csrf"].encode(), request.form.get("csrf", "").encode())
+
+    def welcome(message: str = "", status: int = 200):
         error = f'<p class="error" id="error">{_esc(message)}</p>' if message else ""
+        return page(f"{error}<p id='welcome'>Open the personal link your study organiser sent you.</p>", status)
+
+    def rating_form(rater: str, session: dict, message: str = "", saved: str = "", status: int = 200):
+        clip_id, done, total = site.next_clip(rater)
+        notice = (f'<p class="error" id="error">{_esc(message)}</p>' if message else "") + (
+            f'<p class="note" id="saved">{_esc(saved)}</p>' if saved else ""
+        )
+        csrf = f'<input type="hidden" name="csrf" value="{_esc(session["csrf"])}">'
+        logout = f'<form method="post" action="/logout">{csrf}<button id="logout">Log out</button></form>'
+        if clip_id is None:
+            return page(f'{notice}<p id="finished">Thank you: all {total} clips are rated.</p>{logout}', status)
+        clip = site.clips[clip_id]
         return page(
-            f"""{error}<form method="post" action="/login">
-<label for="rater_id">Rater id</label><input id="rater_id" name="rater_id" autofocus required>
-<button type="submit" id="login">Start</button></form>""",
+            f"""{notice}<p>Clip <span id="position">{done + 1}</span> of <span id="total">{total}</span></p>
+<progress id="progress" value="{done}" max="{total}"></progress>
+<p class="brief" id="brief">{_esc(clip["brief"])}</p>
+<audio id="clip" controls preload="auto" src="/audio/{_esc(clip_id)}"></audio>
+<form method="post" action="/rate" id="rating">{csrf}<input type="hidden" name="clip_id" value="{_esc(clip_id)}">
+<input type="hidden" name="played" id="played" value="0">
+{"".join(_slider(a) for a in clip["axes"])}
+<p><button type="submit" id="submit">Save and continue</button> <small id="hint"></small></p></form>{logout}{SCRIPT}""",
             status,
         )
 
     @app.get("/")
     def index():
-        return redirect(url_for("rate")) if session.get("rater") in site.order else login_form()
+        rater, _, _ = current()
+        return redirect(url_for("rate")) if rater else welcome()
 
-    @app.post("/login")
-    def login():
-        rater = request.form.get("rater_id", "").strip()
-        if rater not in site.order:
-            return login_form(f"rater id {rater!r} is not a rater of this study", 403)
-        session["rater"] = rater
-        return redirect(url_for("rate"))
+    @app.get("/r/<token>")
+    def link(token: str):
+        rater = site.rater_of_token(token)
+        if rater is None:
+            return welcome("this link is not valid for this study", 403)
+        response = redirect(url_for("rate"))
+        response.set_cookie(COOKIE, site.sessions.create(rater), httponly=True, samesite="Strict", path="/")
+        return response
 
     @app.post("/logout")
     def logout():
-        session.pop("rater", None)
-        return redirect(url_for("index"))
-
-    def rating_form(rater: str, message: str = "", saved: str = "", status: int = 200):
-        clip_id, done, total = site.next_clip(rater)
-        notice = (f'<p class="error" id="error">{_esc(message)}</p>' if message else "") + (
-            f'<p class="note" id="saved">{_esc(saved)}</p>' if saved else ""
-        )
-        if clip_id is None:
-            return page(
-                f'{notice}<p id="finished">Thank you, {_esc(rater)}: all {total} clips are rated.</p>'
-                '<form method="post" action="/logout"><button id="logout">Log out</button></form>',
-                status,
-            )
-        clip = site.clips[clip_id]
-        fields = "".join(
-            f'<label for="{a}">{a} <small>({_esc(AXIS_HELP[a])})</small></label>'
-            f'<input type="number" id="{a}" name="{a}" min="{SCORE_RANGE[0]:g}" max="{SCORE_RANGE[1]:g}" step="any" required>'
-            for a in AXES
-        )
-        return page(
-            f"""{notice}<p>Rater <b id="rater">{_esc(rater)}</b> · clip <span id="position">{done + 1}</span> of <span id="total">{total}</span></p>
-<p class="brief">{_esc(clip["brief"])}</p>
-<audio controls preload="auto" src="/audio/{_esc(clip_id)}"></audio>
-<form method="post" action="/rate" id="rating"><input type="hidden" name="clip_id" value="{_esc(clip_id)}">
-{fields}<p><button type="submit" id="submit">Save and continue</button></p></form>""",
-            status,
-        )
+        rater, session, sid = current()
+        if rater is None or not csrf_ok(session):
+            return welcome("not logged in", 403)
+        site.sessions.delete(sid)
+        response = make_response(welcome("logged out"))
+        response.delete_cookie(COOKIE, path="/")
+        return response
 
     @app.get("/rate")
     def rate():
-        rater = session.get("rater")
-        if rater not in site.order:
+        rater, session, _ = current()
+        if rater is None:
             return redirect(url_for("index"))
-        return rating_form(rater)
+        return rating_form(rater, session)
 
     @app.post("/rate")
     def submit():
-        rater = session.get("rater")
-        if rater not in site.order:
-            return login_form("log in first", 403)
-        clip_id = request.form.get("clip_id", "")
+        rater, session, _ = current()
+        if rater is None:
+            return welcome("open your personal link first", 403)
+        if not csrf_ok(session):
+            return rating_form(rater, session, "not saved: the form's security token is missing or stale; reload the page", status=403)
         try:
-            site.submit(rater, clip_id, {a: request.form.get(a, "") for a in AXES})
+            site.submit(rater, session, request.form.get("clip_id", ""), dict(request.form))
         except RatingImportError as exc:
-            return rating_form(rater, f"not saved: {exc}", status=400)
-        return rating_form(rater, saved="saved")
+            return rating_form(rater, session, f"not saved: {exc}", status=400)
+        return rating_form(rater, site.sessions.get(request.cookies.get(COOKIE)) or session, saved="saved")
 
     @app.get("/audio/<clip_id>")
     def audio(clip_id: str):
-        path = site.audio_path(session.get("rater", ""), clip_id)
+        rater, _, sid = current()
+        path = site.audio_path(rater, clip_id) if rater else None
         if path is None:
             abort(404)
-        return send_file(path, conditional=True)
+        site.sessions.served(sid, clip_id)
+        response = send_file(path, conditional=False, etag=False, max_age=0)
+        response.headers.pop("Last-Modified", None)  # no validator that could order clips
+        response.headers["Cache-Control"] = "no-store"
+        return response
 
     @app.get("/api/progress")
     def progress():
-        rater = session.get("rater")
-        if rater not in site.order:
-            return jsonify({"error": "log in first"}), 403
+        rater, _, _ = current()
+        if rater is None:
+            return jsonify({"error": "open your personal link first"}), 403
         clip_id, done, total = site.next_clip(rater)
-        return jsonify({"rater": rater, "done": done, "total": total, "next_clip": clip_id})
+        return jsonify({"done": done, "total": total, "next_clip": clip_id})
 
     return app
+
+
+def rater_links(study: Path | str, base_url: str) -> dict[str, str]:
+    """Rater id -> their personal link to the page served at `base_url`."""
+    return {rater: f"{base_url.rstrip('/')}/r/{token}" for rater, token in sorted(rater_tokens(study).items())}
 
 
 def make_server(study: Path | str, host: str = "127.0.0.1", port: int = 8766):

@@ -18,6 +18,7 @@ from tqdm import tqdm
 
 from pipeline.atomic import atomic_write_json, remove_stale_partials
 from pipeline.config_loading import config_to_dict
+from pipeline.outputs import own_output
 from pipeline.record.mcap_io import CorruptRecordingError, EpisodeRecord, read_episode, write_episode
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.demo import run_demonstration
@@ -96,9 +97,9 @@ def collect(
     teleop: TeleopConfig,
     workers: int = 1,
     progress: bool = True,
+    force: bool = False,
 ) -> CollectResult:
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = own_output(out_dir, "collect", force=force)  # resumes its own collection; never writes into another folder
     for stale in remove_stale_partials(out_dir):
         print(f"collect: removed partial file {stale} from an interrupted run", file=sys.stderr)
     start = time.perf_counter()

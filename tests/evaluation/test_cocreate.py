@@ -135,6 +135,15 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     assert all(
         "gmp" not in c["audio_path"] and "expert" not in c["brief"] and "control" not in c["audio_path"] + c["brief"] for c in clips
     )  # nothing rater-facing names the condition
+    kind_of = {k["clip_id"]: k["condition"].split("|")[2] for k in key}
+    by_session: dict[str, set[str]] = {}
+    for c in clips:
+        brief = json.loads(c["brief"])
+        assert set(brief) == {"instruction", "kind", "seed_notes", "instrument"}  # no planner's tempo, metre or response start
+        assert tuple(c["axes"]) == AXES_BY_KIND[kind_of[c["clip_id"]]]
+        by_session.setdefault(brief["instruction"], set()).add(c["brief"])
+    assert all(len(b) == 1 for b in by_session.values())  # every condition of a session shows the same brief
+    assert all(json.loads(k["listener_brief"])["tempo_bpm"] > 0 for k in key)  # the proxy's full brief stays in the key
     ratings = pq.read_table(out / "study" / RATINGS_FILE).to_pylist()
     assert len(ratings) == 10 * len(key) * 3 and {r["source"] for r in ratings} == {PROXY_SOURCE}
     assert summary["proxy"] is True and len(summary["averages"]) == len(conditions)

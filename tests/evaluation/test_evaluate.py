@@ -33,7 +33,10 @@ def test_expert_evaluation_writes_trials_audio_and_metrics_and_resumes(
 
 
 def test_a_corrupt_finished_trial_is_reported_not_skipped(world_config, teleop_config, ablation_scenarios, tmp_path):
+    from pipeline.outputs import mark_output
+
     out = tmp_path / "e"
+    mark_output(out, "evaluate")  # an interrupted evaluate run's folder
     (out / "trials").mkdir(parents=True)
     (out / "trials" / "00000.json").write_text("{not json")
     with pytest.raises(ValueError, match="00000.json: unreadable finished-trial file"):

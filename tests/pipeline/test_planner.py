@@ -355,6 +355,9 @@ def test_the_plan_service_answers_like_the_cli_and_rejects_bad_requests(small_ba
             (json.dumps({**body, "tempo_bpm": 1000}).encode(), "tempo_bpm"),
             (json.dumps({**body, "seed_notes": ["H9"]}).encode(), ""),
             (json.dumps({**body, "colour": 1}).encode(), "unknown field"),
+            (json.dumps({**body, "tempo_bpm": 0}).encode(), "tempo_bpm"),
+            (json.dumps({**body, "seed_durations_beats": [1, 1, -2]}).encode(), "seed_durations_beats"),
+            (b"[" * 30_000 + b"]" * 30_000, "nested too deeply"),
         ):
             status, reply = post(bad)
             assert status == 400 and field in reply["error"], (bad, reply)

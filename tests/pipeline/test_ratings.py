@@ -24,7 +24,7 @@ CONDITIONS = ("anchored/gmp", "unanchored/gmp", "anchored/diffusion")
 
 @pytest.fixture
 def study(tmp_path):
-    return make_study(tmp_path, CONDITIONS, 4, [f"rater{r}" for r in range(3)], seed=1)
+    return make_study(tmp_path, CONDITIONS, 4, [f"rater{r}" for r in range(3)])
 
 
 def test_blinded_tables_hide_the_condition(study):
@@ -60,9 +60,9 @@ def test_unequal_conditions_and_missing_audio_are_refused(tmp_path):
         ClipSpec(str(tmp_path / "c.wav"), 1, "y"),
     ]
     with pytest.raises(ValueError, match="same number of clips"):
-        create_study(tmp_path / "s", specs, ["r"], 0)
+        create_study(tmp_path / "s", specs, ["r"])
     with pytest.raises(FileNotFoundError, match="nope.wav: clip audio not found"):
-        create_study(tmp_path / "s", [ClipSpec(str(tmp_path / "nope.wav"), 1, "x")], ["r"], 0)
+        create_study(tmp_path / "s", [ClipSpec(str(tmp_path / "nope.wav"), 1, "x")], ["r"])
 
 
 def _csv(path, rows):
@@ -158,3 +158,48 @@ def test_bootstrap_ci_covers_the_mean_and_shrinks_with_n():
     small = bootstrap_mean_ci(rng.normal(50, 10, 10))
     large = bootstrap_mean_ci(rng.normal(50, 10, 1000))
     assert small[1] < small[0] < small[2] and (large[2] - large[1]) < (small[2] - small[1]) / 5
+
+
+def test_ids_and_orders_come_from_a_secret_not_from_the_inputs(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    first = make_study(tmp_path / "a", CONDITIONS, 2, ["r0", "r1"])
+    second = make_study(tmp_path / "b", CONDITIONS, 2, ["r0", "r1"])
+    ids = [set(read_table(s, CLIPS_FILE).column("clip_id").to_pylist()) for s in (first, second)]
+    assert not ids[0] & ids[1]  # the same clips, the same raters: nothing to recompute the ids from
+    assert all(len(i) == 2 * len(CONDITIONS) and all(len(c) == len("clip-") + 16 for c in i) for i in ids)
+
+
+def test_a_clip_takes_only_its_design_axes(tmp_path):
+    source = tmp_path / "c.wav"
+    source.write_bytes(b"RIFF")
+    specs = [ClipSpec(str(source), 1, c, axes=("intent", "novelty", "coherence")) for c in ("x", "y")]
+    create_study(tmp_path / "s", specs, ["r"])
+    clip = read_table(tmp_path / "s", CLIPS_FILE).column("clip_id")[0].as_py()
+    now = dt.datetime(2026, 12, 1, tzinfo=dt.UTC)
+    with pytest.raises(RatingImportError, match="axis 'complementarity' is not one of this clip's axes"):
+        append_ratings(
+            tmp_path / "s", [{"rater_id": "r", "clip_id": clip, "axis": "complementarity", "score": 50.0, "time": now, "source": "human"}]
+        )
+    with pytest.raises(ValueError, match="axes"):
+        create_study(tmp_path / "t", [ClipSpec(str(source), 1, "x", axes=("beauty",))], ["r"])
+
+
+def test_human_and_computational_agreement_are_kept_apart_and_raters_are_screened(study):
+    from pipeline.ratings.aggregate import rater_screen
+
+    key = {r["clip_id"]: r["condition"] for r in read_table(study, KEY_FILE).to_pylist()}
+    now = dt.datetime(2026, 12, 1, tzinfo=dt.UTC)
+    rows = []
+    for rater, source in (("rater0", "human"), ("rater1", "human"), ("rater2", "proxy:test")):
+        for clip, condition in key.items():
+            score = {"anchored/gmp": 80.0, "unanchored/gmp": 50.0, "anchored/diffusion": 20.0}[condition]
+            if rater == "rater1":
+                score = 100.0 - score  # rates the reference below the anchor
+            rows.append({"rater_id": rater, "clip_id": clip, "axis": "intent", "score": score, "time": now, "source": source})
+    append_ratings(study, rows)
+    assert agreement_per_axis(study, human=True)["intent"] < 0 < 1.0  # the two humans disagree
+    with pytest.raises(ValueError, match="at least one unit rated twice"):
+        agreement_per_axis(study, human=False)  # one computational rater: no agreement yet
+    screen = {r["rater_id"]: r for r in rater_screen(study, "anchored/gmp", "anchored/diffusion")}
+    assert screen["rater0"]["passed"] and not screen["rater1"]["passed"] and "rater2" not in screen

@@ -1,182 +1,283 @@
-"""The rating page: validation, blinding and resume through Flask's test client, and one
-scripted rater completing a study in a real headless browser (Debian's chromium + chromedriver)."""
+"""The rating page: who may rate (links, CSRF, sessions), what is kept (order, playback, axes,
+no loss across processes), what leaks (nothing), through Flask's test client; and a real session
+of two raters in headless Chromium with a server restart in the middle."""
 
 import os
 import shutil
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
 
 from pipeline.ratings.schemas import AXES
-from pipeline.ratings.study import KEY_FILE, RATINGS_FILE, read_table
-from pipeline.ratings.web import create_app, make_server
+from pipeline.ratings.study import KEY_FILE, RATINGS_FILE, rater_tokens, read_table
+from pipeline.ratings.web import COOKIE, create_app, make_server, rater_links
 from tests.helpers import make_study
 
 CONDITIONS = ("anchored/gmp", "unanchored/diffusion")
 SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "rating-page.png"
+CLIP_S = 0.3  # short clips: "played to its end" costs the tests 0.05 s a clip
 
 
 @pytest.fixture
 def study(tmp_path):
-    return make_study(
-        tmp_path, CONDITIONS, 2, ["alice", "bob"], seed=3, seconds=0.5, brief="instruction: play something happy · seed C4 E4 G4 ({i})"
+    return make_study(tmp_path, CONDITIONS, 2, ["alice", "bob"], seconds=CLIP_S, brief="instruction: play something happy · seed C4 E4 G4")
+
+
+def _open(client, study, rater):
+    return client.get(f"/r/{rater_tokens(study)[rater]}", follow_redirects=True)
+
+
+def _field(html: str, name: str) -> str:
+    return html.split(f'name="{name}" value="')[1].split('"')[0]
+
+
+def _play(client, clip: str, wait_s: float = CLIP_S - 0.24) -> None:
+    assert client.get(f"/audio/{clip}").status_code == 200
+    time.sleep(wait_s)
+
+
+def _rate(client, html: str, value: int = 50, play: bool = True, **override):
+    clip = _field(html, "clip_id")
+    if play:
+        _play(client, clip)
+    return client.post(
+        "/rate", data={"csrf": _field(html, "csrf"), "clip_id": clip, "played": "1", **{a: str(value) for a in AXES}, **override}
     )
 
 
-def _login(client, rater):
-    return client.post("/login", data={"rater_id": rater}, follow_redirects=True)
+def test_a_rater_gets_in_only_through_their_own_secret_link(study):
+    client = create_app(study).test_client()
+    assert "Open the personal link" in client.get("/").text and client.get("/api/progress").status_code == 403
+    assert client.post("/login", data={"rater_id": "alice"}).status_code in (404, 405)  # no login by a guessable id
+    assert client.get("/r/not-a-token").status_code == 403
+    page = _open(client, study, "bob")
+    assert page.status_code == 200 and 'id="position">1<' in page.text
+    cookie = client.get_cookie(COOKIE)
+    assert cookie.http_only and cookie.same_site == "Strict"
+    assert len(rater_tokens(study)["alice"]) >= 32 and rater_tokens(study)["alice"] != rater_tokens(study)["bob"]
+    assert (study / "private" / "raters.json").stat().st_mode & 0o077 == 0
+    links = rater_links(study, "http://example:8766/")
+    assert links["bob"] == f"http://example:8766/r/{rater_tokens(study)['bob']}"
 
 
-def _scores(value=50):
-    return {a: str(value) for a in AXES}
-
-
-def _current_clip(html: str) -> str:
-    return html.split('name="clip_id" value="')[1].split('"')[0]
-
-
-def test_unknown_rater_is_refused_with_a_message(study):
-    client = create_app(study, "k").test_client()
-    page = _login(client, "mallory")
-    assert page.status_code == 403 and "is not a rater of this study" in page.text
-    assert client.get("/api/progress").status_code == 403
-
-
-def test_a_submission_lands_in_the_table_and_the_next_clip_follows(study):
-    client = create_app(study, "k").test_client()
-    page = _login(client, "alice")
-    first = _current_clip(page.text)
-    page = client.post("/rate", data={"clip_id": first, **_scores(70)})
-    assert page.status_code == 200 and 'id="saved"' in page.text
-    assert _current_clip(page.text) != first
+def test_a_submission_lands_once_and_the_next_clip_follows(study):
+    client = create_app(study).test_client()
+    page = _open(client, study, "alice")
+    first = _field(page.text, "clip_id")
+    page = _rate(client, page.text, 70)
+    assert page.status_code == 200 and 'id="saved"' in page.text and _field(page.text, "clip_id") != first
     rows = read_table(study, RATINGS_FILE).to_pylist()
     assert {(r["rater_id"], r["clip_id"], r["axis"], r["score"], r["source"]) for r in rows} == {
         ("alice", first, a, 70.0, "human") for a in AXES
     }
-    assert client.get("/api/progress").get_json() == {"rater": "alice", "done": 1, "total": 4, "next_clip": _current_clip(page.text)}
+    assert client.get("/api/progress").get_json() == {"done": 1, "total": 4, "next_clip": _field(page.text, "clip_id")}
 
 
 @pytest.mark.parametrize(
     "field, value, message", [("novelty", "101", "outside"), ("intent", "abc", "expected a number"), ("coherence", "", "expected a number")]
 )
 def test_invalid_scores_are_shown_and_nothing_is_written(study, field, value, message):
-    client = create_app(study, "k").test_client()
-    clip = _current_clip(_login(client, "alice").text)
-    page = client.post("/rate", data={"clip_id": clip, **_scores(), field: value})
-    assert page.status_code == 400 and "not saved" in page.text and message in page.text
-    assert read_table(study, RATINGS_FILE).num_rows == 0
-    assert _current_clip(page.text) == clip  # the same clip is asked again
+    client = create_app(study).test_client()
+    page = _open(client, study, "alice")
+    reply = _rate(client, page.text, **{field: value})
+    assert reply.status_code == 400 and "not saved" in reply.text and message in reply.text
+    assert read_table(study, RATINGS_FILE).num_rows == 0 and _field(reply.text, "clip_id") == _field(page.text, "clip_id")
 
 
-def test_duplicate_and_unassigned_submissions_are_refused(study):
-    client = create_app(study, "k").test_client()
-    clip = _current_clip(_login(client, "alice").text)
-    assert client.post("/rate", data={"clip_id": clip, **_scores()}).status_code == 200
-    again = client.post("/rate", data={"clip_id": clip, **_scores()})
-    assert again.status_code == 400 and "duplicate rating" in again.text
-    stranger = client.post("/rate", data={"clip_id": "clip-00000000", **_scores()})
-    assert stranger.status_code == 400 and "is not a clip of this study" in stranger.text
+def test_the_assigned_order_is_enforced(study):
+    client = create_app(study).test_client()
+    page = _open(client, study, "alice")
+    order = [
+        a["clip_id"]
+        for a in sorted(read_table(study, "blind/assignments.parquet").to_pylist(), key=lambda a: a["position"])
+        if a["rater_id"] == "alice"
+    ]
+    assert _field(page.text, "clip_id") == order[0]
+    skip = client.post("/rate", data={"csrf": _field(page.text, "csrf"), "clip_id": order[2], "played": "1", **dict.fromkeys(AXES, "50")})
+    assert skip.status_code == 400 and "not your next clip" in skip.text
+    assert client.get(f"/audio/{order[2]}").status_code == 404  # a later clip cannot even be fetched
+    _rate(client, page.text)
+    again = client.post("/rate", data={"csrf": _field(page.text, "csrf"), "clip_id": order[0], "played": "1", **dict.fromkeys(AXES, "50")})
+    assert again.status_code == 400 and "not your next clip" in again.text
     assert read_table(study, RATINGS_FILE).num_rows == len(AXES)
 
 
-def test_a_rater_resumes_at_the_first_unrated_clip(study):
-    app = create_app(study, "k")
-    first_session = app.test_client()
-    order = []
-    page = _login(first_session, "bob")
-    for _ in range(2):
-        order.append(_current_clip(page.text))
-        page = first_session.post("/rate", data={"clip_id": order[-1], **_scores(40)})
-    later = create_app(study, "other-key").test_client()  # a restarted server, a new browser
-    page = _login(later, "bob")
-    assert 'clip <span id="position">3</span> of <span id="total">4</span>' in page.text
-    assert _current_clip(page.text) not in order
+def test_a_clip_must_be_played_to_its_end_before_it_is_rated(tmp_path):
+    study = make_study(tmp_path, CONDITIONS, 1, ["alice"], seconds=2.0)
+    client = create_app(study).test_client()
+    page = _open(client, study, "alice")
+    assert _rate(client, page.text, play=False).status_code == 400  # never fetched
+    clip = _field(page.text, "clip_id")
+    _play(client, clip, wait_s=0.0)
+    early = _rate(client, page.text, play=False)
+    assert early.status_code == 400 and "play the clip to its end" in early.text
+    unplayed = _rate(client, page.text, play=False, played="0")
+    assert unplayed.status_code == 400 and read_table(study, RATINGS_FILE).num_rows == 0
+    assert 'addEventListener("ended"' in page.text and 'id="submit"' in page.text  # the page enables the button on the audio's end
 
 
-def test_the_condition_key_is_never_reachable(study):
-    client = create_app(study, "k").test_client()
-    page = _login(client, "alice")
+def test_every_form_needs_the_sessions_csrf_token(study):
+    client, other = create_app(study).test_client(), create_app(study).test_client()
+    page = _open(client, study, "alice")
+    other_page = _open(other, study, "bob")
+    clip = _field(page.text, "clip_id")
+    _play(client, clip)
+    for token in ("", _field(other_page.text, "csrf")):
+        forged = client.post("/rate", data={"csrf": token, "clip_id": clip, "played": "1", **dict.fromkeys(AXES, "50")})
+        assert forged.status_code == 403 and "security token" in forged.text
+    assert client.post("/logout", data={}).status_code == 403
+    assert read_table(study, RATINGS_FILE).num_rows == 0
+
+
+def test_logout_ends_the_session_and_a_restart_keeps_it(study):
+    client = create_app(study).test_client()
+    page = _open(client, study, "bob")
+    page = _rate(client, page.text, 40)
+    restarted = create_app(study).test_client()  # a new server process, the same browser cookie
+    restarted.set_cookie(COOKIE, client.get_cookie(COOKIE).value)
+    resumed = restarted.get("/rate")
+    assert resumed.status_code == 200 and 'id="position">2<' in resumed.text
+    stolen = client.get_cookie(COOKIE).value
+    assert client.post("/logout", data={"csrf": _field(page.text, "csrf")}).status_code == 200
+    thief = create_app(study).test_client()
+    thief.set_cookie(COOKIE, stolen)
+    assert thief.get("/rate").status_code == 302 and thief.get("/api/progress").status_code == 403
+
+
+def test_nothing_the_page_sends_orders_the_clips_by_condition(study):
+    client = create_app(study).test_client()
+    page = _open(client, study, "alice")
     conditions = set(read_table(study, KEY_FILE).column("condition").to_pylist())
     texts = [page.text, client.get("/api/progress").text, client.get("/").text]
     assert not any(c in t or c.replace("/", "_") in t for c in conditions for t in texts)
-    for path in ("/key/key.parquet", "/audio/../key/key.parquet", "/static/../key/key.parquet", f"/audio/{KEY_FILE}"):
+    for path in (
+        "/key/key.parquet",
+        "/audio/../key/key.parquet",
+        "/static/../key/key.parquet",
+        f"/audio/{KEY_FILE}",
+        "/private/raters.json",
+    ):
         assert client.get(path).status_code == 404
-    clip = _current_clip(page.text)
-    audio = client.get(f"/audio/{clip}")
+    audio = client.get(f"/audio/{_field(page.text, 'clip_id')}")
     assert audio.status_code == 200 and audio.data[:4] == b"RIFF"
-    assert create_app(study, "k").test_client().get(f"/audio/{clip}").status_code == 404  # not logged in
+    assert "ETag" not in audio.headers and "Last-Modified" not in audio.headers and audio.headers["Cache-Control"] == "no-store"
+    assert len({p.stat().st_mtime for p in (study / "audio").iterdir()}) == 1  # one modification time for every file
+    assert create_app(study).test_client().get(f"/audio/{_field(page.text, 'clip_id')}").status_code == 404  # no session
 
 
-def _submit_and_wait(driver, by, element_id: str, timeout_s: float = 60.0) -> None:
-    """Click a form's button and wait until the browser has replaced the page (the old button
-    goes stale): on a loaded machine the next page can arrive after the click returns."""
-    from selenium.webdriver.support import expected_conditions
-    from selenium.webdriver.support.wait import WebDriverWait
+WRITER = """
+import datetime as dt, sys, time
+from pipeline.ratings.schemas import AXES
+from pipeline.ratings.study import append_ratings
+study, rater, start, clips = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4:]
+while time.time() < start:  # both writers begin together
+    time.sleep(0.001)
+for clip in clips:
+    now = dt.datetime.now(dt.UTC)
+    append_ratings(study, [{"rater_id": rater, "clip_id": clip, "axis": a, "score": 50.0, "time": now, "source": "human"} for a in AXES])
+"""
 
-    button = driver.find_element(by, element_id)
-    button.click()
-    WebDriverWait(driver, timeout_s).until(expected_conditions.staleness_of(button))
+
+def test_two_processes_writing_at_once_lose_no_rating(study):
+    clips = read_table(study, "blind/clips.parquet").column("clip_id").to_pylist()
+    start = time.time() + 4.0
+    writers = [subprocess.Popen([sys.executable, "-c", WRITER, str(study), rater, str(start), *clips]) for rater in ("alice", "bob")]
+    assert [w.wait(120) for w in writers] == [0, 0]
+    rows = read_table(study, RATINGS_FILE).to_pylist()
+    assert len(rows) == 2 * len(clips) * len(AXES) == len({(r["rater_id"], r["clip_id"], r["axis"]) for r in rows})
 
 
 def _browser_available() -> bool:
     return shutil.which("chromedriver") is not None and (shutil.which("chromium") or shutil.which("chromium-browser")) is not None
 
 
+def _serve(study):
+    server = make_server(study, "127.0.0.1", 0)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    return server, f"http://127.0.0.1:{server.port}"
+
+
+def _rate_in_browser(driver, value: int) -> None:
+    """Play the current clip to its end, move every slider to `value`, save, wait for the next page."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+    from selenium.webdriver.support import expected_conditions
+    from selenium.webdriver.support.wait import WebDriverWait
+
+    submit = driver.find_element(By.ID, "submit")
+    assert not submit.is_enabled()  # nothing can be saved before the clip has played
+    driver.execute_script("document.getElementById('clip').play()")
+    WebDriverWait(driver, 30).until(lambda d: d.find_element(By.ID, "played").get_attribute("value") == "1")
+    for slider in driver.find_elements(By.CSS_SELECTOR, "input[type=range]"):
+        slider.send_keys(Keys.HOME)
+        slider.send_keys(*[Keys.RIGHT] * value)
+    assert submit.is_enabled()
+    submit.click()
+    WebDriverWait(driver, 60).until(expected_conditions.staleness_of(submit))
+
+
 @pytest.mark.skipif(
     not _browser_available() and not os.environ.get("COPOLICY_REQUIRE_BROWSER"), reason="needs chromium + chromedriver (apt)"
 )
-def test_a_scripted_rater_completes_the_study_in_a_headless_browser(study, tmp_path):
+def test_two_raters_complete_the_study_in_a_headless_browser_across_a_restart(study, tmp_path):
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
     from selenium.webdriver.common.by import By
+    from selenium.webdriver.support import expected_conditions
+    from selenium.webdriver.support.wait import WebDriverWait
 
-    server = make_server(study, "127.0.0.1", 0)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
     options = webdriver.ChromeOptions()
     for flag in (
         "--headless=new",
         "--no-sandbox",
         "--disable-dev-shm-usage",
-        "--window-size=900,820",
+        "--window-size=900,900",
         "--autoplay-policy=no-user-gesture-required",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--no-first-run",
     ):
         options.add_argument(flag)
     options.binary_location = shutil.which("chromium") or shutil.which("chromium-browser")
     driver = webdriver.Chrome(options=options, service=Service(shutil.which("chromedriver")))
+    shot = tmp_path / "rating-page.png"
+    server, base = _serve(study)
     try:
-        base = f"http://127.0.0.1:{server.port}"
-        driver.get(base + "/")
-        driver.find_element(By.ID, "rater_id").send_keys("alice")
-        _submit_and_wait(driver, By.ID, "login")
-        shot = tmp_path / "rating-page.png"
-        for k in range(4):
+        tokens = rater_tokens(study)
+        driver.get(f"{base}/r/{tokens['alice']}")
+        for k in range(2):
             assert driver.find_element(By.ID, "position").text == str(k + 1)
-            duration = driver.execute_script(
-                "const a = document.querySelector('audio'); return new Promise(r => a.readyState >= 1 ? r(a.duration) : a.addEventListener('loadedmetadata', () => r(a.duration)));"
-            )
-            assert duration == pytest.approx(0.5, abs=0.01)  # the browser decoded the served clip
-            if k == 0:
-                driver.find_element(By.ID, "novelty").send_keys("150")  # the browser's own range check blocks it
-                driver.find_element(By.ID, "submit").click()
-                assert driver.find_element(By.ID, "position").text == "1"
-                driver.find_element(By.ID, "novelty").clear()
-            for i, axis in enumerate(AXES):
-                field = driver.find_element(By.ID, axis)
-                field.clear()
-                field.send_keys(str(20 + 10 * i + k))
             if k == 1:
                 driver.save_screenshot(str(shot))
-            _submit_and_wait(driver, By.ID, "submit")
+            _rate_in_browser(driver, 30 + k)
+        server.shutdown()
+        server.server_close()
+        server, base = _serve(study)  # restarted on another port: the session cookie is the host's, kept on disk by the study
+        driver.get(f"{base}/rate")
+        assert driver.find_element(By.ID, "position").text == "3"
+        for k in range(2, 4):
+            _rate_in_browser(driver, 30 + k)
+        assert "all 4 clips are rated" in driver.find_element(By.ID, "finished").text
+        logout = driver.find_element(By.ID, "logout")
+        logout.click()
+        WebDriverWait(driver, 60).until(expected_conditions.staleness_of(logout))
+        assert "logged out" in driver.find_element(By.ID, "error").text
+        driver.get(f"{base}/rate")
+        assert "Open the personal link" in driver.find_element(By.ID, "welcome").text  # the session ended with the logout
+        driver.get(f"{base}/r/{tokens['bob']}")
+        for k in range(4):
+            _rate_in_browser(driver, 60 + k)
         assert "all 4 clips are rated" in driver.find_element(By.ID, "finished").text
     finally:
         driver.quit()
         server.shutdown()
     rows = read_table(study, RATINGS_FILE).to_pylist()
-    assert len(rows) == 4 * len(AXES) and {r["rater_id"] for r in rows} == {"alice"}
+    assert len(rows) == 2 * 4 * len(AXES) == len({(r["rater_id"], r["clip_id"], r["axis"]) for r in rows})
+    assert {r["score"] for r in rows if r["rater_id"] == "bob"} == {60.0, 61.0, 62.0, 63.0}
     assert shot.stat().st_size > 10_000
     if os.environ.get("COPOLICY_WRITE_SCREENSHOT"):
         SCREENSHOT.parent.mkdir(exist_ok=True)
@@ -185,5 +286,5 @@ def test_a_scripted_rater_completes_the_study_in_a_headless_browser(study, tmp_p
         [sys.executable, "-m", "copolicy.cli", "ratings", "summary", "--study", str(study)], capture_output=True, text=True, check=True
     )
     for condition in CONDITIONS:
-        assert f"{condition}" in summary.stdout
-    assert "n=2 (2 clips, 1 raters)" in summary.stdout and "agreement: not available yet" in summary.stdout
+        assert condition in summary.stdout
+    assert "n=4 (2 clips, 2 raters)" in summary.stdout and "agreement, human raters: intent" in summary.stdout
