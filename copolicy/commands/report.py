@@ -49,9 +49,14 @@ def _csv(path: Path, fieldnames: list[str], rows: list[dict]) -> None:
 
 
 def headline_metrics(data, n_boot: int) -> dict:
+    from evaluation.reporting.claims import claims_table
     from evaluation.reporting.tables import ablation_table, gmp_differences, scaling_table, striking_table
 
     out = {"striking": {}, "ablation": {}, "cocreate": {}, "data_scaling": {}}
+    out["claims"] = {
+        c.claim: {"verdict": c.verdict, "measured": c.measured, "ci95": [round(v, 4) for v in c.ci95] if c.ci95 else None}
+        for c in claims_table(data, n_boot)
+    }
     deltas = gmp_differences(data, "default", n_boot)
     for r in striking_table(data, "default", n_boot):
         if r.metrics is not None:

@@ -414,11 +414,30 @@ def _carried_over(study: Path, kept: list[dict]) -> list[dict]:
     return [r for r in out if r["clip_id"] is not None]
 
 
+def study_claims(study: Path, executions: list[dict], n_boot: int, seed: int) -> dict:
+    """The co-creation claims and the expert-consistency check (`evaluation.cocreate.claims`) from
+    the study's computational ratings; `executions` say which performances struck every note."""
+    import pyarrow.parquet as pq
+
+    from evaluation.cocreate.claims import clip_scores, cocreation_claims
+    from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
+
+    key = pq.read_table(study / KEY_FILE).to_pylist()
+    condition_of = {r["clip_id"]: r["condition"] for r in key}
+    session_of = {r["clip_id"]: json.loads(r["listener_brief"])["session"] for r in key}
+    proxy = [r for r in pq.read_table(study / RATINGS_FILE).to_pylist() if r["source"] == PROXY_SOURCE]
+    clean = {(e["policy"], e["planner"], e["session"]): e["struck_ok"] == e["notes"] for e in executions}
+    return cocreation_claims(
+        clip_scores(proxy, condition_of, session_of), clean, POLICY_LABELS, "computational raters (proxy)", n_boot, seed
+    )
+
+
 def resummarize(out: Path, bootstrap: int, panel_seed: int) -> dict:
     """Recompute summary.json after `copolicy ratings import` added human ratings to out/study."""
     summary = json.loads((Path(out) / "summary.json").read_text())
     calibration = Path(out) / CALIBRATION_STUDY
     summary.update(summarize_study(Path(out) / "study", bootstrap, panel_seed, calibration if calibration.exists() else None))
+    summary.update(study_claims(Path(out) / "study", summary["executions"], bootstrap, panel_seed))
     atomic_write_json(Path(out) / "summary.json", summary)
     return summary
 
@@ -575,6 +594,7 @@ def run_cocreate(
             "executions": executions,
             "policy_labels": POLICY_LABELS,
             "controls": list(config.controls),
+            **study_claims(study, executions, config.bootstrap, config.panel_seed),
         }
     )
     atomic_write_json(out / "summary.json", summary)

@@ -278,6 +278,29 @@ def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
                 ),
             )
         )
+    if c.get("consistency"):
+        sections.append(
+            Section(
+                "Listener validity: no policy above the scripted expert on the same clean plans — computational raters (proxy)",
+                [
+                    "A policy that performs a plan cannot deserve more than the scripted expert performing the same plan, when both struck every "
+                    "note cleanly. Cells: mean of (policy − expert) clip scores over those plans (all axes, all raters) with a bootstrap 95% CI; "
+                    "the check passes when the CI's lower bound is ≤ 0 (`evaluation/cocreate/claims.py`)."
+                ],
+                Table(
+                    ["Policy", "policy − expert", "plans both clean", "passed"],
+                    [
+                        [
+                            labels.get(k["policy"], k["policy"]),
+                            _ci(k, 1, signed=True),
+                            str(k["n_pairs"]),
+                            "yes" if k["passed"] else "**no**",
+                        ]
+                        for k in c["consistency"]
+                    ],
+                ),
+            )
+        )
     exec_rows: dict = {}
     for e in (e for e in c["executions"] if not e["policy"].startswith("control:")):
         a, b = exec_rows.get((e["policy"], e["planner"]), (0, 0))

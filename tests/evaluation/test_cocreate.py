@@ -147,6 +147,10 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     ratings = pq.read_table(out / "study" / RATINGS_FILE).to_pylist()
     assert len(ratings) == 10 * len(key) * 3 and {r["source"] for r in ratings} == {PROXY_SOURCE}
     assert summary["proxy"] is True and len(summary["averages"]) == len(conditions)
+    claims = {c["claim"]: c for c in summary["claims"]}
+    anchoring = claims["Anchored planner rated above the unanchored one (GMP performing)"]
+    assert anchoring["n_pairs"] == 2 and anchoring["source"] == "computational raters (proxy)" and len(anchoring["ci95"]) == 2
+    assert {k["policy"] for k in summary["consistency"]} <= {"gmp"}  # the expert is the reference, never checked against itself
     expert_notes = [e for e in summary["executions"] if e["policy"] == "expert"]
     assert all(e["struck_ok"] == e["notes"] > 0 for e in expert_notes)  # the reference performs every planned note
     avg = {a["condition"]: a["mean"] for a in summary["averages"]}
