@@ -8,7 +8,7 @@ stages:
         - pipeline/teleop
         - pipeline/record
         - pipeline/music
-        - pipeline/params.py
+        - copolicy/params.py
       params:
         - profile
         - profiles
@@ -140,7 +140,7 @@ stages:
         - evaluation/strike_mode.py
         - evaluation/metrics.py
         - evaluation/evaluate.py
-        - evaluation/commands.py
+        - copolicy/commands/evaluate.py
         - pipeline/sim
         - pipeline/music
         - training
@@ -169,7 +169,7 @@ stages:
       - evaluation/strike_mode.py
       - evaluation/metrics.py
       - evaluation/evaluate.py
-      - evaluation/commands.py
+      - copolicy/commands/evaluate.py
       - pipeline/sim
       - pipeline/music
       - training
@@ -195,7 +195,7 @@ stages:
       - evaluation/strike_mode.py
       - evaluation/metrics.py
       - evaluation/evaluate.py
-      - evaluation/commands.py
+      - copolicy/commands/evaluate.py
       - pipeline/sim
       - pipeline/teleop
       - pipeline/music
@@ -246,7 +246,7 @@ stages:
       - runs/train/gmp_privileged/0
       - runs/train/bc_resnet/0
       - evaluation/ladder.py
-      - evaluation/ladder_command.py
+      - copolicy/commands/ladder.py
       - evaluation/perturbed_expert.py
       - evaluation/suites
       - evaluation/scenarios.py
