@@ -8,7 +8,7 @@ profiles:
   smoke:            # CI, a few minutes
     collect: {episodes: 8}
     perception: {scenes: 8}
-    anchors: {count: 160}
+    anchors: {count: 24}       # 3 a style: the bank only has to exist and answer (reading the corpus is most of its time)
     train: {steps: 2, batch_size: 4, val_every: 2, checkpoint_every: 2, val_batches: 1, perception_batch: 2}
     evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
     cocreate: {max_sessions_per_kind: 1, bootstrap: 200}

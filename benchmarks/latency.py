@@ -7,7 +7,7 @@ batch 16 (2 threads, as the trainer runs). Diffusion rows sample with 100 DDPM /
 One-pass policies are also exported to ONNX (`training.export.export_graph`, verified against
 the eager model) and timed through ONNX Runtime (1 intra-op thread) with the same processors:
 the `<policy>[onnxruntime]` rows.
-Run: `.venv/bin/python benchmarks/latency.py [--dataset datasets/chime] [--calls 60]`.
+Run: `.venv/bin/python benchmarks/latency.py [--dataset datasets/chime] [--calls 60] [--policies gmp,diffusion,diffusion_ddim10,act]`.
 """
 
 from __future__ import annotations
@@ -76,12 +76,19 @@ def main() -> None:
     parser.add_argument("--dataset", type=Path, default=Path("datasets/chime"))
     parser.add_argument("--calls", type=int, default=60)
     parser.add_argument("--train-steps", type=int, default=5)
+    parser.add_argument(
+        "--policies", help="comma-separated registry names (default: all); the summary needs gmp, diffusion, diffusion_ddim10"
+    )
     args = parser.parse_args()
+    names = args.policies.split(",") if args.policies else list(POLICIES)
+    unknown = sorted(set(names) - set(POLICIES))
+    if unknown:
+        parser.error(f"--policies: unknown {unknown}; known: {sorted(POLICIES)}")
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
     meta = LeRobotDatasetMetadata("copolicy/chime", root=args.dataset)
     rows = []
-    for name in POLICIES:
+    for name in names:
         policy, pre, post, config = build_policy(TrainConfig(policy=name), meta)
         if getattr(config, "privileged_pose", False):  # the ladder's reference reads the scene, not a frame: not a policy to time
             continue
@@ -108,6 +115,8 @@ def main() -> None:
                 f"max |ort - eager| {error:.1e}"
             )
     median = {r[0]: r[1] for r in rows}
+    if not {"gmp", "gmp[onnxruntime]", "diffusion", "diffusion_ddim10"} <= set(median):
+        return
     print(
         f"({args.calls} calls, batch 1, warm, 1 thread, one call per observation (a strike, or the H x 12 segment); train at 2 threads, batch 16; "
         f"GMP Freq {1 / median['gmp']:.1f} Hz = {median['diffusion'] / median['gmp']:.1f}x Diffusion Policy (DDPM-100), "

@@ -432,6 +432,34 @@ def study_claims(study: Path, executions: list[dict], n_boot: int, seed: int) ->
     )
 
 
+def study_hearing(out: Path, executions: list[dict]) -> list[dict]:
+    """The panel's hearing recall on every clean performance, by performer and musical context
+    (`evaluation.cocreate.hearing`): the struck notes come from the clip's own log, what is heard
+    from the listeners' transcription of its audio against its brief."""
+    import pyarrow.parquet as pq
+
+    from evaluation.cocreate.hearing import heard_by_context, hearing_table
+    from pipeline.music.transcribe import load_audio
+    from pipeline.ratings.study import CLIPS_FILE, KEY_FILE
+
+    study = out / "study"
+    clean = {(e["policy"], e["planner"], e["session"]) for e in executions if e["struck_ok"] == e["notes"]}
+    audio_path = {r["clip_id"]: r["audio_path"] for r in pq.read_table(study / CLIPS_FILE).to_pylist()}
+    clips = []
+    for row in sorted(pq.read_table(study / KEY_FILE).to_pylist(), key=lambda r: r["condition"]):
+        policy, planner, _ = row["condition"].split("|")
+        listener_brief = json.loads(row["listener_brief"])
+        if (policy, planner, listener_brief["session"]) not in clean:
+            continue
+        brief = Brief(**{k: tuple(v) if isinstance(v, list) else v for k, v in listener_brief.items() if k != "session"})
+        audio, sr = load_audio(study / audio_path[row["clip_id"]])
+        log = json.loads((out / "clips" / policy / planner / listener_brief["session"]).with_suffix(".json").read_text())
+        struck = [(n["planned_s"] + (n["timing_error_s"] or 0.0), n["pitch"]) for n in log["notes"]]
+        human = list(zip(brief.human_onsets_s, brief.human_notes, strict=True))
+        clips.append((policy, heard_by_context(struck, robot_part(audio, sr, brief), human)))
+    return hearing_table(clips)
+
+
 def resummarize(out: Path, bootstrap: int, panel_seed: int) -> dict:
     """Recompute summary.json after `copolicy ratings import` added human ratings to out/study."""
     summary = json.loads((Path(out) / "summary.json").read_text())
@@ -595,6 +623,7 @@ def run_cocreate(
             "policy_labels": POLICY_LABELS,
             "controls": list(config.controls),
             **study_claims(study, executions, config.bootstrap, config.panel_seed),
+            "hearing": study_hearing(out, executions),
         }
     )
     atomic_write_json(out / "summary.json", summary)

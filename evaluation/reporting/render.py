@@ -301,6 +301,31 @@ def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
                 ),
             )
         )
+    if c.get("hearing"):
+        sections.append(
+            Section(
+                "Listener validity: what the panel hears of a clean performance",
+                [
+                    "The notes a performer struck in its clean clips, and the share the listeners' transcription hears as the robot's, by "
+                    "context: *unison* (the human plays the same note within 0.15 s: given to the human), *collision* (another human note "
+                    "within 0.12 s), *re-strike* (the tube sounded < 1 s before, still ringing) and *free* (`evaluation/cocreate/hearing.py`). "
+                    "Look for the same shares across performers: a context heard more for one of them is a rating difference the plan "
+                    "does not explain (E-049)."
+                ],
+                Table(
+                    ["Performer", "clean clips", "heard", "free", "re-strike", "collision", "unison"],
+                    [
+                        [
+                            labels.get(h["performer"], h["performer"]),
+                            str(h["clips"]),
+                            f"{h['recall']:.2f} ({h['heard']}/{h['struck']})" if h["recall"] is not None else "—",
+                            *(f"{a}/{b}" for a, b in (h[x] for x in ("free", "re-strike", "collision", "unison"))),
+                        ]
+                        for h in c["hearing"]
+                    ],
+                ),
+            )
+        )
     exec_rows: dict = {}
     for e in (e for e in c["executions"] if not e["policy"].startswith("control:")):
         a, b = exec_rows.get((e["policy"], e["planner"]), (0, 0))

@@ -153,6 +153,10 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     assert {k["policy"] for k in summary["consistency"]} <= {"gmp"}  # the expert is the reference, never checked against itself
     expert_notes = [e for e in summary["executions"] if e["policy"] == "expert"]
     assert all(e["struck_ok"] == e["notes"] > 0 for e in expert_notes)  # the reference performs every planned note
+    hearing = {h["performer"]: h for h in summary["hearing"]}
+    clean_expert = sum(e["policy"] == "expert" for e in expert_notes)
+    assert hearing["expert"]["clips"] == clean_expert and hearing["expert"]["struck"] == sum(e["notes"] for e in expert_notes)
+    assert 0.0 < hearing["expert"]["recall"] <= 1.0  # the listeners hear some, never more than, the expert's struck notes
     avg = {a["condition"]: a["mean"] for a in summary["averages"]}
     assert avg["expert|anchored|semantic"] > avg["gmp|anchored|semantic"]  # an untrained policy's misses reach the listeners
     assert json.loads((out / "panel.json").read_text())["source"] == PROXY_SOURCE
@@ -161,3 +165,10 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     assert (
         any(c["name"] == "answer: planned_clean > off_beat" for c in summary["validity"]["checks"]) is False
     )  # only present controls are checked
+    from evaluation.reporting.collect import RunData
+    from evaluation.reporting.render import cocreation_sections
+
+    sections = {s.title: s for s in cocreation_sections(RunData(cocreate=summary), tmp_path / "figures")}
+    heard = sections["Listener validity: what the panel hears of a clean performance"].table.rows
+    assert [row[0] for row in heard] == [summary["policy_labels"].get(h["performer"], h["performer"]) for h in summary["hearing"]]
+    assert heard[[h["performer"] for h in summary["hearing"]].index("expert")][1] == str(hearing["expert"]["clips"])

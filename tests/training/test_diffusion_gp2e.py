@@ -12,7 +12,15 @@ from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
 from training.trainer import TrainConfig, build_policy, train
 
-DIFFUSION_SMALL = {"action_space": "joints", "horizon": 16, "n_action_steps": 16, "down_dims": [32, 64], "diffusion_step_embed_dim": 32}
+DIFFUSION_SMALL = {
+    "action_space": "joints",
+    "horizon": 16,
+    "n_action_steps": 16,
+    "down_dims": [32, 64],
+    "diffusion_step_embed_dim": 32,
+    "crop_shape": [64, 64],  # the ResNet-18 on a 64 x 64 centre crop: ~5x cheaper a step than the full 128 x 128 frame
+    "crop_is_random": False,
+}
 GP2E_SMALL = {
     "action_space": "joints",
     "image_size": 64,
