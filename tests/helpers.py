@@ -57,9 +57,18 @@ def fit(policy, batch: dict, steps: int, lr: float = 1e-3) -> list[float]:
     return losses
 
 
-def make_study(tmp_path, conditions: tuple[str, ...], clips_per_condition: int, raters: list[str], seconds: float = 0.1, brief: str = ""):
+def make_study(
+    tmp_path,
+    conditions: tuple[str, ...],
+    clips_per_condition: int,
+    raters: list[str],
+    seconds: float = 0.1,
+    brief: str = "",
+    seeds: bool = False,
+):
     """A rating study under `tmp_path / "study"` from decaying-tone clips whose source file names
-    reveal their condition (so the tests can check the study hides it)."""
+    reveal their condition (so the tests can check the study hides it); `seeds`: clip i of every
+    condition shares the seed phrase `seed_<i>.wav` (clip i is session i)."""
     import soundfile as sf
 
     from pipeline.ratings.study import ClipSpec, create_study
@@ -72,7 +81,10 @@ def make_study(tmp_path, conditions: tuple[str, ...], clips_per_condition: int, 
         for i in range(clips_per_condition):
             path = source / f"{c.replace('/', '_')}_{i}.wav"
             sf.write(path, (0.2 * np.sin(2 * np.pi * (440 + 110 * i) * t) * np.exp(-3 * t)).astype(np.float32), 22050)
-            clips.append(ClipSpec(str(path), seconds, c, brief=brief.format(i=i)))
+            seed = source / f"seed_{i}.wav"
+            if seeds and not seed.exists():
+                sf.write(seed, (0.2 * np.sin(2 * np.pi * 330 * t)).astype(np.float32), 22050)
+            clips.append(ClipSpec(str(path), seconds, c, brief=brief.format(i=i), seed_path=str(seed) if seeds else ""))
     root = tmp_path / "study"
     create_study(root, clips, raters)
     return root

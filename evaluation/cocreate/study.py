@@ -235,6 +235,29 @@ def available_tubes(planned: PlannedSession, rack_notes: tuple[str, ...]) -> tup
     )
 
 
+SEED_TEMPO_BPM = 100.0  # the seed phrase's tempo in its own player where the session leaves the tempo to the planner
+SEED_LEAD_S = 0.5
+
+
+def _seed_stem(out: Path, session: Session) -> Path:
+    return out / "clips" / "seed" / session.id
+
+
+def render_seeds(planned: list[PlannedSession], world: WorldConfig, out: Path) -> None:
+    """The human's seed phrase of every session alone, as the rating page plays it beside each
+    response: clean strikes at the session's tempo (`SEED_TEMPO_BPM` where the planner chooses),
+    one file per session whatever the planner, so it is the same for every condition (kept if present)."""
+    for p in {p.session.id: p for p in planned}.values():
+        stem = _seed_stem(out, p.session)
+        if stem.with_suffix(".json").exists():
+            continue
+        beat_s = 60.0 / (p.session.tempo_bpm or SEED_TEMPO_BPM)
+        onsets = SEED_LEAD_S + beat_s * np.concatenate([[0.0], np.cumsum(p.session.seed_beats)[:-1]])
+        events = human_events(p.session.seed_notes, [float(t) for t in onsets], world.rack.notes)
+        audio = synthesize_clip(events, world, p.scene, SEED_LEAD_S, np.random.default_rng([p.index, 77]))
+        _write_clip(stem, audio, world.physics.audio_rate_hz, {"session": p.session.id, "seed_notes": list(p.session.seed_notes)})
+
+
 def render_controls(planned: list[PlannedSession], controls: tuple[str, ...], world: WorldConfig, out: Path) -> None:
     """Every validity control for every planned session: clean strikes of the control's robot part
     and the session's human part, one synthesis, written like a performed clip (kept if present)."""
@@ -495,6 +518,7 @@ def _clip_spec(out: Path, policy: str, planned: PlannedSession, world: WorldConf
         json.dumps(shown),
         AXES_BY_KIND[session.kind],
         json.dumps(listener),
+        str(_seed_stem(out, session).with_suffix(".flac")) if _seed_stem(out, session).with_suffix(".json").exists() else "",
     )
 
 
@@ -520,6 +544,7 @@ def _calibration_study(
     if shared:
         raise ValueError(f"cocreate.validity_sessions: sessions {shared} are also in the study's set {config.sessions!r}")
     render_controls(planned, config.controls, world, out)
+    render_seeds(planned, world, out)
     study = out / CALIBRATION_STUDY
     if study.exists():
         shutil.rmtree(study)
@@ -579,6 +604,7 @@ def run_cocreate(
                 bar.update()
     bar.close()
     render_controls(planned, config.controls, world, out)
+    render_seeds(planned, world, out)
     study = out / "study"
     kept, tokens = _human_ratings(study)
     if study.exists():  # the study is rebuilt from the clips; proxy ratings are regenerated, human ratings kept

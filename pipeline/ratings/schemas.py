@@ -16,6 +16,8 @@ CLIPS = pa.schema(
         pa.field("duration_s", pa.float64(), nullable=False),
         pa.field("brief", pa.string(), nullable=False),  # what raters are told: only what every condition of the clip's session shares
         pa.field("axes", pa.list_(pa.string()), nullable=False),  # the axes this clip is rated on (the study design's, per kind)
+        # audio/seed-<token>.<ext>: the human's seed phrase, one file for every clip of its session (null: none)
+        pa.field("seed_audio_path", pa.string(), nullable=True),
     ]
 )
 

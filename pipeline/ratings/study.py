@@ -63,6 +63,7 @@ class ClipSpec:
     brief: str = ""
     axes: tuple[str, ...] = AXES
     listener_brief: str = ""
+    seed_path: str = ""  # the human's seed phrase, played beside the clip; the same file for every condition of a session
 
 
 def _write(table: pa.Table, path: Path) -> None:
@@ -94,14 +95,16 @@ def _sha256(path: Path) -> str:
 
 def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], tokens: dict[str, str] | None = None) -> dict[str, str]:
     """Every rater rates every clip, each in an independent random order drawn from a secret;
-    clip ids are secret random tokens; the audio is copied to `audio/<clip_id><ext>` with one
-    modification time for all files. Requires the same number of clips in every condition and
+    clip ids are secret random tokens; the audio is copied to `audio/<clip_id><ext>` (each distinct
+    seed phrase once, to `audio/seed-<token><ext>`) with one modification time for all files. Requires the same number of clips in every condition and
     design axes for every clip. Returns each rater's secret link token (also in `private/`);
     `tokens` keeps the links of raters of a previous build of the study."""
     root = Path(root)
     for c in clips:
         if not Path(c.source_path).is_file():
             raise FileNotFoundError(f"{c.source_path}: clip audio not found (condition {c.condition!r})")
+        if c.seed_path and not Path(c.seed_path).is_file():
+            raise FileNotFoundError(f"{c.seed_path}: seed audio not found (condition {c.condition!r})")
         if not c.axes or any(a not in AXES for a in c.axes):
             raise ValueError(f"{c.source_path}: axes {list(c.axes)} must be a non-empty subset of {list(AXES)}")
     per_condition = Counter(c.condition for c in clips)
@@ -112,10 +115,11 @@ def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], tok
     rng = np.random.default_rng(int.from_bytes(secrets.token_bytes(16), "big"))  # the order's secret
     ids = [f"clip-{secrets.token_hex(8)}" for _ in clips]
     audio = [f"audio/{ids[i]}{Path(c.source_path).suffix}" for i, c in enumerate(clips)]
+    seeds = {path: f"audio/seed-{secrets.token_hex(8)}{Path(path).suffix}" for path in sorted({c.seed_path for c in clips} - {""})}
     stamp = dt.datetime.now(dt.UTC).replace(microsecond=0).timestamp()
-    for c, rel in zip(clips, audio):
+    for source, rel in [(c.source_path, rel) for c, rel in zip(clips, audio)] + list(seeds.items()):
         with atomic_open(root / rel, "wb") as handle:
-            handle.write(Path(c.source_path).read_bytes())
+            handle.write(Path(source).read_bytes())
         os.utime(root / rel, (stamp, stamp))  # every file the same time: no order by mtime
     shuffled = rng.permutation(len(clips))  # the clip table's row order carries no condition either
     clip_rows = [
@@ -125,6 +129,7 @@ def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], tok
             "duration_s": float(clips[i].duration_s),
             "brief": clips[i].brief,
             "axes": list(clips[i].axes),
+            "seed_audio_path": seeds.get(clips[i].seed_path),
         }
         for i in shuffled
     ]

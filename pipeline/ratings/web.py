@@ -194,11 +194,12 @@ class RatingSite:
             rows.append({"rater_id": rater, "clip_id": clip_id, "axis": axis, "score": score, "time": now, "source": "human"})
         return append_ratings(self.study, rows, where="submission")
 
-    def audio_path(self, rater: str, clip_id: str) -> Path | None:
-        """The audio of the rater's current clip, inside the study's audio folder; else None."""
-        if self.next_clip(rater)[0] != clip_id:
+    def audio_path(self, rater: str, clip_id: str, column: str = "audio_path") -> Path | None:
+        """The audio of the rater's current clip (`column` "seed_audio_path": its seed phrase),
+        inside the study's audio folder; else None."""
+        if self.next_clip(rater)[0] != clip_id or not self.clips[clip_id].get(column):
             return None
-        path = (self.study / self.clips[clip_id]["audio_path"]).resolve()
+        path = (self.study / self.clips[clip_id][column]).resolve()
         audio_root = (self.study / "audio").resolve()
         return path if path.is_file() and audio_root in path.parents else None
 
@@ -248,10 +249,17 @@ def create_app(study: Path | str):
         if clip_id is None:
             return page(f'{notice}<p id="finished">Thank you: all {total} clips are rated.</p>{logout}', status)
         clip = site.clips[clip_id]
+        seed = (
+            f'<p><label for="seed">The seed phrase (the same for every response to this session)</label></p>'
+            f'<audio id="seed" controls preload="none" src="/seed/{_esc(clip_id)}"></audio>'
+            if clip.get("seed_audio_path")
+            else ""
+        )
         return page(
             f"""{notice}<p>Clip <span id="position">{done + 1}</span> of <span id="total">{total}</span></p>
 <progress id="progress" value="{done}" max="{total}"></progress>
-<p class="brief" id="brief">{_esc(clip["brief"])}</p>
+<p class="brief" id="brief">{_esc(clip["brief"])}</p>{seed}
+<p><label for="clip">The response to rate</label></p>
 <audio id="clip" controls preload="auto" src="/audio/{_esc(clip_id)}"></audio>
 <form method="post" action="/rate" id="rating">{csrf}<input type="hidden" name="clip_id" value="{_esc(clip_id)}">
 <input type="hidden" name="played" id="played" value="0">
@@ -304,6 +312,12 @@ def create_app(study: Path | str):
             return rating_form(rater, session, f"not saved: {exc}", status=400)
         return rating_form(rater, site.sessions.get(request.cookies.get(COOKIE)) or session, saved="saved")
 
+    def audio_response(path: Path):
+        response = send_file(path, conditional=False, etag=False, max_age=0)
+        response.headers.pop("Last-Modified", None)  # no validator that could order clips
+        response.headers["Cache-Control"] = "no-store"
+        return response
+
     @app.get("/audio/<clip_id>")
     def audio(clip_id: str):
         rater, _, sid = current()
@@ -311,10 +325,15 @@ def create_app(study: Path | str):
         if path is None:
             abort(404)
         site.sessions.served(sid, clip_id)
-        response = send_file(path, conditional=False, etag=False, max_age=0)
-        response.headers.pop("Last-Modified", None)  # no validator that could order clips
-        response.headers["Cache-Control"] = "no-store"
-        return response
+        return audio_response(path)
+
+    @app.get("/seed/<clip_id>")
+    def seed(clip_id: str):
+        rater, _, _ = current()
+        path = site.audio_path(rater, clip_id, "seed_audio_path") if rater else None
+        if path is None:
+            abort(404)
+        return audio_response(path)
 
     @app.get("/api/progress")
     def progress():

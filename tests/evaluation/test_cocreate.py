@@ -143,6 +143,11 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
         assert tuple(c["axes"]) == AXES_BY_KIND[kind_of[c["clip_id"]]]
         by_session.setdefault(brief["instruction"], set()).add(c["brief"])
     assert all(len(b) == 1 for b in by_session.values())  # every condition of a session shows the same brief
+    seeds = {}
+    for c in clips:
+        seeds.setdefault(json.loads(c["brief"])["instruction"], set()).add(c["seed_audio_path"])
+    assert all(len(s) == 1 and None not in s for s in seeds.values())  # one seed phrase per session, beside every condition's clip
+    assert len({s for v in seeds.values() for s in v}) == len(seeds)
     assert all(json.loads(k["listener_brief"])["tempo_bpm"] > 0 for k in key)  # the proxy's full brief stays in the key
     ratings = pq.read_table(out / "study" / RATINGS_FILE).to_pylist()
     assert len(ratings) == 10 * len(key) * 3 and {r["source"] for r in ratings} == {PROXY_SOURCE}

@@ -1,4 +1,5 @@
 import datetime as dt
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -203,3 +204,19 @@ def test_human_and_computational_agreement_are_kept_apart_and_raters_are_screene
         agreement_per_axis(study, human=False)  # one computational rater: no agreement yet
     screen = {r["rater_id"]: r for r in rater_screen(study, "anchored/gmp", "anchored/diffusion")}
     assert screen["rater0"]["passed"] and not screen["rater1"]["passed"] and "rater2" not in screen
+
+
+def test_each_sessions_seed_phrase_is_one_anonymous_file_for_every_condition(tmp_path):
+    root = make_study(tmp_path, ("anchored/gmp", "unanchored/expert"), 3, ["r1"], seeds=True)
+    clips = read_table(root, CLIPS_FILE).to_pylist()
+    key = {k["clip_id"]: k["condition"] for k in read_table(root, KEY_FILE).to_pylist()}
+    seeds = sorted(p.name for p in (root / "audio").glob("seed-*"))
+    assert len(seeds) == 3 and all(len(Path(s).stem) == len("seed-") + 16 for s in seeds)  # one per session, named by a secret
+    by_seed: dict[str, set[str]] = {}
+    for c in clips:
+        by_seed.setdefault(c["seed_audio_path"], set()).add(key[c["clip_id"]])
+    assert sorted(Path(s).name for s in by_seed) == seeds
+    assert all(conditions == {"anchored/gmp", "unanchored/expert"} for conditions in by_seed.values())  # shared by every condition
+    (tmp_path / "plain").mkdir()
+    plain = read_table(make_study(tmp_path / "plain", ("a", "b"), 1, ["r1"]), CLIPS_FILE)
+    assert plain.column("seed_audio_path").to_pylist() == [None, None]  # a study without seeds shows no seed player

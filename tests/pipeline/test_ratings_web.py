@@ -24,7 +24,9 @@ CLIP_S = 0.3  # short clips: "played to its end" costs the tests 0.05 s a clip
 
 @pytest.fixture
 def study(tmp_path):
-    return make_study(tmp_path, CONDITIONS, 2, ["alice", "bob"], seconds=CLIP_S, brief="instruction: play something happy · seed C4 E4 G4")
+    return make_study(
+        tmp_path, CONDITIONS, 2, ["alice", "bob"], seconds=CLIP_S, brief="instruction: play something happy · seed C4 E4 G4", seeds=True
+    )
 
 
 def _open(client, study, rater):
@@ -165,6 +167,12 @@ def test_nothing_the_page_sends_orders_the_clips_by_condition(study):
     audio = client.get(f"/audio/{_field(page.text, 'clip_id')}")
     assert audio.status_code == 200 and audio.data[:4] == b"RIFF"
     assert "ETag" not in audio.headers and "Last-Modified" not in audio.headers and audio.headers["Cache-Control"] == "no-store"
+    clip = _field(page.text, "clip_id")
+    seed = client.get(f"/seed/{clip}")  # the session's seed phrase, beside the response, with the same headers
+    assert 'id="seed"' in page.text and seed.status_code == 200 and seed.data[:4] == b"RIFF" and seed.data != audio.data
+    assert "ETag" not in seed.headers and "Last-Modified" not in seed.headers
+    others = [c for c in read_table(study, "blind/clips.parquet").column("clip_id").to_pylist() if c != clip]
+    assert all(client.get(f"/seed/{c}").status_code == 404 for c in others)  # only the current clip's seed
     assert len({p.stat().st_mtime for p in (study / "audio").iterdir()}) == 1  # one modification time for every file
     assert create_app(study).test_client().get(f"/audio/{_field(page.text, 'clip_id')}").status_code == 404  # no session
 
