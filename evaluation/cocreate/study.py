@@ -170,10 +170,20 @@ def plan_sessions(
     return out
 
 
-def _clip_stem(out: Path, policy: str, planned: PlannedSession) -> Path:
+def _clip_path(out: Path, policy: str, planner: str, session_id: str) -> Path:
+    """<out>/clips/<policy or control/NAME>/<planner>/<session>: a clip's stem (add .flac / .json)."""
     if policy.startswith(CONTROL_PREFIX):
-        return out / "clips" / "control" / policy[len(CONTROL_PREFIX) :] / planned.planner / planned.session.id
-    return out / "clips" / policy / planned.planner / planned.session.id
+        return out / "clips" / "control" / policy[len(CONTROL_PREFIX) :] / planner / session_id
+    return out / "clips" / policy / planner / session_id
+
+
+def _clip_stem(out: Path, policy: str, planned: PlannedSession) -> Path:
+    return _clip_path(out, policy, planned.planner, planned.session.id)
+
+
+def _key_brief(listener_brief: str) -> Brief:
+    """The computational listeners' Brief from a key row's `listener_brief` JSON (its `session` dropped)."""
+    return Brief(**{k: tuple(v) if isinstance(v, list) else v for k, v in json.loads(listener_brief).items() if k != "session"})
 
 
 @dataclass(frozen=True)
@@ -329,9 +339,7 @@ def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
         for a in (x for x in assignments if x["rater_id"] == listener.rater_id):
             clip = clips[a["clip_id"]]
             rng = np.random.default_rng([panel_seed, int(listener.rater_id.split("-")[1]), int(clip["sha"][:12], 16)])
-            brief = Brief(
-                **{k: tuple(v) if isinstance(v, list) else v for k, v in json.loads(clip["listener_brief"]).items() if k != "session"}
-            )
+            brief = _key_brief(clip["listener_brief"])
             if a["clip_id"] not in cache:
                 audio, sr = load_audio(study / clip["audio_path"])
                 cache[a["clip_id"]] = features(robot_part(audio, sr, brief), brief)
@@ -471,12 +479,12 @@ def study_hearing(out: Path, executions: list[dict]) -> list[dict]:
     clips = []
     for row in sorted(pq.read_table(study / KEY_FILE).to_pylist(), key=lambda r: r["condition"]):
         policy, planner, _ = row["condition"].split("|")
-        listener_brief = json.loads(row["listener_brief"])
-        if (policy, planner, listener_brief["session"]) not in clean:
+        session_id = json.loads(row["listener_brief"])["session"]
+        if (policy, planner, session_id) not in clean:
             continue
-        brief = Brief(**{k: tuple(v) if isinstance(v, list) else v for k, v in listener_brief.items() if k != "session"})
+        brief = _key_brief(row["listener_brief"])
         audio, sr = load_audio(study / audio_path[row["clip_id"]])
-        log = json.loads((out / "clips" / policy / planner / listener_brief["session"]).with_suffix(".json").read_text())
+        log = json.loads(_clip_path(out, policy, planner, session_id).with_suffix(".json").read_text())
         struck = [(n["planned_s"] + (n["timing_error_s"] or 0.0), n["pitch"]) for n in log["notes"]]
         human = list(zip(brief.human_onsets_s, brief.human_notes, strict=True))
         clips.append((policy, heard_by_context(struck, robot_part(audio, sr, brief), human)))
@@ -511,6 +519,7 @@ def _clip_spec(out: Path, policy: str, planned: PlannedSession, world: WorldConf
         "instrument": list(world.rack.notes),
     }
     listener = {**asdict(brief_of(planned, world)), "session": session.id}
+    seed = _seed_stem(out, session)
     return ClipSpec(
         str(stem.with_suffix(".flac")),
         info["duration_s"],
@@ -518,7 +527,7 @@ def _clip_spec(out: Path, policy: str, planned: PlannedSession, world: WorldConf
         json.dumps(shown),
         AXES_BY_KIND[session.kind],
         json.dumps(listener),
-        str(_seed_stem(out, session).with_suffix(".flac")) if _seed_stem(out, session).with_suffix(".json").exists() else "",
+        str(seed.with_suffix(".flac")) if seed.with_suffix(".json").exists() else "",
     )
 
 

@@ -8,6 +8,7 @@ import html
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from evaluation.cocreate.hearing import CONTEXTS
 from evaluation.reporting import figures
 from evaluation.reporting.claims import claims_table
 from evaluation.reporting.collect import RunData
@@ -313,13 +314,13 @@ def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
                     "does not explain (E-049)."
                 ],
                 Table(
-                    ["Performer", "clean clips", "heard", "free", "re-strike", "collision", "unison"],
+                    ["Performer", "clean clips", "heard", *CONTEXTS],
                     [
                         [
                             labels.get(h["performer"], h["performer"]),
                             str(h["clips"]),
                             f"{h['recall']:.2f} ({h['heard']}/{h['struck']})" if h["recall"] is not None else "—",
-                            *(f"{a}/{b}" for a, b in (h[x] for x in ("free", "re-strike", "collision", "unison"))),
+                            *(f"{h[x][0]}/{h[x][1]}" for x in CONTEXTS),
                         ]
                         for h in c["hearing"]
                     ],
