@@ -56,6 +56,11 @@ world:
     vibration_deg: [0.4, 1.5]
   contacts:
     audible_impulse_ns: [0.004, 0.25]     # N·s band of a clean, audible strike
+  layouts:                                # rack layout per scene (pipeline/sim/layouts.py; E-050): the policy must find the tube
+    enabled: false                        # false: every scene has world.rack above
+    tube_counts: [4, 6, 7, 8]             # 5 is never drawn: the generalisation suite's pentatonic rack is a held-out count
+    pitch_pool: [C4, D4, E4, F4, G4, A4, B4, C5]   # a layout is a contiguous run of these (so never the gapped pentatonic set)
+    spacing_m: [0.055, 0.075]             # tube axis to tube axis, uniform; the suite's wide rack (8.5 cm) lies beyond it
 
 teleop:
   horizon_steps: 32                       # H: ticks per demonstration segment (1.6 s at 20 Hz)

@@ -20,6 +20,7 @@ from pipeline.music.transcribe import transcribe
 from pipeline.music.tuning import tuning_accuracy
 from pipeline.sim.audio import synthesize
 from pipeline.sim.config import WorldConfig
+from pipeline.sim.layouts import world_for_layout
 from pipeline.sim.mjcf import ARMS
 from pipeline.sim.outcome import assess_strike
 from pipeline.sim.render import SharedRenderer
@@ -56,6 +57,9 @@ class _Tracker:
 
 
 def scenario_world(world: WorldConfig, scenario: Scenario) -> WorldConfig:
+    """`world` on the scenario's rack: its scene's layout (notes and spacing), else its notes."""
+    if scenario.scene.layout is not None:
+        return world_for_layout(world, scenario.scene.layout)
     return dataclasses.replace(world, rack=dataclasses.replace(world.rack, notes=scenario.notes))
 
 

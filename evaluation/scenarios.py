@@ -24,8 +24,9 @@ from pipeline.config_loading import ConfigError, build_config
 from pipeline.sim.config import MAX_TUBES, WorldConfig
 from pipeline.sim.constraints import estimate_constraints
 from pipeline.sim.distractors import Distractor, sample_distractors
+from pipeline.sim.layouts import RackLayout, layout_in
 from pipeline.sim.mjcf import ARMS
-from pipeline.sim.scene import Scene, Vibration, sample_scene
+from pipeline.sim.scene import Scene, Vibration, sample_scene, scene_rack
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.demo import tempo_limit_bpm
 from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikePlan, TeleopConfig, home_pose
@@ -37,7 +38,9 @@ SUITES_DIR = Path(__file__).parent / "suites"
 class SuiteGroup:
     name: str
     trials: int
-    notes: tuple[str, ...] | None = None  # another rack layout (instrument); None = world.rack.notes
+    notes: tuple[str, ...] | None = None  # a fixed rack layout's notes (instrument); None = world.rack.notes
+    spacing_m: float | None = None  # that layout's tube spacing (m); None = world.rack.spacing_m
+    layouts: bool = False  # draw each trial's layout from world.layouts (the training layouts), as collection does
     randomization: dict[str, float] = field(default_factory=dict)  # RandomizationConfig field overrides
     light_scale: float = 1.0  # multiplies the drawn light intensity
     camera_shift_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # added to the drawn camera offset
@@ -49,6 +52,8 @@ class SuiteGroup:
             raise ConfigError(f"group {self.name!r}: trials must be >= 0, got {self.trials}")
         if self.notes is not None and not 2 <= len(self.notes) <= MAX_TUBES:
             raise ConfigError(f"group {self.name!r}: notes must list 2..{MAX_TUBES} tubes, got {len(self.notes)}")
+        if self.layouts and (self.notes is not None or self.spacing_m is not None):
+            raise ConfigError(f"group {self.name!r}: layouts: true draws the rack; it cannot also fix notes or spacing_m")
         if self.light_scale <= 0:
             raise ConfigError(f"group {self.name!r}: light_scale must be > 0, got {self.light_scale}")
 
@@ -113,6 +118,7 @@ class Scenario:
     tempo_bpm: float
     constraints: np.ndarray  # (43,) c, as in the demonstrations
     expert_mode: str  # the strike mode the expert planned (the scenario's feasibility witness)
+    trained_layout: bool = True  # the rack layout is one the collection draws (`training_layout`); False = held out
 
     @property
     def target_note(self) -> str:
@@ -151,6 +157,9 @@ class Scenario:
             "onset_s": self.onset_s,
             "tempo_bpm": self.tempo_bpm,
             "expert_mode": self.expert_mode,
+            "n_tubes": len(self.notes),
+            "rack_spacing_m": self.scene.layout.spacing_m if self.scene.layout is not None else None,
+            "trained_layout": self.trained_layout,
             "scene_json": json.dumps(self.scene.to_dict()),
             "distractors_json": json.dumps([d.to_dict() for d in self.distractors]),
             "occluded": list(self.scene.occluded),
@@ -181,12 +190,33 @@ def load_suite(name_or_path: str | Path) -> Suite:
 
 
 def _group_world(world: WorldConfig, group: SuiteGroup) -> WorldConfig:
-    rack = dataclasses.replace(world.rack, notes=tuple(group.notes)) if group.notes is not None else world.rack
     unknown = set(group.randomization) - {f.name for f in dataclasses.fields(world.randomization)}
     if unknown:
         raise ConfigError(f"group {group.name!r}: unknown randomization field(s) {sorted(unknown)}")
     randomization = dataclasses.replace(world.randomization, **group.randomization)
-    return dataclasses.replace(world, rack=rack, randomization=randomization)
+    layouts = dataclasses.replace(world.layouts, enabled=group.layouts)
+    return dataclasses.replace(world, randomization=randomization, layouts=layouts)
+
+
+def training_layout(world: WorldConfig, layout: RackLayout) -> bool:
+    """True if collection with `world` plays racks like `layout`: a draw of `world.layouts` when
+    layout randomisation is on, else `world.rack`'s notes and spacing."""
+    if world.layouts.enabled:
+        return layout_in(world.layouts, layout)
+    return tuple(layout.notes) == tuple(world.rack.notes) and abs(layout.spacing_m - world.rack.spacing_m) < 1e-9
+
+
+def group_layout(world: WorldConfig, group: SuiteGroup) -> RackLayout | None:
+    """The fixed rack layout of `group` (its notes and spacing over `world.rack`'s), or None when
+    the group plays `world.rack` or draws its layouts."""
+    if group.notes is None and group.spacing_m is None:
+        return None
+    notes = tuple(group.notes) if group.notes is not None else world.rack.notes
+    spacing = group.spacing_m if group.spacing_m is not None else world.rack.spacing_m
+    try:
+        return RackLayout(notes, spacing)
+    except ValueError as exc:
+        raise ConfigError(f"group {group.name!r}: {exc}") from None
 
 
 def _tubes(names: tuple[str, ...] | None, notes: tuple[str, ...], what: str) -> tuple[int, ...] | None:
@@ -199,14 +229,18 @@ def _tubes(names: tuple[str, ...] | None, notes: tuple[str, ...], what: str) -> 
 
 
 def _draw_scene(config: WorldConfig, group: SuiteGroup, pin: PinnedScenario | None, rng: np.random.Generator) -> Scene:
-    scene = sample_scene(config.rack, config.randomization, config.sound.detune_cents_max, rng)
+    fixed = group_layout(config, group)
+    rack = config.rack if fixed is None else fixed.applied_to(config.rack)
+    scene = sample_scene(rack, config.randomization, config.sound.detune_cents_max, rng, config.layouts)
+    if scene.layout is None:  # the record names the rack it is played on, drawn or fixed
+        scene = dataclasses.replace(scene, layout=fixed or RackLayout(config.rack.notes, config.rack.spacing_m))
     changes = {
         "light_intensity": scene.light_intensity * group.light_scale,
         "camera_offset_m": tuple(float(a + b) for a, b in zip(scene.camera_offset_m, group.camera_shift_m)),
         "camera_lookat_offset_m": tuple(float(a + b) for a, b in zip(scene.camera_lookat_offset_m, group.camera_lookat_shift_m)),
     }
     if pin is not None:
-        notes = config.rack.notes
+        notes = scene_rack(config.rack, scene).notes
         if pin.rack_offset_m is not None:
             changes["rack_offset_m"] = tuple(pin.rack_offset_m)
         if pin.rack_yaw_deg is not None:
@@ -273,8 +307,9 @@ def expand(suite: Suite, world: WorldConfig, teleop: TeleopConfig, max_trials: i
                 except InfeasibleStrike as exc:
                     raise InfeasibleStrike(f"suite {suite.name!r} trial {index} (group {group.name!r}): {exc}") from None
                 reachable = {arm: [operator.reachable(i, arm) for i in range(w.n_tubes)] for arm in ARMS}
+                notes = tuple(w.config.rack.notes)
             constraints = estimate_constraints(
-                len(config.rack.notes),
+                len(notes),
                 reachable,
                 scene.occluded,
                 scene.vibrating_tubes,
@@ -288,7 +323,7 @@ def expand(suite: Suite, world: WorldConfig, teleop: TeleopConfig, max_trials: i
                     group.name,
                     index,
                     seed_value,
-                    tuple(config.rack.notes),
+                    notes,
                     scene,
                     distractors,
                     target,
@@ -298,6 +333,7 @@ def expand(suite: Suite, world: WorldConfig, teleop: TeleopConfig, max_trials: i
                     tempo,
                     constraints,
                     strike.mode,
+                    training_layout(world, scene.layout),
                 )
             )
             index += 1

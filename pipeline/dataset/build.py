@@ -156,7 +156,7 @@ def build_dataset(
         records.append(record)
     first = records[0].meta
     for record in records[1:]:
-        for key in ("control_hz", "horizon_steps", "notes", "joint_names"):
+        for key in ("control_hz", "horizon_steps", "joint_names"):  # the rack (notes, spacing) may vary: world.layouts
             if record.meta[key] != first[key]:
                 raise DatasetBuildError(
                     f"{record.path}: /episode/meta.{key}={record.meta[key]!r} differs from {records[0].path} ({first[key]!r})"

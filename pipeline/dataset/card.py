@@ -35,6 +35,22 @@ FEATURE_ROWS = (
 )
 
 
+def rack_sentence(side_rows: list[dict], meta: dict) -> str:
+    """What racks the episodes were played on: the one rack, or the layout draws (`world.layouts`)
+    with the tube counts and spacings that occurred."""
+    layouts = meta.get("world_config", {}).get("layouts", {})
+    if not layouts.get("enabled"):
+        return f"{len(meta['notes'])} aluminium tubes ({', '.join(meta['notes'])}), {meta['world_config']['rack']['spacing_m'] * 100:.1f} cm apart."
+    counts = Counter(len(r["notes"]) for r in side_rows)
+    spacings = [r["rack_spacing_m"] * 100 for r in side_rows]
+    return (
+        f"a rack layout drawn per episode (`world.layouts`: contiguous runs of {', '.join(layouts['pitch_pool'])}, "
+        f"{layouts['spacing_m'][0] * 100:.1f}-{layouts['spacing_m'][1] * 100:.1f} cm apart); tube counts "
+        + ", ".join(f"{n} tubes: {k} episodes" for n, k in sorted(counts.items()))
+        + f"; spacing {min(spacings):.1f}-{max(spacings):.1f} cm. Slot i of `target.tube<i>` is the i-th tube present, lowest pitch first."
+    )
+
+
 def dataset_card(root: Path, config: Any, side_rows: list[dict], meta: dict) -> str:
     info = json.loads((root / "meta" / "info.json").read_text())
     modes = Counter(r["mode"] for r in side_rows)
@@ -90,7 +106,7 @@ By scene (collection seed, episode index), fractions {config.split_fractions}, s
 
 ## How it was made
 
-- World: {len(meta["notes"])} aluminium tubes ({", ".join(meta["notes"])}) with bar-law lengths on damped ball
+- World: {rack_sentence(side_rows, meta)} Bar-law tube lengths on damped ball
   joints, two position-controlled arms with sprung felt mallet heads, per-episode randomisation
   of rack pose, lighting, camera, occluders, residual vibration and detuning.
 - Operator: damped-least-squares IK, strike modes drawn at random among the feasible ones

@@ -57,7 +57,7 @@ class PerceptionConfig:
 def perception_scene(world: WorldConfig, seed: int, index: int) -> Scene:
     """Scene `index` of the perception set with `seed` (a function of (seed, index) only)."""
     rng = np.random.default_rng(np.random.SeedSequence([PERCEPTION_STREAM, seed, index]))
-    return sample_scene(world.rack, world.randomization, world.sound.detune_cents_max, rng)
+    return sample_scene(world.rack, world.randomization, world.sound.detune_cents_max, rng, world.layouts)
 
 
 def render_perception_frames(world: WorldConfig, teleop: TeleopConfig, scenes: list[Scene], progress: bool = False) -> np.ndarray:

@@ -23,6 +23,7 @@ from pipeline.config_loading import config_to_dict
 from pipeline.record.schemas import CHANNELS
 from pipeline.sim.constraints import constraint_names
 from pipeline.sim.contacts import ContactEvent
+from pipeline.sim.scene import scene_rack
 from pipeline.sim.world import JOINT_NAMES
 from pipeline.teleop.demo import Demonstration
 
@@ -65,7 +66,10 @@ def decode_jpeg(data: bytes) -> np.ndarray:
 
 
 def episode_meta(demo: Demonstration, world_config: Any, teleop_config: Any, horizon: int, control_hz: float) -> dict:
+    """The `/episode/meta` message. `notes` and `rack_spacing_m` are the rack the episode was
+    played on (its scene's layout where it has one); `world_config` is the configuration as given."""
     s = demo.strike
+    rack = scene_rack(world_config.rack, demo.scene)
     return {
         "format": FORMAT_VERSION,
         "episode_index": demo.episode_index,
@@ -92,7 +96,8 @@ def episode_meta(demo: Demonstration, world_config: Any, teleop_config: Any, hor
         "scene_draws": demo.scene_draws,
         "tube_frequencies_hz": [float(v) for v in demo.tube_frequencies_hz],
         "tube_lengths_m": [float(v) for v in demo.tube_lengths_m],
-        "notes": list(world_config.rack.notes),
+        "notes": list(rack.notes),
+        "rack_spacing_m": float(rack.spacing_m),
         "joint_names": list(JOINT_NAMES),
         "control_hz": control_hz,
         "horizon_steps": horizon,
@@ -193,6 +198,8 @@ class EpisodeRecord:
             "expert_reason": outcome["reason"],
             "impulse_ns": outcome["impulse_ns"],
             "n_frames": len(self.jpeg_frames),
+            "notes": list(meta["notes"]),
+            "rack_spacing_m": meta.get("rack_spacing_m", meta["world_config"]["rack"]["spacing_m"]),
             "occluded": [int(i) for i in meta["scene"]["occluded"]],
             "vibrating": [int(v["tube"]) for v in meta["scene"]["vibrating"]],
             "scene": meta["scene"],

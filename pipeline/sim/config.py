@@ -165,6 +165,32 @@ class RandomizationConfig:
 
 
 @dataclass(frozen=True)
+class LayoutConfig:
+    """Per-scene rack layouts (`pipeline.sim.layouts`; off by default: every scene keeps `rack`).
+    A drawn layout is a contiguous run of `pitch_pool` with a count from `tube_counts` and a
+    spacing uniform in `spacing_m` (low, high), metres."""
+
+    enabled: bool = False
+    tube_counts: tuple[int, ...] = (4, 6, 7, 8)
+    pitch_pool: tuple[str, ...] = ("C4", "D4", "E4", "F4", "G4", "A4", "B4", "C5")
+    spacing_m: tuple[float, float] = (0.055, 0.075)
+
+    def __post_init__(self) -> None:
+        if not self.tube_counts or any(not 2 <= n <= min(MAX_TUBES, len(self.pitch_pool)) for n in self.tube_counts):
+            raise ValueError(
+                f"layouts.tube_counts: expected counts in 2..{min(MAX_TUBES, len(self.pitch_pool))} "
+                f"(MAX_TUBES and the pitch pool's size), got {list(self.tube_counts)}"
+            )
+        midis = [note_to_midi(n) for n in self.pitch_pool]
+        if midis != sorted(midis) or len(set(midis)) != len(midis):
+            raise ValueError(f"layouts.pitch_pool: expected strictly ascending pitches, got {list(self.pitch_pool)}")
+        low, high = self.spacing_m
+        if not 0 < low <= high:
+            raise ValueError(f"layouts.spacing_m: expected 0 < low <= high (m), got {list(self.spacing_m)}")
+        RackConfig(notes=tuple(self.pitch_pool[: min(self.tube_counts)]), spacing_m=low)  # the tightest rack must fit
+
+
+@dataclass(frozen=True)
 class WorldConfig:
     rack: RackConfig = field(default_factory=RackConfig)
     arms: ArmConfig = field(default_factory=ArmConfig)
@@ -173,3 +199,4 @@ class WorldConfig:
     sound: SoundConfig = field(default_factory=SoundConfig)
     contacts: ContactConfig = field(default_factory=ContactConfig)
     randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+    layouts: LayoutConfig = field(default_factory=LayoutConfig)

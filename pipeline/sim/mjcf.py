@@ -13,6 +13,7 @@ import numpy as np
 
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.distractors import Distractor
+from pipeline.sim.layouts import world_for_layout
 from pipeline.sim.scene import Scene, tube_lengths_m
 
 ARMS = ("left", "right")
@@ -98,7 +99,9 @@ def _arm_xml(config: WorldConfig, arm: str) -> str:
 
 
 def build_mjcf(config: WorldConfig, scene: Scene, distractors: tuple[Distractor, ...] = ()) -> str:
-    """Return the MJCF XML string of the world for `scene` (plus visual-only `distractors`)."""
+    """Return the MJCF XML string of the world for `scene` (plus visual-only `distractors`), on
+    the scene's rack layout where it has one."""
+    config = world_for_layout(config, scene.layout)
     rack, cam, mat = config.rack, config.camera, config.rack.material
     lengths = tube_lengths_m(rack, scene)
     ys = tube_y_positions(config)

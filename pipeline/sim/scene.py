@@ -8,7 +8,8 @@ import numpy as np
 
 from pipeline.music.pitch import note_to_hz
 from pipeline.sim.acoustics import tube_length_m
-from pipeline.sim.config import RackConfig, RandomizationConfig
+from pipeline.sim.config import LayoutConfig, RackConfig, RandomizationConfig
+from pipeline.sim.layouts import RackLayout, sample_layout
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,12 @@ class Scene:
     occluded: tuple[int, ...]
     vibrating: tuple[Vibration, ...]
     detune_cents: tuple[float, ...]  # per tube, actual pitch vs the nominal note
+    layout: RackLayout | None = None  # the rack this scene is played on; None = the configured `world.rack`
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        data = asdict(self)
+        data["layout"] = None if self.layout is None else self.layout.to_dict()
+        return data
 
     @classmethod
     def from_dict(cls, data: dict) -> Scene:
@@ -44,6 +48,8 @@ class Scene:
         fields["vibrating"] = tuple(Vibration(**v) for v in fields["vibrating"])
         for key in ("rack_offset_m", "light_offset_m", "camera_offset_m", "camera_lookat_offset_m", "occluded", "detune_cents"):
             fields[key] = tuple(fields[key])
+        layout = fields.get("layout")  # absent in records written before layouts existed
+        fields["layout"] = None if layout is None else RackLayout.from_dict(layout)
         return cls(**fields)
 
     @classmethod
@@ -56,20 +62,31 @@ class Scene:
         return tuple(v.tube for v in self.vibrating)
 
 
+def scene_rack(rack: RackConfig, scene: Scene) -> RackConfig:
+    """The rack `scene` is played on: its layout applied to `rack`, or `rack` itself."""
+    return rack if scene.layout is None else scene.layout.applied_to(rack)
+
+
 def tube_frequencies_hz(rack: RackConfig, scene: Scene) -> np.ndarray:
-    """Actual fundamentals (Hz) of the rack's tubes, including the scene's detuning. Shape (N,)."""
+    """Actual fundamentals (Hz) of the tubes of `scene_rack(rack, scene)`, including the scene's detuning. Shape (N,)."""
+    rack = scene_rack(rack, scene)
     nominal = np.array([note_to_hz(n) for n in rack.notes])
     return nominal * 2.0 ** (np.asarray(scene.detune_cents) / 1200.0)
 
 
 def tube_lengths_m(rack: RackConfig, scene: Scene) -> np.ndarray:
     """Tube lengths (m) from the bar law for the actual frequencies. Shape (N,)."""
+    rack = scene_rack(rack, scene)
     return np.array([tube_length_m(f, rack.material) for f in tube_frequencies_hz(rack, scene)])
 
 
-def sample_scene(rack: RackConfig, rnd: RandomizationConfig, detune_cents_max: float, rng: np.random.Generator) -> Scene:
-    """Draw one scene. Every random quantity comes from `rng`, in a fixed order."""
-    n = len(rack.notes)
+def sample_scene(
+    rack: RackConfig, rnd: RandomizationConfig, detune_cents_max: float, rng: np.random.Generator, layouts: LayoutConfig | None = None
+) -> Scene:
+    """Draw one scene. Every random quantity comes from `rng`, in a fixed order: the rack layout
+    first when `layouts` is enabled (else none is drawn and the scene keeps `rack`), then the rest."""
+    layout = sample_layout(layouts, rng) if layouts is not None and layouts.enabled else None
+    n = len(rack.notes) if layout is None else len(layout.notes)
 
     def sym(scale: float, size: int | None = None):
         return rng.uniform(-scale, scale, size)
@@ -90,4 +107,4 @@ def sample_scene(rack: RackConfig, rnd: RandomizationConfig, detune_cents_max: f
     vib_phase = rng.uniform(0.0, 2 * np.pi, n)
     vibrating = tuple(Vibration(int(i), float(vib_amp[i]), float(vib_az[i]), float(vib_phase[i])) for i in np.flatnonzero(vib_mask))
     detune = tuple(float(v) for v in sym(detune_cents_max, n))
-    return Scene(rack_offset, rack_yaw, light_intensity, light_offset, camera_offset, lookat_offset, occluded, vibrating, detune)
+    return Scene(rack_offset, rack_yaw, light_intensity, light_offset, camera_offset, lookat_offset, occluded, vibrating, detune, layout)

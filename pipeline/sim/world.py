@@ -16,6 +16,7 @@ import numpy as np
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.contacts import ContactEvent, ContactMonitor
 from pipeline.sim.distractors import Distractor
+from pipeline.sim.layouts import world_for_layout
 from pipeline.sim.mjcf import ARMS, JOINTS_PER_ARM, build_mjcf
 from pipeline.sim.recoil import StrikeRecoil
 from pipeline.sim.render import SharedRenderer
@@ -36,9 +37,11 @@ class ChimeWorld:
     """Simulator for one scene. Use as a context manager so the renderer is released.
 
     `renderer`: a `SharedRenderer` to draw frames with (it outlives the world; many worlds share
-    it); without one the world makes its own on the first `render`."""
+    it); without one the world makes its own on the first `render`. A scene with a rack layout is
+    played on it: `self.config` is `config` with that layout's notes and spacing."""
 
     def __init__(self, config: WorldConfig, scene: Scene, distractors: tuple[Distractor, ...] = (), renderer: SharedRenderer | None = None):
+        config = world_for_layout(config, scene.layout)
         self.config = config
         self.scene = scene
         self.distractors = distractors

@@ -72,15 +72,15 @@ def run_demonstration(config: WorldConfig, teleop: TeleopConfig, seed: int, epis
     scene_rng, op_rng, audio_rng = episode_rngs(seed, episode_index)
     rejected: list[str] = []
     for draw in range(1, MAX_SCENE_DRAWS + 1):
-        scene = sample_scene(config.rack, config.randomization, config.sound.detune_cents_max, scene_rng)
+        scene = sample_scene(config.rack, config.randomization, config.sound.detune_cents_max, scene_rng, config.layouts)
         with ChimeWorld(config, scene) as world:
             world.reset(home_pose(teleop))
             operator = ScriptedOperator(world, teleop, op_rng)
-            prepared = _prepare_strike(world, operator, scene, config, teleop, op_rng)
+            prepared = _prepare_strike(world, operator, scene, world.config, teleop, op_rng)
             if isinstance(prepared, str):
                 rejected.append(prepared)
                 continue
-            return _record(world, scene, prepared, config, teleop, seed, episode_index, draw, audio_rng)
+            return _record(world, scene, prepared, world.config, teleop, seed, episode_index, draw, audio_rng)
     raise UnplayableScene(
         f"episode {episode_index} (seed {seed}): {MAX_SCENE_DRAWS} scene draws had no playable tube; last: {rejected[-1]}"
     )

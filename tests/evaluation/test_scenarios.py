@@ -13,7 +13,7 @@ def test_builtin_suites_load_with_the_papers_sizes():
     assert sum(g.trials for g in load_suite("default").groups) == 100
     assert sum(g.trials for g in load_suite("ablation").groups) == 90  # the paper's 30 scenes three times over: n >= 90 pairs a variant
     gen = load_suite("generalisation")
-    assert [g.name for g in gen.groups] == ["pentatonic-rack", "dim-light", "camera-shift", "distractors"]
+    assert [g.name for g in gen.groups] == ["pentatonic-rack", "dim-light", "camera-shift", "distractors", "wide-rack"]
     assert gen.limited(2).groups[0].trials == 2
 
 
