@@ -247,6 +247,7 @@ stages:
       - runs/train/bc_resnet/0
       - evaluation/ladder.py
       - copolicy/commands/ladder.py
+      - copolicy/commands/diagnose.py
       - evaluation/perturbed_expert.py
       - evaluation/suites
       - evaluation/scenarios.py
@@ -266,8 +267,27 @@ stages:
     outs:
       - runs/ladder
 
+  diagnose_perception:
+    foreach: ${perception_probe.checkpoints}
+    do:
+      cmd: copolicy diagnose perception --params params.yaml --checkpoint ${item} --scenarios runs/scenarios/generalisation.json --out runs/diagnose/perception/${key} --no-progress
+      deps:
+        - ${item}
+        - runs/scenarios/generalisation.json
+        - evaluation/perception_probe.py
+        - copolicy/commands/perception_probe.py
+        - evaluation/controllers.py
+        - pipeline/sim
+      params:
+        - profile
+        - profiles
+        - perception_probe
+        - world
+      outs:
+        - runs/diagnose/perception/${key}
+
   report:
-    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --ladder runs/ladder --scaling runs/eval_scaling --dataset datasets/chime --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
+    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --ladder runs/ladder --perception runs/diagnose/perception --scaling runs/eval_scaling --dataset datasets/chime --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
     deps:
       - runs/eval
       - runs/eval_scaling
@@ -275,6 +295,7 @@ stages:
       - runs/cocreate
       - runs/train
       - runs/ladder
+      - runs/diagnose/perception
       - evaluation/reporting
       - evaluation/metrics.py
       - evaluation/seed_stats.py

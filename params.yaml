@@ -13,6 +13,7 @@ profiles:
     evaluate: {max_trials_per_group: 2, workers: 1, latency_calls: 5, bootstrap: 200}
     cocreate: {max_sessions_per_kind: 1, bootstrap: 200}
     ladder: {trials: 2, consistency_scenes: 2}
+    perception_probe: {fit_scenes: 20}
   default:          # a 2-core laptop, ~2 h 35 min (issue #11 asks <= 2 h): 1,000 demonstrations; 1,000 steps a run (E-034: 300 steps gave GMP 0.18)
     collect: {episodes: 1000}
     anchors: {count: 240}
@@ -137,6 +138,15 @@ evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, ever
   gmp_no_densenet:  {policy: gmp_no_densenet, checkpoints: runs/train/gmp_no_densenet, suites: [ablation]}
   gmp_no_gsa:       {policy: gmp_no_gsa, checkpoints: runs/train/gmp_no_gsa, suites: [ablation]}
   gmp_mse:          {policy: gmp_mse, checkpoints: runs/train/gmp_mse, suites: [ablation]}
+
+perception_probe:           # copolicy diagnose perception (evaluation/perception_probe.py; E-050): did a policy see the target tube?
+  fit_scenes: 400           # probe-fit frames of training-family layouts, on a stream of their own (never a suite's scenes)
+  seed: 0
+  ridge_alphas: [0.01, 0.1, 1.0, 10.0, 100.0]   # chosen per tube slot by 5-fold cross-validation on the fit frames
+  folds: 5
+  checkpoints:              # DVC stage diagnose_perception@<name> on the generalisation suite; the report's perception table
+    gmp: runs/train/gmp/0
+    bc_resnet: runs/train/bc_resnet/0
 
 data_scaling:               # DVC stages train_scaling@<policy>-<percent>, evaluate_scaling@<policy>-<percent>: the report's data-scaling curve
   policies: [gmp, bc_resnet]   # GMP and the best baseline on the validation suite (E-038)

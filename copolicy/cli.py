@@ -26,7 +26,7 @@ COMMAND_MODULES = tuple(
         "train",
         "evaluate",
         "openloop",
-        "ladder",
+        "diagnose",
         "live",
         "cocreate",
         "listeners",

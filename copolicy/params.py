@@ -2,7 +2,7 @@
 
 Top-level keys: `profile` (the active one), `profiles` (name -> overrides, deep-merged over the
 base sections), and the base sections `world`, `teleop`, `collect`, `build`, `perception`, `anchors`, `train`,
-`train_matrix`, `evaluate`, `scenario_suites`, `evaluation_rows`, `cocreate`, `ladder`, `data_scaling`. Pick a profile by editing
+`train_matrix`, `evaluate`, `scenario_suites`, `evaluation_rows`, `cocreate`, `ladder`, `perception_probe`, `data_scaling`. Pick a profile by editing
 `profile:`, with `dvc exp run -S profile=smoke`, or per command with `--profile`.
 """
 
@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from evaluation.config import CocreateConfig, EvaluateConfig, LadderConfig
+from evaluation.config import CocreateConfig, EvaluateConfig, LadderConfig, ProbeConfig
 from pipeline.anchors.bank import AnchorConfig
 from pipeline.config_loading import ConfigError, build_config, read_yaml
 from pipeline.dataset.build import BuildConfig
@@ -134,6 +134,7 @@ class ProjectParams:
     evaluation_rows: dict[str, EvaluationRow] = field(default_factory=dict)
     cocreate: CocreateConfig = field(default_factory=CocreateConfig)
     ladder: LadderConfig = field(default_factory=LadderConfig)
+    perception_probe: ProbeConfig = field(default_factory=ProbeConfig)
     data_scaling: DataScaling = field(default_factory=DataScaling)
 
     def __post_init__(self) -> None:

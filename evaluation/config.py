@@ -94,3 +94,20 @@ class LadderConfig:
             raise ValueError(
                 f"ladder.consistency_scenes must be >= 1 and near_shift_m >= 0, got {self.consistency_scenes}, {self.near_shift_m}"
             )
+
+
+@dataclass(frozen=True)
+class ProbeConfig:
+    """params.yaml `perception_probe` (copolicy diagnose perception, `evaluation.perception_probe`)."""
+
+    fit_scenes: int = 400  # probe-fit frames, training layout family
+    seed: int = 0
+    ridge_alphas: tuple[float, ...] = (0.01, 0.1, 1.0, 10.0, 100.0)  # penalties tried, on standardised features
+    folds: int = 5
+    checkpoints: dict[str, str] = field(default_factory=dict)  # DVC stage diagnose_perception@<name>: name -> checkpoint dir
+
+    def __post_init__(self) -> None:
+        if self.fit_scenes < 2 * self.folds or self.folds < 2:
+            raise ValueError(f"perception_probe: need folds >= 2 and fit_scenes >= 2 x folds, got {self.fit_scenes}, {self.folds}")
+        if not self.ridge_alphas or min(self.ridge_alphas) <= 0:
+            raise ValueError(f"perception_probe.ridge_alphas: expected positive penalties, got {list(self.ridge_alphas)}")

@@ -9,9 +9,8 @@ from pathlib import Path
 from copolicy.options import add_force_option, add_params_options, positive_int
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    d = sub.add_parser("diagnose", help="diagnostics of what the task demands and where policies stand")
-    dsub = d.add_subparsers(dest="diagnostic", required=True)
+def register(dsub: argparse._SubParsersAction) -> None:
+    """Add `ladder` to the `diagnose` subcommands (`copolicy.commands.diagnose`)."""
     lad = dsub.add_parser(
         "ladder",
         help="expert under perception/action errors, blind expert, policies, demonstration consistency",

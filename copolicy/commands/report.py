@@ -24,6 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--ladder", type=Path, default=Path("runs/ladder"), help="`copolicy diagnose ladder` output (section skipped when absent)"
     )
+    p.add_argument(
+        "--perception",
+        type=Path,
+        default=Path("runs/diagnose/perception"),
+        help="`copolicy diagnose perception` outputs, one folder a policy (section skipped when absent)",
+    )
     p.add_argument("--scaling", type=Path, default=Path("runs/eval_scaling"), help="the data-scaling evaluations (params data_scaling)")
     p.add_argument(
         "--dataset", type=Path, default=Path("datasets/chime"), help="the LeRobot dataset (its meta/splits.json counts the demonstrations)"
@@ -105,9 +111,16 @@ def run(args: argparse.Namespace) -> int:
     params = params_from_args(args)
     n_boot = args.bootstrap or params.evaluate.bootstrap
     data = read_all(
-        args.eval, args.cocreate, args.train, args.ladder, args.scaling, args.dataset / "meta" / "splits.json", params.data_scaling
+        args.eval,
+        args.cocreate,
+        args.train,
+        args.ladder,
+        args.scaling,
+        args.dataset / "meta" / "splits.json",
+        params.data_scaling,
+        args.perception,
     )
-    inputs = [args.eval, args.cocreate, args.train, args.ladder, args.scaling, args.dataset]
+    inputs = [args.eval, args.cocreate, args.train, args.ladder, args.perception, args.scaling, args.dataset]
     title = "Co-policy: reproduced tables and figures"
     preamble = [
         f"Profile `{params.profile}`. Every number below comes from this pipeline's runs (`dvc repro`); nothing is copied from the paper. "

@@ -39,6 +39,7 @@ class RunData:
     training: dict[str, list[dict]] = field(default_factory=dict)  # policy -> metrics per seed
     curves: dict[str, dict[int, list[dict]]] = field(default_factory=dict)  # policy -> seed -> rows
     ladder: dict | None = None  # `copolicy diagnose ladder` output (ladder.json)
+    perception: dict[str, dict] = field(default_factory=dict)  # name -> `copolicy diagnose perception` output (perception.json)
     scaling: list[ScalingPoint] = field(default_factory=list)
 
     def rows(self, suite: str) -> list[str]:
@@ -126,6 +127,7 @@ def read_all(
     scaling_root: Path | None = None,
     splits_path: Path | None = None,
     scaling=None,
+    perception_root: Path | None = None,
 ) -> RunData:
     """Everything the report reads; the data-scaling curve when `scaling` (params `data_scaling`) names policies."""
     data = RunData(evals=read_evals(eval_root))
@@ -135,6 +137,9 @@ def read_all(
         data.scaling = read_scaling(scaling_root, splits_path, scaling, data.evals)
     if ladder_root is not None and (Path(ladder_root) / "ladder.json").exists():
         data.ladder = _read_json(Path(ladder_root) / "ladder.json")
+    if perception_root is not None and Path(perception_root).is_dir():
+        for path in sorted(Path(perception_root).glob("*/perception.json")):
+            data.perception[path.parent.name] = _read_json(path)
     if cocreate_root is not None and (Path(cocreate_root) / "summary.json").exists():
         data.cocreate = _read_json(Path(cocreate_root) / "summary.json")
     if train_root is not None and Path(train_root).exists():

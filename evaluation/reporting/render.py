@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import html
+import statistics
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +23,7 @@ from evaluation.reporting.tables import (
     generalisation_table,
     gmp_differences,
     label_counts,
+    perception_rows,
     scaling_table,
     striking_table,
     training_table,
@@ -427,7 +429,9 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
             Section(
                 "Generalisation (suite `generalisation`; substitute for the paper's ManiSkill2 check)",
                 [
-                    "Shifts never seen in training: the 5-tube pentatonic rack, light ×0.45, a 3 cm camera shift with a re-aim, and 4 visual-only distractor objects. "
+                    "Shifts never seen in training: two held-out rack layouts (the 5-tube pentatonic rack C D E G A at 6.5 cm, and a 6-tube rack "
+                    "at 8.5 cm, wider than any `world.layouts` draw), light ×0.45, a 3 cm camera shift with a re-aim, and 4 visual-only distractor "
+                    "objects. Whether the training data had varied layouts is `world.layouts.enabled` in the params of the run. "
                     "Cells: Acc_a with its two-level 95 % CI; n = scenes × seeds."
                 ],
                 Table(
@@ -437,6 +441,22 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
                         for label, m, seeds in gen
                     ],
                 ),
+            )
+        )
+    for name, result in data.perception.items():
+        cv = result["probe"]["cv_error_mm_by_slot"]
+        sections.append(
+            Section(
+                f"Perception diagnostic: did {name} see the target tube? (suite `generalisation`, training seed {result['seed']})",
+                [
+                    "On each trial's pre-action frame (the frame the one-call policy acts on): does the predicted strike aim at the target "
+                    "tube (the tube nearest its touch point), and does a linear probe on the frozen image feature find the target tube's "
+                    f"position? The probe is fitted on {result['probe']['fit_scenes']} frames of training-family layouts drawn on a stream of "
+                    f"its own (cross-validated error there: median {statistics.median(cv.values()):.1f} mm over tube slots), never on a "
+                    "suite's scenes. A miss is *saw it, missed* when the probe finds the target, *not seen* when it does not "
+                    "(`evaluation/perception_probe.py`). One seed: counts, not CIs."
+                ],
+                Table(*perception_rows(result)),
             )
         )
     scaling = scaling_table(data, n_boot)

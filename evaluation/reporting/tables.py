@@ -219,3 +219,33 @@ def scaling_table(data: RunData, n_boot: int) -> list[dict]:
 def label_counts(metrics: dict) -> str:
     n = metrics["n"]
     return ", ".join(f"{k} {metrics['labels'][k]} ({100 * metrics['labels'][k] / n:.0f}%)" for k in LABELS)
+
+
+def perception_rows(result: dict) -> tuple[list[str], list[list[str]]]:
+    """(header, rows) of a `copolicy diagnose perception` result: one row a suite group."""
+    header = [
+        "group",
+        "layout",
+        "n",
+        "aims at target",
+        "probe finds target",
+        "probe error (mm)",
+        "touch error (mm)",
+        "aimed / saw, missed / not seen",
+    ]
+    rows = []
+    for group, g in result["groups"].items():
+        v, touch, probe = g["verdicts"], g["touch_error_mm_median"], g["probe_error_mm_median"]
+        rows.append(
+            [
+                group,
+                "trained family" if g["trained_layout"] else "held out",
+                str(g["n"]),
+                f"{g['aimed']:.2f}",
+                f"{g['probe_finds_target']:.2f}",
+                "–" if probe is None else f"{probe:.1f}",
+                f"{touch:.1f}" if touch < 1000 else "> 1000",  # a strike off the rack by metres: the head's output left its range
+                f"{v['aimed']} / {v['saw_missed']} / {v['not_seen']}",
+            ]
+        )
+    return header, rows

@@ -1,9 +1,10 @@
 import json
 import shutil
 
-from evaluation.config import EvaluateConfig, LadderConfig
+from evaluation.config import EvaluateConfig, LadderConfig, ProbeConfig
 from evaluation.evaluate import ControllerSpec, evaluate
 from evaluation.ladder import PolicyRung, run_ladder
+from evaluation.perception_probe import diagnose_perception
 
 
 def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
@@ -70,9 +71,16 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
     )
     ladder = LadderConfig(suite="ablation", trials=2, rack_errors_m=(0.02,), joint_offsets_rad=(), consistency_scenes=2)
     run_ladder(tmp_path / "ladder", world_config, teleop_config, fast, ladder, (PolicyRung("gmp", str(tiny_checkpoint)),), progress=False)
+    probe = diagnose_perception(
+        tiny_checkpoint, ablation_scenarios[:2], world_config, teleop_config, ProbeConfig(fit_scenes=8, folds=2), progress=False
+    )
+    (tmp_path / "perception" / "gmp").mkdir(parents=True)
+    (tmp_path / "perception" / "gmp" / "perception.json").write_text(json.dumps(probe))
     out = tmp_path / "reports"
     args = [
         "report",
+        "--perception",
+        str(tmp_path / "perception"),
         "--params",
         str(params),
         "--eval",
@@ -109,6 +117,8 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
         "| 2 × 1 | {0} |",
         "Training (default profile)",
         "Learnability ladder",
+        "Perception diagnostic: did gmp see the target tube?",
+        "| random-position | trained family | 2 |",
         "| expert_rack_error_20mm | reference |",
         "| gmp | policy |",
         paired_zero + " 2 × 1 | {0} |",

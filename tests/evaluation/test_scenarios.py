@@ -3,8 +3,9 @@ import json
 import numpy as np
 import pytest
 
-from evaluation.scenarios import Scenario, expand, load_suite, read_scenarios, write_scenarios
+from evaluation.scenarios import Scenario, SuiteGroup, expand, load_suite, read_scenarios, write_scenarios
 from pipeline.config_loading import ConfigError
+from pipeline.sim.layouts import RackLayout
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.operator import home_pose
 
@@ -79,3 +80,28 @@ def test_unknown_suite_and_foreign_scenario_files_are_reported(tmp_path):
     (tmp_path / "s.json").write_text(json.dumps({"format": "other"}))
     with pytest.raises(ConfigError, match="expected format"):
         read_scenarios(tmp_path / "s.json")
+
+
+def test_suites_fix_or_draw_rack_layouts_and_say_which_are_held_out(teleop_config):
+    from pipeline.sim.config import LayoutConfig, WorldConfig
+
+    world = WorldConfig(layouts=LayoutConfig(enabled=True))
+    gen = expand(load_suite("generalisation").limited(1), world, teleop_config)
+    by_group = {s.group: s for s in gen}
+    assert by_group["pentatonic-rack"].notes == ("C4", "D4", "E4", "G4", "A4") and not by_group["pentatonic-rack"].trained_layout
+    assert by_group["wide-rack"].scene.layout.spacing_m == 0.085 and not by_group["wide-rack"].trained_layout
+    assert by_group["dim-light"].trained_layout and by_group["dim-light"].scene.layout.notes == world.rack.notes
+    drawn = expand(load_suite("validation-layouts").limited(6), world, teleop_config)
+    assert len({s.scene.layout for s in drawn}) > 1 and all(s.trained_layout for s in drawn)
+    assert all(len(s.scene.detune_cents) == len(s.notes) and s.target_tube < len(s.notes) for s in drawn)
+    row = drawn[0].to_row()
+    assert row["n_tubes"] == len(drawn[0].notes) and row["rack_spacing_m"] == drawn[0].scene.layout.spacing_m
+    # with layouts off (the fixed-rack collection), only the configured rack counts as trained
+    fixed = expand(load_suite("validation-layouts").limited(6), WorldConfig(), teleop_config)
+    assert [s.scene.layout for s in fixed] == [s.scene.layout for s in drawn]  # the suite draws layouts either way
+    assert [s.trained_layout for s in fixed] == [s.scene.layout == RackLayout(WorldConfig().rack.notes, 0.065) for s in fixed]
+
+
+def test_a_group_cannot_both_draw_and_fix_its_layout():
+    with pytest.raises(ConfigError, match="layouts: true"):
+        SuiteGroup("g", 1, notes=("C4", "D4"), layouts=True)

@@ -126,3 +126,17 @@ def test_contact_sheet(collected, tmp_path):
     write_contact_sheet([out / episode_filename(i) for i in range(3)], png, columns=2)
     image = cv2.imread(str(png))
     assert image.shape[0] == 2 * (128 * 2 + 30) and image.shape[1] == 2 * 128 * 2
+
+
+def test_a_layout_randomised_episode_records_the_rack_it_was_played_on(tmp_path, teleop_config):
+    from pipeline.sim.config import LayoutConfig, WorldConfig
+
+    world = WorldConfig(layouts=LayoutConfig(enabled=True))
+    demo = run_demonstration(world, teleop_config, 0, 3)  # episode 3 of seed 0 draws a 6-tube rack (D4-B4)
+    write_episode(tmp_path / "e.mcap", demo, world, teleop_config)
+    meta = read_episode(tmp_path / "e.mcap").meta
+    layout = demo.scene.layout
+    assert meta["notes"] == list(layout.notes) and len(meta["notes"]) == 6
+    assert meta["rack_spacing_m"] == pytest.approx(layout.spacing_m)
+    assert meta["scene"]["layout"] == layout.to_dict() and meta["world_config"]["layouts"]["enabled"] is True
+    assert len(meta["tube_lengths_m"]) == 6 and 0 <= meta["target_tube"] < 6
