@@ -30,6 +30,7 @@ from training.augment import random_shift
 from training.config import TrainConfig
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
 from training.ema import WeightAverage, ema_schedule
+from training.policies.processors import constant_features_unscaled
 from training.policies.segment_config import MODES, TrainingStage
 from training.registry import policy_spec
 
@@ -84,7 +85,7 @@ def build_policy(config: TrainConfig, meta):
     policy_config.output_features = {"action": features[key]}  # the learned target is fed to the policy as `action`
     torch.manual_seed(config.seed)
     policy = policy_cls(policy_config).to(config.device)
-    pre, post = make_processors(policy_config, dataset_stats={**meta.stats, "action": meta.stats[key]})
+    pre, post = make_processors(policy_config, dataset_stats=constant_features_unscaled({**meta.stats, "action": meta.stats[key]}))
     return policy, pre, post, policy_config
 
 
