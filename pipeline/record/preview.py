@@ -15,7 +15,7 @@ LABEL_H = 30
 
 
 def contact_sheet(episode_paths: list[Path], columns: int = 4) -> np.ndarray:
-    """Grid of frame 0 of each episode with its target, arm, mode and outcome: (H, W, 3) uint8 RGB."""
+    """Grid of frame 0 of each episode with its rack (tubes x spacing), target, arm, mode and outcome: (H, W, 3) uint8 RGB."""
     if not episode_paths:
         raise ValueError("contact sheet needs at least one episode")
     tiles = []
@@ -27,7 +27,11 @@ def contact_sheet(episode_paths: list[Path], columns: int = 4) -> np.ndarray:
         label = np.full((LABEL_H, frame.shape[1], 3), 255, np.uint8)
         occ = ",".join(meta["notes"][i] for i in meta["scene"]["occluded"]) or "-"
         vib = ",".join(meta["notes"][v["tube"]] for v in meta["scene"]["vibrating"]) or "-"
-        text1 = f"#{meta['episode_index']} {meta['target_note']} {meta['strike']['arm'][0].upper()} {meta['strike']['mode']}"
+        spacing_cm = 100 * meta.get("rack_spacing_m", meta["world_config"]["rack"]["spacing_m"])
+        text1 = (
+            f"#{meta['episode_index']} {len(meta['notes'])}x{spacing_cm:.1f}cm {meta['target_note']} "
+            f"{meta['strike']['arm'][0].upper()} {meta['strike']['mode']}"
+        )
         text2 = f"occ {occ} vib {vib} {'ok' if outcome['success'] else outcome['reason']}"
         colour = (0, 110, 0) if outcome["success"] else (200, 0, 0)
         cv2.putText(label, text1, (3, 12), cv2.FONT_HERSHEY_SIMPLEX, 0.36, (0, 0, 0), 1, cv2.LINE_AA)
