@@ -35,7 +35,7 @@ from evaluation.openloop import touch_error_m
 from evaluation.reporting.tables import perception_rows
 from evaluation.rollout import scenario_world
 from evaluation.scenarios import Scenario
-from pipeline.dataset.layout import environment_state
+from pipeline.dataset.layout import ENV_STATE_DIM, environment_state
 from pipeline.sim.config import MAX_TUBES, WorldConfig
 from pipeline.sim.render import SharedRenderer
 from pipeline.sim.scene import Scene, sample_scene
@@ -127,7 +127,7 @@ def image_feature(controller: PolicyController, observation: Observation) -> np.
 def _probe_fit_set(controller, world, teleop, config: ProbeConfig, renderer, progress: bool) -> tuple[np.ndarray, np.ndarray]:
     features, slots = [], np.full((config.fit_scenes, MAX_TUBES, 2), np.nan)
     q_home = home_pose(teleop)
-    env = np.zeros(53, dtype=np.float32)  # h reads the frame only; the plan is irrelevant to it
+    env = np.zeros(ENV_STATE_DIM, dtype=np.float32)  # h reads the frame only; the plan is irrelevant to it
     for i in tqdm(range(config.fit_scenes), desc="probe fit", unit="scene", disable=not progress):
         scene = probe_scene(world, config.seed, i)
         with ChimeWorld(world, scene, renderer=renderer) as w:
