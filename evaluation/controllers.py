@@ -111,6 +111,11 @@ class PolicyController:
         return tuple(key for _, _, key, _ in self._read_out_heads())
 
     @torch.no_grad()
+    def image_feature(self, observation: Observation) -> torch.Tensor:
+        """The policy's image feature h (1, D) of the observation's frame (`policy._encode`)."""
+        return self.policy._encode(self._batch(observation))
+
+    @torch.no_grad()
     def read_outs(self, observation: Observation) -> dict[str, np.ndarray]:
         """The training-only auxiliary read-outs of the image feature, in physical units
         (`training.data.AUX_SCALES`): `aux.rack_pose` (4,) m, m, m, deg and `aux.camera_pose` (6,) m;
@@ -119,7 +124,7 @@ class PolicyController:
         heads = self._read_out_heads()
         if not heads:
             return {}
-        h = self.policy._encode(self._batch(observation))
+        h = self.image_feature(observation)
         return {key: module(h)[0].cpu().numpy().astype(np.float64) * np.asarray(AUX_SCALES[key]) for _, module, key, _ in heads}
 
     def act(self, observation: Observation) -> np.ndarray:

@@ -26,7 +26,6 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
-import torch
 from tqdm import tqdm
 
 from evaluation.config import ProbeConfig
@@ -118,10 +117,9 @@ class SlotProbe:
         return self._apply(((feature - self.mean) / self.scale)[None], self.weights[slot])[0]
 
 
-@torch.no_grad()
 def image_feature(controller: PolicyController, observation: Observation) -> np.ndarray:
-    """The policy's frozen image feature h (D,) of an observation (`policy._encode`)."""
-    return controller.policy._encode(controller._batch(observation))[0].float().cpu().numpy().astype(np.float64)
+    """The policy's frozen image feature h (D,) of an observation, float64."""
+    return controller.image_feature(observation)[0].float().cpu().numpy().astype(np.float64)
 
 
 def _probe_fit_set(controller, world, teleop, config: ProbeConfig, renderer, progress: bool) -> tuple[np.ndarray, np.ndarray]:

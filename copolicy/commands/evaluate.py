@@ -58,6 +58,21 @@ def _suite_scenarios(suite_arg: str, params, max_trials: int | None = None):
     return suite, expand(suite, params.world, params.teleop, max_trials)
 
 
+def scenarios_from_args(suite_arg: str | None, path: Path | None, params, trials: int | None = None) -> tuple[str, list]:
+    """(suite name, trials) of a command's `--scenarios FILE` or else `--suite NAME|FILE`
+    (expanded with `params`), the first `trials` only when given."""
+    from evaluation.scenarios import read_scenarios
+
+    if path is not None:
+        name, scenarios = read_scenarios(path)
+    elif suite_arg is not None:
+        suite, scenarios = _suite_scenarios(suite_arg, params, trials)
+        name = suite.name
+    else:
+        raise ValueError("give --suite NAME|FILE or --scenarios FILE")
+    return name, scenarios[:trials] if trials else scenarios
+
+
 def run_scenarios(args: argparse.Namespace) -> int:
     from copolicy.params import params_from_args
     from evaluation.scenarios import write_scenarios
@@ -82,7 +97,6 @@ def _summary(metrics: dict, out: Path) -> str:
 def run_evaluate(args: argparse.Namespace) -> int:
     from copolicy.params import params_from_args
     from evaluation.evaluate import ControllerSpec, evaluate
-    from evaluation.scenarios import read_scenarios
     from pipeline.outputs import own_output
     from training.registry import policy_spec
 
@@ -91,19 +105,9 @@ def run_evaluate(args: argparse.Namespace) -> int:
     if args.ray:
         config = dataclasses.replace(config, ray_address=args.ray)
 
-    def scenarios_for(suite_arg: str | None, path: Path | None):
-        if path is not None:
-            name, scenarios = read_scenarios(path)
-        elif suite_arg is not None:
-            suite, scenarios = _suite_scenarios(suite_arg, params, args.trials)
-            name = suite.name
-        else:
-            raise ValueError("give --suite NAME|FILE or --scenarios FILE")
-        return name, scenarios[: args.trials] if args.trials else scenarios
-
     if args.row is None:
         spec = ControllerSpec("expert") if args.expert else ControllerSpec("policy", str(args.checkpoint), args.policy)
-        _, scenarios = scenarios_for(args.suite, args.scenarios)
+        _, scenarios = scenarios_from_args(args.suite, args.scenarios, params, args.trials)
         metrics = evaluate(spec, scenarios, params.world, params.teleop, args.out, config, not args.no_progress, force=args.force)
         print(_summary(metrics, args.out))
         return 0
@@ -127,7 +131,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         args.out, "evaluate", inputs=[args.scenarios_dir], force=args.force
     )  # the row's folder holds one evaluate output per suite and seed
     for spec, suite, out, extra in jobs:
-        _, scenarios = scenarios_for(None, args.scenarios_dir / f"{suite}.json")
+        _, scenarios = scenarios_from_args(None, args.scenarios_dir / f"{suite}.json", params, args.trials)
         metrics = evaluate(spec, scenarios, params.world, params.teleop, out, config, not args.no_progress, {"row": args.row, **extra})
         print(_summary(metrics, out), file=sys.stdout)
     return 0

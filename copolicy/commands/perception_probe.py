@@ -34,21 +34,16 @@ def register(dsub: argparse._SubParsersAction) -> None:
 def run_perception_command(args: argparse.Namespace) -> int:
     import torch
 
+    from copolicy.commands.evaluate import scenarios_from_args
     from copolicy.params import params_from_args
     from evaluation.perception_probe import diagnose_perception, perception_table
-    from evaluation.scenarios import expand, load_suite, read_scenarios
     from pipeline.atomic import atomic_open, atomic_write_json
     from pipeline.outputs import own_output
 
     torch.set_num_threads(args.threads)
     params = params_from_args(args)
     out = own_output(args.out, "diagnose-perception", force=args.force)
-    if args.scenarios is not None:
-        _, scenarios = read_scenarios(args.scenarios)
-        scenarios = scenarios[: args.trials] if args.trials else scenarios
-    else:
-        suite = load_suite(args.suite).limited(params.evaluate.max_trials_per_group)
-        scenarios = expand(suite, params.world, params.teleop, max_trials=args.trials)
+    _, scenarios = scenarios_from_args(args.suite, args.scenarios, params, args.trials)
     result = diagnose_perception(
         args.checkpoint, scenarios, params.world, params.teleop, params.perception_probe, args.policy, progress=not args.no_progress
     )

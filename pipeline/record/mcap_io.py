@@ -177,6 +177,12 @@ class EpisodeRecord:
         """Decoded frame k: (H, W, 3) uint8 RGB."""
         return decode_jpeg(self.jpeg_frames[k])
 
+    @property
+    def rack_spacing_m(self) -> float:
+        """Tube spacing (m) of the rack the episode was played on (recordings made before layouts
+        existed name only the configured rack's)."""
+        return float(self.meta.get("rack_spacing_m", self.meta["world_config"]["rack"]["spacing_m"]))
+
     def summary(self) -> dict:
         """The episode flattened to one JSON-ready row, the one schema of the collect manifest's
         entries and the dataset's side table (`meta/copolicy_episodes.parquet`): where it came
@@ -199,7 +205,7 @@ class EpisodeRecord:
             "impulse_ns": outcome["impulse_ns"],
             "n_frames": len(self.jpeg_frames),
             "notes": list(meta["notes"]),
-            "rack_spacing_m": meta.get("rack_spacing_m", meta["world_config"]["rack"]["spacing_m"]),
+            "rack_spacing_m": self.rack_spacing_m,
             "occluded": [int(i) for i in meta["scene"]["occluded"]],
             "vibrating": [int(v["tube"]) for v in meta["scene"]["vibrating"]],
             "scene": meta["scene"],

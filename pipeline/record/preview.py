@@ -27,9 +27,8 @@ def contact_sheet(episode_paths: list[Path], columns: int = 4) -> np.ndarray:
         label = np.full((LABEL_H, frame.shape[1], 3), 255, np.uint8)
         occ = ",".join(meta["notes"][i] for i in meta["scene"]["occluded"]) or "-"
         vib = ",".join(meta["notes"][v["tube"]] for v in meta["scene"]["vibrating"]) or "-"
-        spacing_cm = 100 * meta.get("rack_spacing_m", meta["world_config"]["rack"]["spacing_m"])
         text1 = (
-            f"#{meta['episode_index']} {len(meta['notes'])}x{spacing_cm:.1f}cm {meta['target_note']} "
+            f"#{meta['episode_index']} {len(meta['notes'])}x{100 * record.rack_spacing_m:.1f}cm {meta['target_note']} "
             f"{meta['strike']['arm'][0].upper()} {meta['strike']['mode']}"
         )
         text2 = f"occ {occ} vib {vib} {'ok' if outcome['success'] else outcome['reason']}"

@@ -75,8 +75,7 @@ def tube_frequencies_hz(rack: RackConfig, scene: Scene) -> np.ndarray:
 
 
 def tube_lengths_m(rack: RackConfig, scene: Scene) -> np.ndarray:
-    """Tube lengths (m) from the bar law for the actual frequencies. Shape (N,)."""
-    rack = scene_rack(rack, scene)
+    """Tube lengths (m) from the bar law for the actual frequencies of `scene_rack(rack, scene)`. Shape (N,)."""
     return np.array([tube_length_m(f, rack.material) for f in tube_frequencies_hz(rack, scene)])
 
 
