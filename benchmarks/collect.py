@@ -24,9 +24,10 @@ from pipeline.record.collect import collect
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.scene import Scene
 from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.config import TeleopConfig
 from pipeline.teleop.demo import run_demonstration
 from pipeline.teleop.modes import STRIKE_MODES
-from pipeline.teleop.operator import TeleopConfig, home_pose
+from pipeline.teleop.operator import home_pose
 
 
 def render_fps(config: WorldConfig, frames: int = 300) -> float:

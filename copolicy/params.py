@@ -14,12 +14,11 @@ from pathlib import Path
 from typing import Any
 
 from evaluation.config import CocreateConfig, EvaluateConfig, LadderConfig, ProbeConfig
-from pipeline.anchors.bank import AnchorConfig
+from pipeline.anchors.config import AnchorConfig
 from pipeline.config_loading import ConfigError, build_config, read_yaml
-from pipeline.dataset.build import BuildConfig
-from pipeline.dataset.perception import PerceptionConfig
+from pipeline.dataset.config import BuildConfig, PerceptionConfig
 from pipeline.sim.config import WorldConfig
-from pipeline.teleop.operator import TeleopConfig
+from pipeline.teleop.config import TeleopConfig
 from training.config import TrainConfig
 
 PROFILES = ("smoke", "default", "paper")

@@ -20,8 +20,9 @@ from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, ONSET_INDEX, STATE_KEY
 from pipeline.music.plan import Note, NotePlan
 from pipeline.sim.mjcf import ARMS
 from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.config import TeleopConfig
 from pipeline.teleop.ik import ArmIK
-from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, TeleopConfig, home_pose, strike_timing
+from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, home_pose, strike_timing
 from pipeline.teleop.strike import StrikeRenderer, StrikeTarget
 from training.checkpoints import load_checkpoint
 from training.data import AUX_POSE_KEY, AUX_SCALES, rack_pose_target

@@ -29,7 +29,7 @@ from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partial
 from pipeline.outputs import own_output
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import TeleopConfig
+from pipeline.teleop.config import TeleopConfig
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from evaluation.config import EvaluateConfig, LadderConfig
 from evaluation.perturbed_expert import ExpertPerturbation
 from pipeline.atomic import atomic_open, atomic_write_json
 from pipeline.sim.config import WorldConfig
-from pipeline.teleop.operator import TeleopConfig
+from pipeline.teleop.config import TeleopConfig
 
 
 def expert_rungs(config: LadderConfig) -> list[ExpertPerturbation]:

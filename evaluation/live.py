@@ -42,8 +42,8 @@ from pipeline.sim.config import WorldConfig
 from pipeline.sim.constraints import estimate_constraints
 from pipeline.sim.contacts import ContactEvent
 from pipeline.sim.scene import Scene
+from pipeline.teleop.config import TeleopConfig
 from pipeline.teleop.demo import tempo_limit_bpm
-from pipeline.teleop.operator import TeleopConfig
 
 COMMIT_RULES = ("anticipate", "end")
 WARM_UP_INDEX = 9999  # the scenario index (noise stream) of the warm-up call

@@ -34,7 +34,7 @@ import numpy as np
 
 if TYPE_CHECKING:
     from pipeline.sim.config import WorldConfig
-    from pipeline.teleop.operator import TeleopConfig
+    from pipeline.teleop.config import TeleopConfig
 
 
 def striking_arm(segment: np.ndarray) -> str:
@@ -107,7 +107,8 @@ def openloop(
     from pipeline.sim.config import WorldConfig
     from pipeline.sim.scene import Scene
     from pipeline.sim.world import ChimeWorld
-    from pipeline.teleop.operator import TeleopConfig, home_pose
+    from pipeline.teleop.config import TeleopConfig
+    from pipeline.teleop.operator import home_pose
     from training.data import SegmentSamples
 
     world_config, teleop = world_config or WorldConfig(), teleop or TeleopConfig()

@@ -39,7 +39,8 @@ from pipeline.sim.config import MAX_TUBES, WorldConfig
 from pipeline.sim.render import SharedRenderer
 from pipeline.sim.scene import Scene, sample_scene
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import TeleopConfig, home_pose
+from pipeline.teleop.config import TeleopConfig
+from pipeline.teleop.operator import home_pose
 from pipeline.teleop.strike import StrikeTarget
 
 PROBE_STREAM = 0x70726F62  # "prob": the first entropy word of every probe-fit scene's seed

@@ -24,7 +24,8 @@ from pipeline.sim.config import WorldConfig
 from pipeline.sim.mjcf import camera_pose
 from pipeline.sim.scene import tube_lengths_m
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import InfeasibleStrike, TeleopConfig, home_pose
+from pipeline.teleop.config import TeleopConfig
+from pipeline.teleop.operator import InfeasibleStrike, home_pose
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,8 @@ from pipeline.sim.outcome import assess_strike
 from pipeline.sim.render import SharedRenderer
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.clearance import segment_distance
-from pipeline.teleop.operator import TeleopConfig, home_pose
+from pipeline.teleop.config import TeleopConfig
+from pipeline.teleop.operator import home_pose
 
 
 class _Tracker:

@@ -28,8 +28,9 @@ from pipeline.sim.layouts import RackLayout, layout_in
 from pipeline.sim.mjcf import ARMS
 from pipeline.sim.scene import Scene, Vibration, sample_scene, scene_rack
 from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.config import TeleopConfig
 from pipeline.teleop.demo import tempo_limit_bpm
-from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikePlan, TeleopConfig, home_pose
+from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikePlan, home_pose
 
 SUITES_DIR = Path(__file__).parent / "suites"
 

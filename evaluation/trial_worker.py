@@ -17,7 +17,7 @@ from evaluation.scenarios import Scenario
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.render import SharedRenderer
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import TeleopConfig
+from pipeline.teleop.config import TeleopConfig
 
 if TYPE_CHECKING:
     from evaluation.evaluate import ControllerSpec

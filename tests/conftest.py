@@ -12,7 +12,7 @@ os.environ["NUMBA_CACHE_DIR"] = os.path.join(
 import pytest
 
 from pipeline.sim.config import WorldConfig
-from pipeline.teleop.operator import TeleopConfig
+from pipeline.teleop.config import TeleopConfig
 
 
 @pytest.fixture(scope="session")
@@ -38,7 +38,8 @@ def collected(tmp_path_factory, world_config, teleop_config):
 @pytest.fixture(scope="session")
 def built_dataset(collected, tmp_path_factory):
     """A LeRobot dataset built from the three collected episodes."""
-    from pipeline.dataset.build import BuildConfig, build_dataset
+    from pipeline.dataset.build import build_dataset
+    from pipeline.dataset.config import BuildConfig
 
     raw, _ = collected
     out = tmp_path_factory.mktemp("ds") / "chime"
@@ -49,7 +50,8 @@ def built_dataset(collected, tmp_path_factory):
 @pytest.fixture(scope="session")
 def perception_set(world_config, teleop_config, tmp_path_factory):
     """A real six-scene perception set (frames + recorded scene poses, seed 1)."""
-    from pipeline.dataset.perception import PerceptionConfig, write_perception_set
+    from pipeline.dataset.config import PerceptionConfig
+    from pipeline.dataset.perception import write_perception_set
 
     out = tmp_path_factory.mktemp("perception") / "set"
     write_perception_set(out, world_config, teleop_config, PerceptionConfig(scenes=6, seed=1), "libsvtav1", progress=False)
@@ -59,7 +61,8 @@ def perception_set(world_config, teleop_config, tmp_path_factory):
 @pytest.fixture(scope="session")
 def small_bank(tmp_path_factory):
     """A 24-anchor bank from a bounded corpus read (forces the hand-made fill for rare styles)."""
-    from pipeline.anchors.bank import AnchorConfig, build_bank
+    from pipeline.anchors.bank import build_bank
+    from pipeline.anchors.config import AnchorConfig
     from pipeline.sim.config import DIATONIC7
 
     out = tmp_path_factory.mktemp("anchors")

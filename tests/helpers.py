@@ -5,7 +5,8 @@ import numpy as np
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.scene import Scene
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import ScriptedOperator, TeleopConfig, home_pose
+from pipeline.teleop.config import TeleopConfig
+from pipeline.teleop.operator import ScriptedOperator, home_pose
 
 
 def make_world(config: WorldConfig, scene: Scene, teleop: TeleopConfig, seed: int = 0) -> tuple[ChimeWorld, ScriptedOperator]:

@@ -27,8 +27,9 @@ from pipeline.sim.contacts import ContactEvent
 from pipeline.sim.mjcf import ARMS
 from pipeline.sim.scene import Scene, tube_frequencies_hz
 from pipeline.sim.world import ChimeWorld
+from pipeline.teleop.config import TeleopConfig
 from pipeline.teleop.demo import tempo_limit_bpm
-from pipeline.teleop.operator import ScriptedOperator, TeleopConfig, home_pose
+from pipeline.teleop.operator import ScriptedOperator, home_pose
 
 NOTE_LEAD_S = 0.75  # planned contact time within each note's trial (inside the demonstrations' 0.65-0.9 s)
 

@@ -35,7 +35,7 @@ from evaluation.config import CONTROLS, CocreateConfig, RolloutConfig
 from pipeline.atomic import atomic_open, atomic_write_json
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.scene import Scene, Vibration, sample_scene, tube_frequencies_hz
-from pipeline.teleop.operator import TeleopConfig
+from pipeline.teleop.config import TeleopConfig
 
 PROXY_SOURCE = "proxy:computational-listeners-v1"
 CALIBRATION_STUDY = "validity_study"

@@ -26,6 +26,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
+from pipeline.anchors.config import AnchorConfig
 from pipeline.anchors.corpus import Phrase, iter_tunes, read_phrase
 from pipeline.anchors.embedding import DIM, MODEL_NAME, OnnxEmbedder, embed, export_embedder
 from pipeline.anchors.fit import names, playability, transpose_onto
@@ -51,22 +52,6 @@ TEMPO_WORDS = {
     "presto": 156,
     "lively": 132,
 }
-
-
-@dataclass(frozen=True)
-class AnchorConfig:
-    count: int = 240
-    seed: int = 0
-    max_tunes_read: int = 3000  # bound on corpus tunes parsed
-    handmade_share_max: float = 0.25  # at most this share of anchors may be hand-made motifs
-    max_latency_ms: float = 500.0
-    tempo_limit_bpm: float = 133.0  # single-arm repetition limit of the operator (see constraints)
-    tempo_weight: float = 0.15  # retrieval: weight of the explicit tempo match
-    meter_weight: float = 0.1  # retrieval: weight of the explicit metre match
-
-    def __post_init__(self) -> None:
-        if self.count < len(STYLES):
-            raise ValueError(f"count must be at least the number of styles ({len(STYLES)}), got {self.count}")
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ import json
 import os
 import shutil
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from pipeline.atomic import atomic_write_json
 from pipeline.dataset.card import dataset_card
+from pipeline.dataset.config import BuildConfig
 from pipeline.dataset.layout import ACTION_KEY, ENV_KEY, IMAGE_KEY, STATE_KEY, STRIKE_KEY, environment_state, features, task_string
 from pipeline.dataset.splits import SPLITS, assign_split
 from pipeline.outputs import claim_output, mark_output
@@ -37,16 +38,6 @@ ACTION_LIMIT_TOLERANCE_RAD = 1e-6
 
 class DatasetBuildError(ValueError):
     """A session cannot go into the dataset; the message names the file and the field."""
-
-
-@dataclass(frozen=True)
-class BuildConfig:
-    repo_id: str = "copolicy/chime"
-    split_fractions: dict[str, float] = field(default_factory=lambda: {"train": 0.8, "val": 0.1, "test": 0.1})
-    split_seed: int = 0
-    vcodec: str = "libsvtav1"  # AV1: ~2.5 ms per decoded sample; h264 is ~15x slower to decode
-    robot_type: str = "copolicy_bimanual_chime"
-    license: str = "apache-2.0"
 
 
 @dataclass(frozen=True)

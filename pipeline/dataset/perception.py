@@ -22,36 +22,27 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from pipeline.atomic import atomic_write_json
+from pipeline.dataset.config import PerceptionConfig
 from pipeline.outputs import atomic_output, claim_output
 from pipeline.record.mcap_io import JPEG_QUALITY, decode_jpeg, encode_jpeg
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.render import SharedRenderer
 from pipeline.sim.scene import Scene, sample_scene
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import TeleopConfig, home_pose
+from pipeline.teleop.config import TeleopConfig
+from pipeline.teleop.operator import home_pose
 
 PERCEPTION_STREAM = 0x70657263  # "perc": the first entropy word of every perception scene's seed
 FRAMES_FILE, SCENES_FILE, CARD_FILE = "frames.safetensors", "scenes.json", "card.json"
 # the video options LeRobotDataset.create's streaming encoder uses (lerobot 0.4.4): GOP 2, CRF 30,
 # SVT-AV1 preset 12, yuv420p
 VIDEO_OPTIONS = {"libsvtav1": {"g": "2", "crf": "30", "preset": "12"}, "h264": {"g": "2", "crf": "30"}, "hevc": {"g": "2", "crf": "30"}}
-
-
-@dataclass(frozen=True)
-class PerceptionConfig:
-    scenes: int = 0  # 0 = no perception set (the stage writes an empty one)
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.scenes < 0:
-            raise ValueError(f"perception.scenes must be >= 0, got {self.scenes}")
 
 
 def perception_scene(world: WorldConfig, seed: int, index: int) -> Scene:

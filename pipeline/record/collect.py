@@ -21,8 +21,8 @@ from pipeline.config_loading import config_to_dict
 from pipeline.outputs import own_output
 from pipeline.record.mcap_io import CorruptRecordingError, EpisodeRecord, read_episode, write_episode
 from pipeline.sim.config import WorldConfig
+from pipeline.teleop.config import TeleopConfig
 from pipeline.teleop.demo import run_demonstration
-from pipeline.teleop.operator import TeleopConfig
 
 MANIFEST_FORMAT = "copolicy-raw-manifest/1"
 

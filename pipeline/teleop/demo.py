@@ -19,7 +19,8 @@ from pipeline.sim.mjcf import ARMS
 from pipeline.sim.outcome import StrikeOutcome, assess_strike
 from pipeline.sim.scene import Scene, sample_scene
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikePlan, TeleopConfig, home_pose
+from pipeline.teleop.config import TeleopConfig
+from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikePlan, home_pose
 
 
 @dataclass

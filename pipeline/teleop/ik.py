@@ -8,17 +8,7 @@ import mujoco
 import numpy as np
 
 from pipeline.sim.mjcf import JOINTS_PER_ARM
-
-
-@dataclass(frozen=True)
-class IKConfig:
-    damping: float = 0.02  # DLS lambda
-    axis_weight: float = 0.25  # weight of the handle-axis error relative to metres of position error
-    posture_weight: float = 0.2  # gain of the null-space pull towards the posture
-    max_iters: int = 120
-    position_tol_m: float = 5e-4
-    axis_tol_deg: float = 4.0
-    max_step_rad: float = 0.25
+from pipeline.teleop.config import IKConfig
 
 
 @dataclass(frozen=True)

@@ -99,7 +99,7 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     world_config, teleop_config, small_bank, tiny_checkpoint, tmp_path
 ):
     from evaluation.cocreate.study import PROXY_SOURCE, run_cocreate
-    from pipeline.anchors.bank import AnchorConfig
+    from pipeline.anchors.config import AnchorConfig
 
     (tmp_path / "ckpts" / "gmp").mkdir(parents=True)
     (tmp_path / "ckpts" / "gmp" / "0").symlink_to(tiny_checkpoint)

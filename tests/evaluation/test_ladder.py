@@ -14,7 +14,8 @@ from evaluation.perturbed_expert import ExpertPerturbation, PerturbedExpertContr
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.mjcf import camera_pose
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import TeleopConfig, home_pose
+from pipeline.teleop.config import TeleopConfig
+from pipeline.teleop.operator import home_pose
 
 
 def test_believed_scenes_move_the_rack_as_asked(ablation_scenarios):

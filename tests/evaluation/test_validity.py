@@ -60,7 +60,7 @@ def test_checks_fail_when_the_order_breaks():
 def test_the_panel_ranks_the_controls_on_the_default_and_held_out_sessions(world_config, teleop_config, small_bank, tmp_path):
     """The pipeline's configuration (params `cocreate.validity_sessions: [heldout]`): every check passes."""
     from evaluation.cocreate.study import run_cocreate
-    from pipeline.anchors.bank import AnchorConfig
+    from pipeline.anchors.config import AnchorConfig
 
     config = dataclasses.replace(CocreateConfig(), policies=(), workers=1, bootstrap=500, validity_sessions=("heldout",))
     summary = run_cocreate(

@@ -4,7 +4,8 @@ import cv2
 import numpy as np
 import pytest
 
-from pipeline.anchors.bank import AnchorBank, AnchorConfig, build_anchors, key_name, parse_meter, parse_tempo
+from pipeline.anchors.bank import AnchorBank, build_anchors, key_name, parse_meter, parse_tempo
+from pipeline.anchors.config import AnchorConfig
 from pipeline.anchors.fit import playability, transpose_onto
 from pipeline.anchors.styles import STYLES, style_for
 from pipeline.music.structured_plan import PlanValidationError, validate_plan

@@ -9,7 +9,8 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from pipeline.dataset.build import SIDE_TABLE, BuildConfig, DatasetBuildError, build_dataset
+from pipeline.dataset.build import SIDE_TABLE, DatasetBuildError, build_dataset
+from pipeline.dataset.config import BuildConfig
 from pipeline.dataset.info import dataset_info, format_info
 from pipeline.dataset.layout import ENV_STATE_DIM, env_state_names
 from pipeline.dataset.splits import assign_split

@@ -10,7 +10,8 @@ from pipeline.sim.layouts import RackLayout, layout_in, sample_layout, world_for
 from pipeline.sim.mjcf import tube_y_positions
 from pipeline.sim.scene import Scene, sample_scene, tube_lengths_m
 from pipeline.sim.world import ChimeWorld
-from pipeline.teleop.operator import TeleopConfig, home_pose
+from pipeline.teleop.config import TeleopConfig
+from pipeline.teleop.operator import home_pose
 
 TRAINING = LayoutConfig(enabled=True)
 PENTATONIC = RackLayout(("C4", "D4", "E4", "G4", "A4"), 0.065)

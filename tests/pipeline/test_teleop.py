@@ -4,9 +4,10 @@ import pytest
 from pipeline.music.plan import Note, NotePlan
 from pipeline.sim.outcome import assess_strike
 from pipeline.sim.scene import Scene, Vibration, sample_scene
+from pipeline.teleop.config import TeleopConfig
 from pipeline.teleop.demo import run_demonstration
 from pipeline.teleop.modes import STRIKE_MODES
-from pipeline.teleop.operator import InfeasibleStrike, TeleopConfig
+from pipeline.teleop.operator import InfeasibleStrike
 from pipeline.teleop.trajectory import Keyframe, sample
 from tests.helpers import make_world, run_commands
 
