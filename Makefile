@@ -9,10 +9,18 @@ STAMP := $(VENV)/.installed-$(KEY)
 RUN := env PATH="$(CURDIR)/$(BIN):$$PATH" HF_HUB_OFFLINE=1 WANDB_MODE=disabled DVC_NO_ANALYTICS=1 \
 	MUJOCO_GL=$${MUJOCO_GL:-egl} NUMBA_CACHE_DIR="$(CURDIR)/.cache/numba" HF_HOME="$(CURDIR)/.cache/hf"
 PYTEST_ARGS ?= -n 2 --dist loadgroup
+# DVC's cache (stage outputs and the run cache) lives outside the work tree, so that a fresh clone on
+# the same machine restores every finished stage instead of re-running it. Set in .dvc/config.local
+# (never committed); override with `make setup DVC_CACHE=/path`.
+DVC_CACHE ?= $(HOME)/.cache/copolicy/dvc-cache
 
-.PHONY: setup repro smoke test test-slow lint format bench clean-venv
+.PHONY: setup dvc-cache repro smoke test test-slow lint format deps bench clean-venv
 
-setup: $(STAMP)
+setup: $(STAMP) dvc-cache
+
+dvc-cache: $(STAMP)
+	mkdir -p "$(DVC_CACHE)"
+	$(BIN)/dvc cache dir --local "$(DVC_CACHE)"
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -43,6 +51,10 @@ lint: setup
 format: setup
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
+
+# Regenerate the code part of every stage's deps in dvc.yaml from the import graph (copolicy/stage_deps.py).
+deps: setup
+	$(RUN) $(BIN)/python -m copolicy.stage_deps --write
 
 bench: setup
 	$(RUN) $(BIN)/python benchmarks/collect.py

@@ -1,14 +1,38 @@
+# The pipeline: one `copolicy` subcommand a stage. The project-source part of every stage's `deps`
+# (copolicy/, pipeline/, training/, evaluation/) is generated from the import graph of the stage's
+# command by `make deps` (copolicy/stage_deps.py) and checked by tests/copolicy/test_stage_deps.py;
+# edit the other deps (datasets, runs, checkpoints) here by hand.
 stages:
   collect:
     foreach: ${collect.shards}
     do:
       cmd: copolicy collect --params params.yaml --shard ${item} --out datasets/raw/shard-${item}
       deps:
+        - copolicy/__init__.py
+        - copolicy/cli.py
+        - copolicy/commands/__init__.py
+        - copolicy/commands/collect.py
+        - copolicy/options.py
+        - copolicy/params.py
+        - evaluation/__init__.py
+        - evaluation/config.py
+        - pipeline/__init__.py
+        - pipeline/anchors/__init__.py
+        - pipeline/anchors/config.py
+        - pipeline/anchors/styles.py
+        - pipeline/atomic.py
+        - pipeline/config_loading.py
+        - pipeline/dataset/__init__.py
+        - pipeline/dataset/config.py
+        - pipeline/music/__init__.py
+        - pipeline/music/pitch.py
+        - pipeline/music/plan.py
+        - pipeline/outputs.py
+        - pipeline/record
         - pipeline/sim
         - pipeline/teleop
-        - pipeline/record
-        - pipeline/music
-        - copolicy/params.py
+        - training/__init__.py
+        - training/config.py
       params:
         - profile
         - profiles
@@ -22,8 +46,32 @@ stages:
     cmd: copolicy build --params params.yaml --raw datasets/raw --out datasets/chime
     deps:
       - datasets/raw
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/dataset.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
+      - evaluation/config.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
       - pipeline/dataset
+      - pipeline/music/__init__.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/outputs.py
+      - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
+      - pipeline/sim
+      - pipeline/teleop
+      - training/__init__.py
+      - training/config.py
     params:
       - build
     outs:
@@ -32,9 +80,32 @@ stages:
   perception:
     cmd: copolicy perception --params params.yaml --out datasets/perception --no-progress
     deps:
-      - pipeline/sim
-      - pipeline/dataset/perception.py
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/dataset.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
+      - evaluation/config.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset
+      - pipeline/music/__init__.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/outputs.py
+      - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
+      - pipeline/sim
+      - pipeline/teleop
+      - training/__init__.py
+      - training/config.py
     params:
       - profile
       - profiles
@@ -48,8 +119,32 @@ stages:
   anchors:
     cmd: copolicy anchors build --params params.yaml --out datasets/anchors
     deps:
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/anchors.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
+      - evaluation/config.py
+      - pipeline/__init__.py
       - pipeline/anchors
-      - pipeline/music
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/music/__init__.py
+      - pipeline/music/pitch.py
+      - pipeline/music/structured_plan.py
+      - pipeline/onnx_runtime.py
+      - pipeline/outputs.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/config.py
+      - pipeline/teleop/__init__.py
+      - pipeline/teleop/config.py
+      - pipeline/teleop/modes.py
+      - training/__init__.py
+      - training/config.py
     params:
       - profile
       - profiles
@@ -66,6 +161,35 @@ stages:
     deps:
       - datasets/chime
       - datasets/perception
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/train.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
+      - evaluation/config.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/dataset/layout.py
+      - pipeline/dataset/perception.py
+      - pipeline/music/__init__.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/onnx_runtime.py
+      - pipeline/outputs.py
+      - pipeline/ray_cluster.py
+      - pipeline/record/__init__.py
+      - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
+      - pipeline/sim
+      - pipeline/teleop
       - training
     params:
       - profile
@@ -82,6 +206,35 @@ stages:
     deps:
       - datasets/chime
       - datasets/perception
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/train.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
+      - evaluation/config.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/dataset/layout.py
+      - pipeline/dataset/perception.py
+      - pipeline/music/__init__.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/onnx_runtime.py
+      - pipeline/outputs.py
+      - pipeline/ray_cluster.py
+      - pipeline/record/__init__.py
+      - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
+      - pipeline/sim
+      - pipeline/teleop
       - training
     params:
       - profile
@@ -98,6 +251,35 @@ stages:
     deps:
       - datasets/chime
       - datasets/perception
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/train.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
+      - evaluation/config.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/dataset/layout.py
+      - pipeline/dataset/perception.py
+      - pipeline/music/__init__.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/onnx_runtime.py
+      - pipeline/outputs.py
+      - pipeline/ray_cluster.py
+      - pipeline/record/__init__.py
+      - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
+      - pipeline/sim
+      - pipeline/teleop
       - training
     params:
       - profile
@@ -111,10 +293,57 @@ stages:
     do:
       cmd: copolicy scenarios --params params.yaml --suite ${item} --out runs/scenarios/${item}.json
       deps:
+        - copolicy/__init__.py
+        - copolicy/cli.py
+        - copolicy/commands/__init__.py
+        - copolicy/commands/evaluate.py
+        - copolicy/options.py
+        - copolicy/params.py
+        - evaluation/__init__.py
+        - evaluation/config.py
+        - evaluation/controllers.py
+        - evaluation/errors.py
+        - evaluation/evaluate.py
+        - evaluation/metrics.py
+        - evaluation/perturbed_expert.py
+        - evaluation/ray_trials.py
+        - evaluation/rollout.py
         - evaluation/scenarios.py
+        - evaluation/strike_mode.py
         - evaluation/suites
+        - evaluation/trial_worker.py
+        - pipeline/__init__.py
+        - pipeline/anchors/__init__.py
+        - pipeline/anchors/config.py
+        - pipeline/anchors/styles.py
+        - pipeline/atomic.py
+        - pipeline/config_loading.py
+        - pipeline/dataset/__init__.py
+        - pipeline/dataset/config.py
+        - pipeline/dataset/layout.py
+        - pipeline/dataset/perception.py
+        - pipeline/music/__init__.py
+        - pipeline/music/instrument.py
+        - pipeline/music/pitch.py
+        - pipeline/music/plan.py
+        - pipeline/music/transcribe.py
+        - pipeline/music/tuning.py
+        - pipeline/outputs.py
+        - pipeline/ray_cluster.py
+        - pipeline/record/__init__.py
+        - pipeline/record/mcap_io.py
+        - pipeline/record/schemas.py
         - pipeline/sim
         - pipeline/teleop
+        - training/__init__.py
+        - training/augment.py
+        - training/checkpoints.py
+        - training/config.py
+        - training/data.py
+        - training/ema.py
+        - training/policies
+        - training/registry.py
+        - training/trainer.py
       params:
         - profile
         - profiles
@@ -133,17 +362,57 @@ stages:
         - runs/scenarios/default.json
         - runs/scenarios/ablation.json
         - runs/scenarios/generalisation.json
+        - copolicy/__init__.py
+        - copolicy/cli.py
+        - copolicy/commands/__init__.py
+        - copolicy/commands/evaluate.py
+        - copolicy/options.py
+        - copolicy/params.py
+        - evaluation/__init__.py
         - evaluation/config.py
         - evaluation/controllers.py
-        - evaluation/rollout.py
         - evaluation/errors.py
-        - evaluation/strike_mode.py
-        - evaluation/metrics.py
         - evaluation/evaluate.py
-        - copolicy/commands/evaluate.py
+        - evaluation/metrics.py
+        - evaluation/perturbed_expert.py
+        - evaluation/ray_trials.py
+        - evaluation/rollout.py
+        - evaluation/scenarios.py
+        - evaluation/strike_mode.py
+        - evaluation/suites
+        - evaluation/trial_worker.py
+        - pipeline/__init__.py
+        - pipeline/anchors/__init__.py
+        - pipeline/anchors/config.py
+        - pipeline/anchors/styles.py
+        - pipeline/atomic.py
+        - pipeline/config_loading.py
+        - pipeline/dataset/__init__.py
+        - pipeline/dataset/config.py
+        - pipeline/dataset/layout.py
+        - pipeline/dataset/perception.py
+        - pipeline/music/__init__.py
+        - pipeline/music/instrument.py
+        - pipeline/music/pitch.py
+        - pipeline/music/plan.py
+        - pipeline/music/transcribe.py
+        - pipeline/music/tuning.py
+        - pipeline/outputs.py
+        - pipeline/ray_cluster.py
+        - pipeline/record/__init__.py
+        - pipeline/record/mcap_io.py
+        - pipeline/record/schemas.py
         - pipeline/sim
-        - pipeline/music
-        - training
+        - pipeline/teleop
+        - training/__init__.py
+        - training/augment.py
+        - training/checkpoints.py
+        - training/config.py
+        - training/data.py
+        - training/ema.py
+        - training/policies
+        - training/registry.py
+        - training/trainer.py
       params:
         - profile
         - profiles
@@ -162,17 +431,57 @@ stages:
     deps:
       - runs/scaling/${item.policy}-${item.percent}
       - runs/scenarios/${data_scaling.suite}.json
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/evaluate.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
       - evaluation/config.py
       - evaluation/controllers.py
-      - evaluation/rollout.py
       - evaluation/errors.py
-      - evaluation/strike_mode.py
-      - evaluation/metrics.py
       - evaluation/evaluate.py
-      - copolicy/commands/evaluate.py
+      - evaluation/metrics.py
+      - evaluation/perturbed_expert.py
+      - evaluation/ray_trials.py
+      - evaluation/rollout.py
+      - evaluation/scenarios.py
+      - evaluation/strike_mode.py
+      - evaluation/suites
+      - evaluation/trial_worker.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/dataset/layout.py
+      - pipeline/dataset/perception.py
+      - pipeline/music/__init__.py
+      - pipeline/music/instrument.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/music/transcribe.py
+      - pipeline/music/tuning.py
+      - pipeline/outputs.py
+      - pipeline/ray_cluster.py
+      - pipeline/record/__init__.py
+      - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
       - pipeline/sim
-      - pipeline/music
-      - training
+      - pipeline/teleop
+      - training/__init__.py
+      - training/augment.py
+      - training/checkpoints.py
+      - training/config.py
+      - training/data.py
+      - training/ema.py
+      - training/policies
+      - training/registry.py
+      - training/trainer.py
     params:
       - profile
       - profiles
@@ -188,17 +497,57 @@ stages:
       - runs/scenarios/default.json
       - runs/scenarios/ablation.json
       - runs/scenarios/generalisation.json
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/evaluate.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
       - evaluation/config.py
       - evaluation/controllers.py
-      - evaluation/rollout.py
       - evaluation/errors.py
-      - evaluation/strike_mode.py
-      - evaluation/metrics.py
       - evaluation/evaluate.py
-      - copolicy/commands/evaluate.py
+      - evaluation/metrics.py
+      - evaluation/perturbed_expert.py
+      - evaluation/ray_trials.py
+      - evaluation/rollout.py
+      - evaluation/scenarios.py
+      - evaluation/strike_mode.py
+      - evaluation/suites
+      - evaluation/trial_worker.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/dataset/layout.py
+      - pipeline/dataset/perception.py
+      - pipeline/music/__init__.py
+      - pipeline/music/instrument.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/music/transcribe.py
+      - pipeline/music/tuning.py
+      - pipeline/outputs.py
+      - pipeline/ray_cluster.py
+      - pipeline/record/__init__.py
+      - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
       - pipeline/sim
       - pipeline/teleop
-      - pipeline/music
+      - training/__init__.py
+      - training/augment.py
+      - training/checkpoints.py
+      - training/config.py
+      - training/data.py
+      - training/ema.py
+      - training/policies
+      - training/registry.py
+      - training/trainer.py
     params:
       - profile
       - profiles
@@ -217,17 +566,65 @@ stages:
       - runs/train/bc_resnet/0
       - runs/train/bc_tokens/0
       - runs/train/gp2e/0
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/cocreate.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
       - evaluation/cocreate
-      - evaluation/sessions
-      - evaluation/rollout.py
-      - evaluation/controllers.py
-      - evaluation/evaluate.py
       - evaluation/config.py
-      - pipeline/planner
-      - pipeline/ratings
-      - pipeline/sim
+      - evaluation/controllers.py
+      - evaluation/errors.py
+      - evaluation/evaluate.py
+      - evaluation/metrics.py
+      - evaluation/perturbed_expert.py
+      - evaluation/ray_trials.py
+      - evaluation/rollout.py
+      - evaluation/scenarios.py
+      - evaluation/sessions
+      - evaluation/strike_mode.py
+      - evaluation/suites
+      - evaluation/trial_worker.py
+      - pipeline/__init__.py
+      - pipeline/anchors
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/dataset/layout.py
+      - pipeline/dataset/perception.py
       - pipeline/music
-      - training
+      - pipeline/onnx_runtime.py
+      - pipeline/outputs.py
+      - pipeline/planner/__init__.py
+      - pipeline/planner/parsers.py
+      - pipeline/planner/prompt.py
+      - pipeline/planner/request.py
+      - pipeline/planner/variation.py
+      - pipeline/ratings/__init__.py
+      - pipeline/ratings/aggregate.py
+      - pipeline/ratings/schemas.py
+      - pipeline/ratings/study.py
+      - pipeline/ray_cluster.py
+      - pipeline/record/__init__.py
+      - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
+      - pipeline/sim
+      - pipeline/speech/__init__.py
+      - pipeline/speech/recognize.py
+      - pipeline/speech/vocabulary.py
+      - pipeline/teleop
+      - training/__init__.py
+      - training/augment.py
+      - training/checkpoints.py
+      - training/config.py
+      - training/data.py
+      - training/ema.py
+      - training/policies
+      - training/registry.py
+      - training/trainer.py
     params:
       - profile
       - profiles
@@ -245,18 +642,58 @@ stages:
       - runs/train/gmp/0
       - runs/train/gmp_privileged/0
       - runs/train/bc_resnet/0
-      - evaluation/ladder.py
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
       - copolicy/commands/ladder.py
-      - copolicy/commands/diagnose.py
-      - evaluation/perturbed_expert.py
-      - evaluation/suites
-      - evaluation/scenarios.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
+      - evaluation/config.py
       - evaluation/controllers.py
-      - evaluation/rollout.py
+      - evaluation/errors.py
       - evaluation/evaluate.py
+      - evaluation/ladder.py
+      - evaluation/metrics.py
+      - evaluation/perturbed_expert.py
+      - evaluation/ray_trials.py
+      - evaluation/rollout.py
+      - evaluation/scenarios.py
+      - evaluation/strike_mode.py
+      - evaluation/suites
+      - evaluation/trial_worker.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/dataset/layout.py
+      - pipeline/dataset/perception.py
+      - pipeline/music/__init__.py
+      - pipeline/music/instrument.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/music/transcribe.py
+      - pipeline/music/tuning.py
+      - pipeline/outputs.py
+      - pipeline/ray_cluster.py
+      - pipeline/record/__init__.py
+      - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
       - pipeline/sim
       - pipeline/teleop
-      - training
+      - training/__init__.py
+      - training/augment.py
+      - training/checkpoints.py
+      - training/config.py
+      - training/data.py
+      - training/ema.py
+      - training/policies
+      - training/registry.py
+      - training/trainer.py
     params:
       - profile
       - profiles
@@ -274,10 +711,64 @@ stages:
       deps:
         - ${item}
         - runs/scenarios/generalisation.json
-        - evaluation/perception_probe.py
+        - copolicy/__init__.py
+        - copolicy/cli.py
+        - copolicy/commands/__init__.py
+        - copolicy/commands/evaluate.py
         - copolicy/commands/perception_probe.py
+        - copolicy/options.py
+        - copolicy/params.py
+        - evaluation/__init__.py
+        - evaluation/config.py
         - evaluation/controllers.py
+        - evaluation/errors.py
+        - evaluation/evaluate.py
+        - evaluation/metrics.py
+        - evaluation/openloop.py
+        - evaluation/perception_probe.py
+        - evaluation/perturbed_expert.py
+        - evaluation/ray_trials.py
+        - evaluation/reporting/__init__.py
+        - evaluation/reporting/collect.py
+        - evaluation/reporting/tables.py
+        - evaluation/rollout.py
+        - evaluation/scenarios.py
+        - evaluation/seed_stats.py
+        - evaluation/strike_mode.py
+        - evaluation/suites
+        - evaluation/trial_worker.py
+        - pipeline/__init__.py
+        - pipeline/anchors/__init__.py
+        - pipeline/anchors/config.py
+        - pipeline/anchors/styles.py
+        - pipeline/atomic.py
+        - pipeline/config_loading.py
+        - pipeline/dataset/__init__.py
+        - pipeline/dataset/config.py
+        - pipeline/dataset/layout.py
+        - pipeline/dataset/perception.py
+        - pipeline/music/__init__.py
+        - pipeline/music/instrument.py
+        - pipeline/music/pitch.py
+        - pipeline/music/plan.py
+        - pipeline/music/transcribe.py
+        - pipeline/music/tuning.py
+        - pipeline/outputs.py
+        - pipeline/ray_cluster.py
+        - pipeline/record/__init__.py
+        - pipeline/record/mcap_io.py
+        - pipeline/record/schemas.py
         - pipeline/sim
+        - pipeline/teleop
+        - training/__init__.py
+        - training/augment.py
+        - training/checkpoints.py
+        - training/config.py
+        - training/data.py
+        - training/ema.py
+        - training/policies
+        - training/registry.py
+        - training/trainer.py
       params:
         - profile
         - profiles
@@ -296,9 +787,44 @@ stages:
       - runs/train
       - runs/ladder
       - runs/diagnose/perception
-      - evaluation/reporting
+      - copolicy/__init__.py
+      - copolicy/cli.py
+      - copolicy/commands/__init__.py
+      - copolicy/commands/report.py
+      - copolicy/options.py
+      - copolicy/params.py
+      - evaluation/__init__.py
+      - evaluation/cocreate/__init__.py
+      - evaluation/cocreate/hearing.py
+      - evaluation/config.py
+      - evaluation/errors.py
       - evaluation/metrics.py
+      - evaluation/reporting
       - evaluation/seed_stats.py
+      - pipeline/__init__.py
+      - pipeline/anchors/__init__.py
+      - pipeline/anchors/config.py
+      - pipeline/anchors/styles.py
+      - pipeline/atomic.py
+      - pipeline/config_loading.py
+      - pipeline/dataset/__init__.py
+      - pipeline/dataset/config.py
+      - pipeline/dataset/layout.py
+      - pipeline/dataset/perception.py
+      - pipeline/music/__init__.py
+      - pipeline/music/pitch.py
+      - pipeline/music/plan.py
+      - pipeline/outputs.py
+      - pipeline/record/__init__.py
+      - pipeline/record/mcap_io.py
+      - pipeline/record/schemas.py
+      - pipeline/sim
+      - pipeline/teleop
+      - training/__init__.py
+      - training/config.py
+      - training/data.py
+      - training/policies/__init__.py
+      - training/policies/segment_config.py
     params:
       - profile
       - evaluate.bootstrap
