@@ -18,7 +18,7 @@ DVC_CACHE ?= $(HOME)/.cache/copolicy/dvc-cache
 
 setup: $(STAMP) dvc-cache
 
-dvc-cache: $(STAMP)
+dvc-cache:
 	mkdir -p "$(DVC_CACHE)"
 	$(BIN)/dvc cache dir --local "$(DVC_CACHE)"
 

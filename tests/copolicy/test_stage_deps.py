@@ -3,17 +3,14 @@ and `dvc status` sees an edit to such a file but not an edit to a file the stage
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
-import subprocess
-import sys
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
 import pytest
 
 from copolicy import stage_deps
 from copolicy.stage_deps import DATA_READ_BY, ROOT, compress, covered, dvc_stages, files_read_by, import_closure, missing_deps
+from tests.copolicy.project_copy import copy_project, dvc
 
 
 @pytest.fixture(scope="module")
@@ -77,29 +74,14 @@ def test_compress_keeps_a_folder_only_when_every_module_in_it_is_read():
     assert "pipeline/sim" not in compress(files, ["pipeline/sim/out"])
 
 
-def _dvc(cwd: Path, *args: str) -> str:
-    env = {**os.environ, "DVC_NO_ANALYTICS": "1"}
-    dvc = Path(sys.executable).with_name("dvc")
-    result = subprocess.run([str(dvc), *args], cwd=cwd, env=env, capture_output=True, text=True, check=True)
-    return result.stdout
-
-
 def test_dvc_status_sees_an_edit_to_an_imported_module_and_not_to_another(tmp_path, stages):
     """A copy of the project with the `anchors` stage committed as run: an edit to a module the
     stage imports makes `dvc status` list it; an edit to a module it never imports leaves it cached."""
-    work = tmp_path / "project"
-    tracked = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=ROOT, capture_output=True, text=True, check=True).stdout
-    for name in tracked.split("\n"):
-        if name and (ROOT / name).is_file() and PurePosixPath(name).parts[0] in (*stage_deps.PROJECT_PACKAGES, ".dvc", "evaluation"):
-            (work / name).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(ROOT / name, work / name)
-    for name in ("dvc.yaml", "params.yaml", ".dvcignore"):
-        shutil.copy2(ROOT / name, work / name)
-    subprocess.run(["git", "init", "-q"], cwd=work, check=True)
+    work = copy_project(tmp_path / "project")
     (work / "datasets/anchors").mkdir(parents=True)
     (work / "datasets/anchors/bank.json").write_text("{}")
-    _dvc(work, "commit", "--force", "--quiet", "anchors")
-    assert "anchors" not in _dvc(work, "status", "anchors")
+    dvc(work, "commit", "--force", "--quiet", "anchors")
+    assert "anchors" not in dvc(work, "status", "anchors")
 
     anchors = next(s for s in stages if s.name == "anchors")
     read = files_read_by(anchors.cmd)
@@ -107,6 +89,6 @@ def test_dvc_status_sees_an_edit_to_an_imported_module_and_not_to_another(tmp_pa
     assert imported in read and untouched not in read
 
     (work / untouched).write_text((work / untouched).read_text() + "\n# an edit\n")
-    assert "anchors" not in _dvc(work, "status", "anchors")
+    assert "anchors" not in dvc(work, "status", "anchors")
     (work / imported).write_text((work / imported).read_text() + "\n# an edit\n")
-    assert re.search(r"^anchors:", _dvc(work, "status", "anchors"), re.M)
+    assert re.search(r"^anchors:", dvc(work, "status", "anchors"), re.M)
