@@ -1,12 +1,14 @@
-"""Training step time per policy in fp32 and under bf16 autocast (`train.precision`), same run.
+"""Training step time per policy in fp32 and under bf16 autocast (`train.precision`) and for each
+AdamW kernel path (`train.adamw_impl`), same run.
 
 One step = the default recipe's optimiser step: a batch of `train.batch_size` demonstration
 samples (random shift), plus `train.perception_batch` perception-set frames for the policies
 with read-outs, forward, backward, AdamW. The batches are drawn and decoded before the clock
-starts, so the numbers are the model's compute alone; fp32 and bf16 alternate per repeat in
-one process, so machine drift (~2x run to run on this machine) cancels in their ratio.
+starts, so the numbers are the model's compute alone; the precisions and AdamW paths alternate per
+repeat in one process, so machine drift (~2x run to run on this machine) cancels in their ratios.
 Run: `.venv/bin/python benchmarks/train_step.py [--dataset datasets/chime] [--perception datasets/perception]
-[--policies gmp bc_resnet] [--threads 2] [--steps 8] [--repeats 3] [--precisions fp32]`.
+[--policies gmp bc_resnet] [--threads 2] [--steps 8] [--repeats 3] [--precisions fp32] [--adamw loop foreach fused]
+[--json OUT]` (`--json`: the medians, for benchmarks/cost_model.py).
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import torch
 
 from copolicy.params import load_params
+from pipeline.atomic import atomic_write_json
+from training.config import ADAMW_IMPLS
 from training.data import SegmentSamples
 from training.trainer import (
     _batch_positions,
@@ -30,6 +34,7 @@ from training.trainer import (
     action_key,
     augment,
     build_policy,
+    make_optimizer,
     perception_batch,
     preprocess,
     step_loss,
@@ -60,9 +65,10 @@ def step_batches(config, policy, pre, policy_config, dataset: Path, perception: 
     ]
 
 
-def time_steps(policy, batches, config) -> float:
-    """Seconds per optimiser step (`training.trainer.step_loss`, backward, AdamW) over `batches` (one warm-up step first)."""
-    optimizer = torch.optim.AdamW(policy.parameters(), lr=1e-5)
+def time_steps(policy, policy_config, batches, config) -> float:
+    """Seconds per optimiser step (`training.trainer.step_loss`, backward, AdamW on `config.adamw_impl`'s
+    path) over `batches` (one warm-up step first)."""
+    optimizer = make_optimizer(policy, policy_config, config.adamw_impl)
     policy.train()
 
     def step(batch, extra):
@@ -94,6 +100,8 @@ def main() -> None:
         default=["fp32", "bf16"],
         help="fp32 alone on a CPU without native bf16, where emulated bf16 takes ~10x longer",
     )
+    parser.add_argument("--adamw", nargs="+", choices=ADAMW_IMPLS, default=None, help="AdamW paths to compare (default: train.adamw_impl)")
+    parser.add_argument("--json", type=Path, help="also write {policy: {precision/adamw: seconds per step}} here")
     args = parser.parse_args()
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
@@ -104,18 +112,33 @@ def main() -> None:
         f"training step, batch {base.batch_size} + perception {base.perception_batch}, {args.threads} threads, "
         f"{args.steps} steps x {args.repeats} repeats (median)"
     )
+    impls = args.adamw or [base.adamw_impl]
+    variants = [(precision, impl) for precision in args.precisions for impl in impls]
+    results = {}
     for name in args.policies:
         config = replace(base, policy=name, threads=args.threads)
         policy, pre, _, policy_config = build_policy(config, meta)
         batches = step_batches(config, policy, pre, policy_config, args.dataset, args.perception, args.steps)
-        times = {p: [] for p in args.precisions}
+        times = {v: [] for v in variants}
         for _ in range(args.repeats):
-            for precision in times:
-                times[precision].append(time_steps(policy, batches, replace(config, precision=precision)))
-        median = {p: statistics.median(t) for p, t in times.items()}
-        cells = "  ".join(f"{p} {t * 1e3:7.1f} ms/step ({config.batch_size / t:5.1f} samples/s)" for p, t in median.items())
-        ratio = f"  bf16 speed-up {median['fp32'] / median['bf16']:4.2f}x" if len(median) == 2 else ""
-        print(f"{name:18s} {cells}{ratio}  [{sum(p.numel() for p in policy.parameters()) / 1e6:.1f} M parameters]", flush=True)
+            for precision, impl in variants:
+                times[(precision, impl)].append(
+                    time_steps(policy, policy_config, batches, replace(config, precision=precision, adamw_impl=impl))
+                )
+        median = {f"{p}/{i}": statistics.median(t) for (p, i), t in times.items()}
+        results[name] = median
+        cells = "  ".join(f"{v} {t * 1e3:7.1f} ms/step ({config.batch_size / t:5.1f} samples/s)" for v, t in median.items())
+        print(f"{name:18s} {cells}  [{sum(p.numel() for p in policy.parameters()) / 1e6:.1f} M parameters]", flush=True)
+    if args.json is not None:
+        atomic_write_json(
+            args.json,
+            {
+                "threads": args.threads,
+                "batch_size": base.batch_size,
+                "perception_batch": base.perception_batch,
+                "seconds_per_step": results,
+            },
+        )
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 PRECISIONS = ("auto", "fp32", "bf16")
+ADAMW_IMPLS = ("loop", "foreach", "fused")  # torch's kernel paths for one AdamW update (training.trainer.make_optimizer)
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,7 @@ class TrainConfig:
     image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
     perception_batch: int = 0  # > 0: frames per step from the perception set for the auxiliary losses (policies with read-outs)
     precision: str = "fp32"  # "bf16": the forward passes under bf16 autocast, fp32 weights, heads and losses (training.trainer.autocast); "auto": bf16 where the device has native bf16 (training.trainer.resolved_precision)
+    adamw_impl: str = "foreach"  # "loop" (torch's CPU default: a few ops per weight tensor), "foreach" (one op per step for all tensors) or "fused"; the same update (E-051)
     train_percent: int = 100  # share of the train split's demonstrations used (its first episodes by index): the data-scaling curve
     ray_address: str | None = None  # e.g. auto or ray://head:10001: `copolicy train` runs as a Ray task there (training.ray_train)
     overrides: dict[str, Any] = field(default_factory=dict)  # policy config fields, e.g. {"mode": "chunk"}
@@ -38,6 +40,8 @@ class TrainConfig:
             raise ValueError(f"train.train_percent must be in [1, 100], got {self.train_percent}")
         if self.precision not in PRECISIONS:
             raise ValueError(f"train.precision must be one of {PRECISIONS}, got {self.precision!r}")
+        if self.adamw_impl not in ADAMW_IMPLS:
+            raise ValueError(f"train.adamw_impl must be one of {ADAMW_IMPLS}, got {self.adamw_impl!r}")
         if self.image_shift_px < 0:
             raise ValueError(f"train.image_shift_px must be >= 0, got {self.image_shift_px}")
         if not 0.0 <= self.ema_decay < 1.0:

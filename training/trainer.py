@@ -234,6 +234,28 @@ def validation_loss(policy, pre, samples: SegmentSamples, config: TrainConfig) -
     return sum(losses) / len(losses)
 
 
+_ADAMW_FLAGS = {
+    "loop": {"foreach": False, "fused": None},
+    "foreach": {"foreach": True, "fused": None},
+    "fused": {"foreach": None, "fused": True},
+}
+
+
+def make_optimizer(policy, policy_config, impl: str) -> torch.optim.AdamW:
+    """AdamW over `policy`'s weights at the policy's lr and weight decay. `impl` (`train.adamw_impl`)
+    picks torch's kernel path for the same update: on a CPU torch defaults to "loop" (sqrt, div and
+    add per weight tensor), "foreach" runs each op once over all tensors, "fused" one kernel (E-051)."""
+    return torch.optim.AdamW(
+        policy.parameters(), lr=policy_config.optimizer_lr, weight_decay=policy_config.optimizer_weight_decay, **_ADAMW_FLAGS[impl]
+    )
+
+
+def set_adamw_impl(optimizer: torch.optim.AdamW, impl: str) -> None:
+    """Switch `optimizer` to kernel path `impl` (a loaded state dict brings its own)."""
+    for group in optimizer.param_groups:
+        group.update(_ADAMW_FLAGS[impl])
+
+
 def _save_checkpoint(out: Path, step: int, policy, pre, post, optimizer, scheduler, ema: WeightAverage | None, curve: list[dict]) -> None:
     from lerobot.utils.train_utils import save_training_state
 
@@ -320,11 +342,12 @@ def train(
         print(f"train: {exc}; training without validation loss", file=sys.stderr)
         val_samples = None
     perception_samples = _perception_samples(policy, perception, config)
-    optimizer = torch.optim.AdamW(policy.parameters(), lr=policy_config.optimizer_lr, weight_decay=policy_config.optimizer_weight_decay)
+    optimizer = make_optimizer(policy, policy_config, config.adamw_impl)
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps, stages))
     schedule = ema_schedule(config.ema_decay, policy_config)
     ema = WeightAverage(policy.parameters(), schedule) if schedule.enabled else None
     step, curve = _resume(out, policy, optimizer, scheduler, ema)
+    set_adamw_impl(optimizer, config.adamw_impl)  # a resumed optimizer state carries the path it was saved with
     if channels_last:
         _set_layout(policy, optimizer, torch.channels_last)
     start, samples_seen = time.perf_counter(), 0

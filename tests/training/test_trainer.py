@@ -228,3 +228,37 @@ def test_auto_precision_uses_bf16_only_where_the_cpu_computes_it_natively(monkey
         assert torch.is_autocast_enabled("cpu") == (expected == "bf16")
     for explicit in ("fp32", "bf16"):  # an explicit choice is kept whatever the CPU
         assert resolved_precision(TrainConfig(precision=explicit)) == explicit
+
+
+def test_every_adamw_path_makes_the_same_update_and_a_resumed_state_keeps_the_chosen_path():
+    from types import SimpleNamespace
+
+    from training.config import ADAMW_IMPLS
+    from training.trainer import make_optimizer, set_adamw_impl
+
+    hyper = SimpleNamespace(optimizer_lr=1e-3, optimizer_weight_decay=1e-2)
+    inputs = torch.randn(32, 6, generator=torch.Generator().manual_seed(0))
+    weights = {}
+    for impl in ADAMW_IMPLS:
+        torch.manual_seed(0)
+        model = torch.nn.Sequential(torch.nn.Linear(6, 16), torch.nn.GELU(), torch.nn.Linear(16, 3))
+        optimizer = make_optimizer(model, hyper, impl)
+        for _ in range(5):
+            optimizer.zero_grad()
+            model(inputs).square().mean().backward()
+            optimizer.step()
+        weights[impl] = torch.cat([p.detach().flatten() for p in model.parameters()])
+    for impl in ADAMW_IMPLS[1:]:
+        torch.testing.assert_close(weights[impl], weights["loop"], rtol=1e-5, atol=1e-6)
+    torch.manual_seed(0)
+    initial = torch.cat(
+        [p.detach().flatten() for p in torch.nn.Sequential(torch.nn.Linear(6, 16), torch.nn.GELU(), torch.nn.Linear(16, 3)).parameters()]
+    )
+    assert (weights["loop"] - initial).abs().max() > 1e-3  # the five steps moved the weights
+
+    saved = make_optimizer(model, hyper, "loop").state_dict()
+    resumed = make_optimizer(model, hyper, "foreach")
+    resumed.load_state_dict(saved)
+    assert resumed.param_groups[0]["foreach"] is False  # the saved path came back with the state
+    set_adamw_impl(resumed, "foreach")
+    assert resumed.param_groups[0]["foreach"] is True
