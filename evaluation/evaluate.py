@@ -14,6 +14,8 @@ from __future__ import annotations
 import json
 import multiprocessing
 import time
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -132,6 +134,22 @@ def measure_latency(
     return {**latency_summary(times, config.threads), "parameters": controller.parameters}
 
 
+def _worker_pool(spec, world: WorldConfig, teleop: TeleopConfig, config: EvaluateConfig, todo: list[Scenario]):
+    """`config.workers` spawned trial processes and the iterator of their (row, audio) results in
+    trial order. A process that dies makes the iterator raise `BrokenProcessPool` (a
+    `multiprocessing.Pool` would wait for its lost trial forever); each process takes a worker slot,
+    and with it a numba cache of its own (`trial_worker.numba_cache_of_slot`)."""
+    context = multiprocessing.get_context("spawn")
+    workers = min(config.workers, len(todo))
+    slots = context.Queue()
+    for slot in range(workers):
+        slots.put(slot)
+    pool = ProcessPoolExecutor(
+        workers, mp_context=context, initializer=init_worker, initargs=(spec, world, teleop, config.rollout, config.threads, slots)
+    )
+    return pool, pool.map(run_one, todo)
+
+
 def evaluate(
     spec: ControllerSpec,
     scenarios: list[Scenario],
@@ -172,19 +190,20 @@ def evaluate(
             results = map(run_one, todo)
             pool = None
         else:
-            pool = multiprocessing.get_context("spawn").Pool(
-                min(config.workers, len(todo)), init_worker, (spec, world, teleop, config.rollout, config.threads)
-            )
-            results = pool.imap(run_one, todo)
+            pool, results = _worker_pool(spec, world, teleop, config, todo)
         try:
             for row, audio in results:
                 _save_trial(out, row, audio, sample_rate, config.save_audio)
                 done[row["trial"]] = row
                 bar.update()
+        except BrokenProcessPool:
+            raise RuntimeError(
+                f"a trial worker process died (killed, or crashed in native code) after {len(done)} of {len(scenarios)} trials; "
+                f"the finished trials are kept in {out / 'trials'} and the same command resumes from them"
+            ) from None
         finally:
             if pool is not None:
-                pool.close()
-                pool.join()
+                pool.shutdown(wait=True, cancel_futures=True)
             else:  # trials ran in this process (or on Ray): release its GL context
                 release_renderer()
     bar.close()

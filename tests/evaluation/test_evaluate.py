@@ -81,7 +81,12 @@ def _timing_free(row: dict) -> dict:
 
 
 def test_two_worker_processes_give_the_same_trials_as_one(world_config, teleop_config, ablation_scenarios, tmp_path):
+    """Each worker slot JIT-compiles librosa's kernels into a numba cache of its own: two workers
+    compiling into one fresh cache folder at once crashed (segfault) and left the run waiting (on a
+    fresh clone the first pooled run compiles, so this test meets that case in CI)."""
     from dataclasses import replace
+
+    from evaluation.trial_worker import numba_cache_of_slot
 
     serial = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "one", FAST, progress=False)
     pooled = evaluate(
@@ -96,6 +101,38 @@ def test_two_worker_processes_give_the_same_trials_as_one(world_config, teleop_c
     rows = [pq.read_table(tmp_path / d / "trials.parquet").to_pylist() for d in ("one", "two")]
     assert [_timing_free(r) for r in rows[0]] == [_timing_free(r) for r in rows[1]]
     assert pooled["acc_a"] == serial["acc_a"] and pooled["acc_t"] == serial["acc_t"]
+    assert all(numba_cache_of_slot(slot).name == f"worker-{slot}" and any(numba_cache_of_slot(slot).iterdir()) for slot in (0, 1))
+
+
+def test_a_worker_that_dies_stops_the_run_with_a_message_and_the_rerun_resumes(world_config, teleop_config, ablation_scenarios, tmp_path):
+    import multiprocessing
+    import os
+    import signal
+    import threading
+    import time
+    from dataclasses import replace
+
+    killed = []
+
+    def kill_first_worker():
+        deadline = time.monotonic() + 60
+        while not killed and time.monotonic() < deadline:
+            for child in multiprocessing.active_children():
+                os.kill(child.pid, signal.SIGKILL)
+                killed.append(child.pid)
+                break
+            time.sleep(0.05)
+
+    killer = threading.Thread(target=kill_first_worker)
+    killer.start()
+    out = tmp_path / "out"
+    with pytest.raises(RuntimeError, match="a trial worker process died .* the same command resumes"):
+        evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, out, replace(FAST, workers=2), progress=False)
+    killer.join()
+    assert killed
+    finished = len(list((out / "trials").glob("*.json")))
+    metrics = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, out, FAST, progress=False)
+    assert metrics["n"] == len(ablation_scenarios) and finished < len(ablation_scenarios)
 
 
 def test_a_checkpoint_that_fails_to_load_in_a_worker_stops_the_run(
