@@ -8,12 +8,14 @@ starts, so the numbers are the model's compute alone; the precisions and AdamW p
 repeat in one process, so machine drift (~2x run to run on this machine) cancels in their ratios.
 Run: `.venv/bin/python benchmarks/train_step.py [--dataset datasets/chime] [--perception datasets/perception]
 [--policies gmp bc_resnet] [--threads 2] [--steps 8] [--repeats 3] [--precisions fp32] [--adamw loop foreach fused]
-[--json OUT]` (`--json`: the medians, for benchmarks/cost_model.py).
+[--set image_size=96] [--json OUT]` (`--set`: policy config fields, as `copolicy train --set`; `--json`: the
+medians, for benchmarks/cost_model.py).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import time
@@ -101,16 +103,20 @@ def main() -> None:
         help="fp32 alone on a CPU without native bf16, where emulated bf16 takes ~10x longer",
     )
     parser.add_argument("--adamw", nargs="+", choices=ADAMW_IMPLS, default=None, help="AdamW paths to compare (default: train.adamw_impl)")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="policy config field (JSON value), e.g. image_size=96"
+    )
     parser.add_argument("--json", type=Path, help="also write {policy: {precision/adamw: seconds per step}} here")
     args = parser.parse_args()
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
     torch.set_num_threads(args.threads)
-    base = load_params(args.params).train
+    overrides = {key: json.loads(value) for key, _, value in (item.partition("=") for item in args.set)}
+    base = replace(load_params(args.params).train, overrides=overrides)
     meta = LeRobotDatasetMetadata("copolicy/chime", root=args.dataset)
     print(
         f"training step, batch {base.batch_size} + perception {base.perception_batch}, {args.threads} threads, "
-        f"{args.steps} steps x {args.repeats} repeats (median)"
+        f"{args.steps} steps x {args.repeats} repeats (median){f', policy fields {overrides}' if overrides else ''}"
     )
     impls = args.adamw or [base.adamw_impl]
     variants = [(precision, impl) for precision in args.precisions for impl in impls]
@@ -136,6 +142,7 @@ def main() -> None:
                 "threads": args.threads,
                 "batch_size": base.batch_size,
                 "perception_batch": base.perception_batch,
+                "policy_fields": overrides,
                 "seconds_per_step": results,
             },
         )
