@@ -312,6 +312,7 @@ stages:
         - evaluation/strike_mode.py
         - evaluation/suites
         - evaluation/trial_worker.py
+        - evaluation/worker_pool.py
         - pipeline/__init__.py
         - pipeline/anchors/__init__.py
         - pipeline/anchors/config.py
@@ -381,6 +382,7 @@ stages:
         - evaluation/strike_mode.py
         - evaluation/suites
         - evaluation/trial_worker.py
+        - evaluation/worker_pool.py
         - pipeline/__init__.py
         - pipeline/anchors/__init__.py
         - pipeline/anchors/config.py
@@ -450,6 +452,7 @@ stages:
       - evaluation/strike_mode.py
       - evaluation/suites
       - evaluation/trial_worker.py
+      - evaluation/worker_pool.py
       - pipeline/__init__.py
       - pipeline/anchors/__init__.py
       - pipeline/anchors/config.py
@@ -516,6 +519,7 @@ stages:
       - evaluation/strike_mode.py
       - evaluation/suites
       - evaluation/trial_worker.py
+      - evaluation/worker_pool.py
       - pipeline/__init__.py
       - pipeline/anchors/__init__.py
       - pipeline/anchors/config.py
@@ -587,6 +591,7 @@ stages:
       - evaluation/strike_mode.py
       - evaluation/suites
       - evaluation/trial_worker.py
+      - evaluation/worker_pool.py
       - pipeline/__init__.py
       - pipeline/anchors
       - pipeline/atomic.py
@@ -662,6 +667,7 @@ stages:
       - evaluation/strike_mode.py
       - evaluation/suites
       - evaluation/trial_worker.py
+      - evaluation/worker_pool.py
       - pipeline/__init__.py
       - pipeline/anchors/__init__.py
       - pipeline/anchors/config.py
@@ -737,6 +743,7 @@ stages:
         - evaluation/strike_mode.py
         - evaluation/suites
         - evaluation/trial_worker.py
+        - evaluation/worker_pool.py
         - pipeline/__init__.py
         - pipeline/anchors/__init__.py
         - pipeline/anchors/config.py

@@ -12,9 +12,7 @@ with `threads` torch threads each; Freq is measured afterwards in this process a
 from __future__ import annotations
 
 import json
-import multiprocessing
 import time
-from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +25,7 @@ from evaluation.perturbed_expert import ExpertPerturbation, PerturbedExpertContr
 from evaluation.rollout import scenario_world
 from evaluation.scenarios import Scenario
 from evaluation.trial_worker import init_worker, release_renderer, run_one
+from evaluation.worker_pool import spawn_pool
 from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partials
 from pipeline.outputs import own_output
 from pipeline.sim.config import WorldConfig
@@ -134,22 +133,6 @@ def measure_latency(
     return {**latency_summary(times, config.threads), "parameters": controller.parameters}
 
 
-def _worker_pool(spec, world: WorldConfig, teleop: TeleopConfig, config: EvaluateConfig, todo: list[Scenario]):
-    """`config.workers` spawned trial processes and the iterator of their (row, audio) results in
-    trial order. A process that dies makes the iterator raise `BrokenProcessPool` (a
-    `multiprocessing.Pool` would wait for its lost trial forever); each process takes a worker slot,
-    and with it a numba cache of its own (`trial_worker.numba_cache_of_slot`)."""
-    context = multiprocessing.get_context("spawn")
-    workers = min(config.workers, len(todo))
-    slots = context.Queue()
-    for slot in range(workers):
-        slots.put(slot)
-    pool = ProcessPoolExecutor(
-        workers, mp_context=context, initializer=init_worker, initargs=(spec, world, teleop, config.rollout, config.threads, slots)
-    )
-    return pool, pool.map(run_one, todo)
-
-
 def evaluate(
     spec: ControllerSpec,
     scenarios: list[Scenario],
@@ -190,7 +173,8 @@ def evaluate(
             results = map(run_one, todo)
             pool = None
         else:
-            pool, results = _worker_pool(spec, world, teleop, config, todo)
+            pool = spawn_pool(min(config.workers, len(todo)), init_worker, (spec, world, teleop, config.rollout, config.threads))
+            results = pool.map(run_one, todo)
         try:
             for row, audio in results:
                 _save_trial(out, row, audio, sample_rate, config.save_audio)

@@ -7,8 +7,6 @@ each trial seeds torch from its scenario, so rows do not depend on where or in w
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,25 +25,10 @@ if TYPE_CHECKING:
 _WORKER: dict = {}
 
 
-def numba_cache_of_slot(slot: int) -> Path:
-    """Worker slot `slot`'s own numba cache: `$NUMBA_CACHE_DIR/worker-<slot>` (default base
-    `~/.cache/copolicy/numba`). Worker processes that JIT-compile librosa's kernels into one fresh
-    cache folder at the same time crash (a null-pointer segfault, reproduced with `copolicy evaluate
-    --workers 2` on an empty cache); one folder per slot has one writer at a time and is reused by
-    the next run's worker of that slot."""
-    base = os.environ.get("NUMBA_CACHE_DIR") or str(Path.home() / ".cache" / "copolicy" / "numba")
-    return Path(base) / f"worker-{slot}"
-
-
-def init_worker(spec: ControllerSpec, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, threads: int, slots=None) -> None:
+def init_worker(spec: ControllerSpec, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, threads: int) -> None:
     """Per-process state; the controller is built on the first trial, so a failure there reaches
-    the parent through the result. `slots`: a queue of worker slot numbers (one taken per process)
-    that gives the process its own numba cache before librosa is first imported (it is imported
-    lazily, by the first trial's transcription)."""
+    the parent through the result."""
     import torch
-
-    if slots is not None:
-        os.environ["NUMBA_CACHE_DIR"] = str(numba_cache_of_slot(slots.get()))
 
     torch.set_num_threads(threads)
     _WORKER.update(spec=spec, controller=None, renderer=None, world=world, teleop=teleop, rollout=rollout)

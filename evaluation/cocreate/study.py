@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import datetime as dt
 import json
-import multiprocessing
 import sys
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -32,6 +32,7 @@ from evaluation.cocreate.perform import human_events, perform, reachability, syn
 from evaluation.cocreate.sessions import Session, SessionSet, load_sessions
 from evaluation.cocreate.validity import validity_summary
 from evaluation.config import CONTROLS, CocreateConfig, RolloutConfig
+from evaluation.worker_pool import spawn_pool
 from pipeline.atomic import atomic_open, atomic_write_json
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.scene import Scene, Vibration, sample_scene, tube_frequencies_hz
@@ -608,9 +609,15 @@ def run_cocreate(
             _perform_policy(job)
             bar.update()
     else:
-        with multiprocessing.get_context("spawn").Pool(min(config.workers, len(jobs))) as pool:
-            for _ in pool.imap_unordered(_perform_policy, jobs):
-                bar.update()
+        with spawn_pool(min(config.workers, len(jobs))) as pool:
+            try:
+                for _ in pool.map(_perform_policy, jobs):
+                    bar.update()
+            except BrokenProcessPool:
+                raise RuntimeError(
+                    f"a performing worker process died (killed, or crashed in native code); the clips finished so far are kept in {out} "
+                    "and the same command resumes from them"
+                ) from None
     bar.close()
     render_controls(planned, config.controls, world, out)
     render_seeds(planned, world, out)

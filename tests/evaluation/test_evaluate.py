@@ -86,7 +86,7 @@ def test_two_worker_processes_give_the_same_trials_as_one(world_config, teleop_c
     fresh clone the first pooled run compiles, so this test meets that case in CI)."""
     from dataclasses import replace
 
-    from evaluation.trial_worker import numba_cache_of_slot
+    from evaluation.worker_pool import numba_cache_of_slot
 
     serial = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "one", FAST, progress=False)
     pooled = evaluate(
