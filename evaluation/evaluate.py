@@ -133,6 +133,13 @@ def measure_latency(
     return {**latency_summary(times, config.threads), "parameters": controller.parameters}
 
 
+def _pool_results(pool, todo: list[Scenario]):
+    """`pool`'s (row, audio) for `todo` in trial order, submitted on the first `next()`: a worker
+    that is already gone when the trials are submitted raises `BrokenProcessPool` inside the
+    caller's loop, like one that dies later."""
+    yield from pool.map(run_one, todo)
+
+
 def evaluate(
     spec: ControllerSpec,
     scenarios: list[Scenario],
@@ -174,7 +181,7 @@ def evaluate(
             pool = None
         else:
             pool = spawn_pool(min(config.workers, len(todo)), init_worker, (spec, world, teleop, config.rollout, config.threads))
-            results = pool.map(run_one, todo)
+            results = _pool_results(pool, todo)
         try:
             for row, audio in results:
                 _save_trial(out, row, audio, sample_rate, config.save_audio)
