@@ -136,7 +136,7 @@ def compress(files: set[str], outputs: Iterable[str], root: Path = ROOT) -> list
         if any(folder == o or folder in o.parents for o in outs):
             continue
         modules = _python_files(folder, root)
-        if modules and modules <= files and not any(covered(str(folder), [e]) for e in entries if e != str(folder)):
+        if modules and modules <= files and not covered(str(folder), entries):  # not already inside a chosen folder
             entries = {e for e in entries if not covered(e, [str(folder)])} | {str(folder)}
     return sorted(entries)
 
