@@ -8,18 +8,14 @@ from pathlib import Path
 import pytest
 
 from copolicy.cli import build_parser
+from copolicy.stage_deps import dvc_stages
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
 def stages():
-    from dvc.repo import Repo
-
-    with Repo(str(ROOT)) as repo:
-        return [
-            (stage.addressing, stage.cmd, [d.def_path for d in stage.deps], [o.def_path for o in stage.outs]) for stage in repo.index.stages
-        ]
+    return [(stage.address, stage.cmd, list(stage.deps), list(stage.outs)) for stage in dvc_stages()]
 
 
 def test_every_stage_command_is_a_copolicy_command_that_parses(stages):
