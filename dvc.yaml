@@ -645,7 +645,6 @@ stages:
     cmd: copolicy diagnose ladder --params params.yaml --out runs/ladder --no-progress
     deps:
       - runs/train/gmp/0
-      - runs/train/gmp_privileged/0
       - runs/train/bc_resnet/0
       - copolicy/__init__.py
       - copolicy/cli.py

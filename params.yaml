@@ -102,11 +102,11 @@ train:
 
 train_matrix:               # which policies train with which seeds (fixed lists: DVC reads them before profiles apply)
   replicated:               # DVC stage train@<policy>-<seed>: the headline comparison, every seed (docs/setup.md, "Profiles")
-    policies: [gmp, bc_resnet, bc_tokens]   # GMP, the best baseline on the validation suite (BC-ResNet, E-038) and DROID-BC
+    policies: [gmp, bc_resnet]   # GMP and the best baseline on the validation suite (BC-ResNet, E-038)
     seeds: [0, 1, 2]
   single:                   # DVC stage train_single@<policy>-<seed>: ablations, the other baselines, the ladder's reference
-    policies: [diffusion, act, gp2e, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse, gmp_privileged, diffusion_joints]
-    seeds: [0]              # the full 3-seed matrix: move these into replicated (or add gmp_joints) — a GPU-sized run
+    policies: [diffusion, act, bc_tokens, gp2e, gmp_no_swin, gmp_no_densenet, gmp_no_gsa, gmp_mse]
+    seeds: [0]              # the powered matrix (`study`, docs/setup.md) adds seeds, gmp_privileged and diffusion_joints (E-052)
 
 evaluate:                   # closed-loop striking evaluation (copolicy evaluate)
   workers: 2                # trial processes
@@ -126,11 +126,9 @@ scenario_suites: [default, ablation, generalisation]   # DVC stage scenarios@<su
 
 evaluation_rows:            # DVC stage evaluate@<row>: a policy on suites, every seed its checkpoints trained with (train_matrix)
   gmp:              {policy: gmp, checkpoints: runs/train/gmp, suites: [default, ablation, generalisation]}
-  gmp_mode:         {policy: gmp_mode, checkpoints: runs/train/gmp, suites: [default]}   # the same checkpoints, the most likely component's mean (E-040)
   diffusion:        {policy: diffusion, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
   diffusion_ddim10: {policy: diffusion_ddim10, checkpoints: runs/train/diffusion, suites: [default, generalisation]}
   act:              {policy: act, checkpoints: runs/train/act, suites: [default, generalisation]}
-  diffusion_joints: {policy: diffusion_joints, checkpoints: runs/train/diffusion_joints, suites: [default]}   # representation ablation
   bc_resnet:        {policy: bc_resnet, checkpoints: runs/train/bc_resnet, suites: [default, generalisation]}
   bc_tokens:        {policy: bc_tokens, checkpoints: runs/train/bc_tokens, suites: [default, generalisation]}
   gp2e:             {policy: gp2e, checkpoints: runs/train/gp2e, suites: [default, generalisation]}
@@ -150,7 +148,7 @@ perception_probe:           # copolicy diagnose perception (evaluation/perceptio
 
 data_scaling:               # DVC stages train_scaling@<policy>-<percent>, evaluate_scaling@<policy>-<percent>: the report's data-scaling curve
   policies: [gmp, bc_resnet]   # GMP and the best baseline on the validation suite (E-038)
-  train_percent: [25, 50]      # the first 25 / 50 % of the train split's demonstrations; 100 % is the train_matrix run of `seed`
+  train_percent: [25]          # the first 25 % of the train split's demonstrations (study: [25, 50], E-052); 100 % is the train_matrix run of `seed`
   seed: 0
   suite: default
 
@@ -165,7 +163,6 @@ ladder:                     # copolicy diagnose ladder (DVC stage ladder): how p
   near_shift_m: 0.001
   seed: 0
   policies:                 # rung name -> checkpoint (seed 0)
-    gmp_privileged: runs/train/gmp_privileged/0
     gmp: runs/train/gmp/0
     bc_resnet: runs/train/bc_resnet/0
 
