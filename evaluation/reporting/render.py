@@ -349,100 +349,110 @@ def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
     return sections
 
 
-def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default") -> list[Section]:
-    """The report's sections in the paper's order of argument: claims, striking, errors,
-    ablation, generalisation, data scaling, the ladder, co-creation and its validity, training."""
-    sections = [claims_section(data, n_boot)]
-    striking, strike = striking_section(data, figure_dir, n_boot)
-    sections.append(striking)
+def error_sections(data: RunData, figure_dir: Path, n_boot: int) -> list[Section]:
+    """The error-label breakdown of suite `default` (empty when no row was evaluated there)."""
     errors = error_table(data, "default", n_boot)
-    if errors:
-        sections.append(
-            Section(
-                "Error labels (suite `default`)",
-                [
-                    "From simulator ground truth (`evaluation/errors.py`): E_sem — the plan's symbols not realised (wrong arm, a non-adjacent tube, "
-                    "no approach); E_vis — plan followed but mislocalised (adjacent tube, or a near miss); E_exec — target struck first but the strike failed."
-                ],
-                Table(
-                    ["Method", "n", "breakdown"], [[name, str(n), label_counts({"labels": counts, "n": n})] for name, counts, n in errors]
-                ),
-                [
-                    (
-                        "Error-label shares: a policy that mostly misses by E_vis sees the plan but mislocates the tube",
-                        figures.error_breakdown(errors, figure_dir / "error_labels.png"),
-                    )
-                ],
-            )
+    if not errors:
+        return []
+    return [
+        Section(
+            "Error labels (suite `default`)",
+            [
+                "From simulator ground truth (`evaluation/errors.py`): E_sem — the plan's symbols not realised (wrong arm, a non-adjacent tube, "
+                "no approach); E_vis — plan followed but mislocalised (adjacent tube, or a near miss); E_exec — target struck first but the strike failed."
+            ],
+            Table(["Method", "n", "breakdown"], [[name, str(n), label_counts({"labels": counts, "n": n})] for name, counts, n in errors]),
+            [
+                (
+                    "Error-label shares: a policy that mostly misses by E_vis sees the plan but mislocates the tube",
+                    figures.error_breakdown(errors, figure_dir / "error_labels.png"),
+                )
+            ],
         )
+    ]
+
+
+def ablation_sections(data: RunData, n_boot: int) -> list[Section]:
+    """The paper's ablation table (empty when no variant was run)."""
     abl = ablation_table(data, n_boot)
-    if any(r is not None for _, r, _ in abl):
-        mark = {True: "✓", False: "–"}
-        sections.append(
-            Section(
-                "Ablation study of GMP modules (suite `ablation`)",
+    if all(r is None for _, r, _ in abl):
+        return []
+    mark = {True: "✓", False: "–"}
+    return [
+        Section(
+            "Ablation study of GMP modules (suite `ablation`)",
+            [
+                f"Randomly positioned racks (suite seed 2002; {_ablation_scenes(data)} scenes), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant) "
+                'on the same scenes, seeds resampled on each side; a variant not in the profile\'s train matrix reads "not run".',
+                STATS_NOTE,
+            ],
+            Table(
                 [
-                    f"Randomly positioned racks (suite seed 2002; {_ablation_scenes(data)} scenes), no occlusion or vibration. ΔAcc = Acc(full GMP) − Acc(variant) "
-                    'on the same scenes, seeds resampled on each side; a variant not in the profile\'s train matrix reads "not run".',
-                    STATS_NOTE,
+                    "ST",
+                    "DN",
+                    "GSA",
+                    "GMP head",
+                    "strike action",
+                    "Acc_a",
+                    "Acc_a per seed",
+                    "Acc_t",
+                    "Acc",
+                    "ΔAcc · P(GMP>)",
+                    "scenes × seeds",
+                    "seeds",
                 ],
-                Table(
+                [
                     [
-                        "ST",
-                        "DN",
-                        "GSA",
-                        "GMP head",
-                        "strike action",
-                        "Acc_a",
-                        "Acc_a per seed",
-                        "Acc_t",
-                        "Acc",
-                        "ΔAcc · P(GMP>)",
-                        "scenes × seeds",
-                        "seeds",
-                    ],
-                    [
-                        [
-                            *(mark[f] for f in flags),
-                            *(
-                                (
-                                    _ci(r.metrics["acc_a"]),
-                                    _per_seed(r.metrics),
-                                    _ci(r.metrics["acc_t"]),
-                                    _ci(r.metrics["acc"], 3),
-                                    _delta(delta),
-                                    f"{r.metrics['n_scenes']} × {r.metrics['n_seeds']}",
-                                    _seeds(r.seeds),
-                                )
-                                if r is not None
-                                else ("not run",) * 7
-                            ),
-                        ]
-                        for flags, r, delta in abl
-                    ],
-                ),
-            )
+                        *(mark[f] for f in flags),
+                        *(
+                            (
+                                _ci(r.metrics["acc_a"]),
+                                _per_seed(r.metrics),
+                                _ci(r.metrics["acc_t"]),
+                                _ci(r.metrics["acc"], 3),
+                                _delta(delta),
+                                f"{r.metrics['n_scenes']} × {r.metrics['n_seeds']}",
+                                _seeds(r.seeds),
+                            )
+                            if r is not None
+                            else ("not run",) * 7
+                        ),
+                    ]
+                    for flags, r, delta in abl
+                ],
+            ),
         )
+    ]
+
+
+def generalisation_sections(data: RunData, n_boot: int) -> list[Section]:
+    """Acc_a per distribution shift and row (empty when suite `generalisation` was not run)."""
     groups, gen = generalisation_table(data, n_boot)
-    if gen:
-        sections.append(
-            Section(
-                "Generalisation (suite `generalisation`; substitute for the paper's ManiSkill2 check)",
+    if not gen:
+        return []
+    return [
+        Section(
+            "Generalisation (suite `generalisation`; substitute for the paper's ManiSkill2 check)",
+            [
+                "Shifts never seen in training: two held-out rack layouts (the 5-tube pentatonic rack C D E G A at 6.5 cm, and a 6-tube rack "
+                "at 8.5 cm, wider than any `world.layouts` draw), light ×0.45, a 3 cm camera shift with a re-aim, and 4 visual-only distractor "
+                "objects. Whether the training data had varied layouts is `world.layouts.enabled` in the params of the run. "
+                "Cells: Acc_a with its two-level 95 % CI; n = scenes × seeds."
+            ],
+            Table(
+                ["Method", *groups, "seeds"],
                 [
-                    "Shifts never seen in training: two held-out rack layouts (the 5-tube pentatonic rack C D E G A at 6.5 cm, and a 6-tube rack "
-                    "at 8.5 cm, wider than any `world.layouts` draw), light ×0.45, a 3 cm camera shift with a re-aim, and 4 visual-only distractor "
-                    "objects. Whether the training data had varied layouts is `world.layouts.enabled` in the params of the run. "
-                    "Cells: Acc_a with its two-level 95 % CI; n = scenes × seeds."
+                    [label, *(f"{_ci(m[g]['acc_a'])} (n={m[g]['n']})" if g in m else "–" for g in groups), _seeds(seeds)]
+                    for label, m, seeds in gen
                 ],
-                Table(
-                    ["Method", *groups, "seeds"],
-                    [
-                        [label, *(f"{_ci(m[g]['acc_a'])} (n={m[g]['n']})" if g in m else "–" for g in groups), _seeds(seeds)]
-                        for label, m, seeds in gen
-                    ],
-                ),
-            )
+            ),
         )
+    ]
+
+
+def perception_sections(data: RunData) -> list[Section]:
+    """One perception diagnostic per probed checkpoint."""
+    sections = []
     for name, result in data.perception.items():
         cv = result["probe"]["cv_error_mm_by_slot"]
         sections.append(
@@ -459,114 +469,149 @@ def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default"
                 Table(*perception_rows(result)),
             )
         )
-    scaling = scaling_table(data, n_boot)
-    if scaling:
-        first = scaling[0]
-        shares = " / ".join(str(p) for p in sorted({r["percent"] for r in scaling} - {100}))
-        sections.append(
-            Section(
-                f"Data scaling (suite `{first['suite']}`, training seed {first['seed']})",
-                [
-                    f"Each policy retrained with the same seed, steps and perception set on the first {shares} % of the training split's demonstrations "
-                    "(nested subsets, `copolicy train --train-percent`); the 100 % point is the training-matrix run of that seed (the striking table pools all its seeds). "
-                    "One training seed a point: the CIs cover scenes only."
-                ],
-                Table(
-                    ["Method", "demonstrations", "share", "Acc_a", "Acc", "n trials", "seed"],
-                    [
-                        [
-                            r["label"],
-                            str(r["demos"]),
-                            f"{r['percent']} %",
-                            _ci(r["metrics"]["acc_a"]),
-                            _ci(r["metrics"]["acc"], 3),
-                            str(r["metrics"]["n"]),
-                            str(r["seed"]),
-                        ]
-                        for r in scaling
-                    ],
-                ),
-                [
-                    (
-                        "Data scaling (95 % CI over scenes): a steeper line gains more from more demonstrations",
-                        figures.data_scaling(scaling, figure_dir / "data_scaling.png"),
-                    )
-                ],
-            )
-        )
-    if data.ladder is not None:
-        lad, c = data.ladder, data.ladder["consistency"]
-        sections.append(
-            Section(
-                f"Learnability ladder (suite `{lad['suite']}`, seed {lad['suite_seed']}: selection data, not an evaluation suite)",
-                [
-                    f"Closed-loop Acc_a [95% CI] of the scripted expert under known errors (a mis-located rack, constant joint offsets, blind = planning "
-                    f"for the nominal rack pose), of the privileged learner (GMP's head and training on the recorded rack pose instead of the frame: a "
-                    f"reference that reads the scene, not a policy) and of each policy, on the same {lad['trials']} trials. "
-                    f"Demonstration consistency: the operator's joint waypoints for the same tube, arm and mode in scenes {c['near_shift_m'] * 1000:g} mm "
-                    f"apart differ by a median {c['median_rad']:.4f} rad (p90 {c['p90_rad']:.4f}; n = {c['n']}; strike_jitter {c['strike_jitter']})."
-                ],
-                Table(
-                    ["Rung", "kind", "Acc_a", "n", "main failures"],
-                    [
-                        [
-                            r["rung"],
-                            r["kind"],
-                            _ci(r["acc_a"]),
-                            str(r["n"]),
-                            ", ".join(f"{k} {v}" for k, v in sorted(r.get("reasons", {}).items(), key=lambda kv: -kv[1]) if k != "ok")
-                            or "—",
-                        ]
-                        for r in lad["rungs"]
-                    ],
-                ),
-                [
-                    (
-                        "Learnability ladder (Acc_a, 95% CI): a policy's bar between two expert rungs says how precise it already is",
-                        figures.ladder_bars(lad["rungs"], figure_dir / "ladder.png"),
-                    )
-                ],
-            )
-        )
-    sections += cocreation_sections(data, figure_dir)
-    train = training_table(data)
-    if train:
-        sections.append(
-            Section(
-                f"Training ({profile} profile)",
-                [
-                    "Same demonstrations, conditioning, perception set, auxiliary read-out and step budget for every policy of the comparison; each "
-                    "learns the task-space strike (`action.strike`), except the representation ablations (`gmp_joints`, `diffusion_joints`: the H = 32 "
-                    "joint segment). Wall time per run on the machine that ran it (2 CPU threads). Validation losses are each policy's own objective and "
-                    "are not comparable across policy families."
-                ],
-                Table(
-                    ["Policy", "stages", "parameters", "steps × batch", "wall s / run", "samples/s", "final val loss (mean ± sd)", "seeds"],
-                    [
-                        [
-                            t["policy"],
-                            "+".join(t["stages"]),
-                            f"{t['parameters']:,}",
-                            f"{t['steps']} × {t['batch_size']}",
-                            f"{t['wall_s']:.0f}",
-                            f"{t['samples_per_s']:.1f}",
-                            f"{t['val_loss_mean']:.3f} ± {t['val_loss_sd']:.3f}"
-                            if t["val_loss_mean"] is not None
-                            else "n/a (no val split)",
-                            _seeds(tuple(t["seeds"])),
-                        ]
-                        for t in train
-                    ],
-                ),
-                [
-                    (
-                        "Loss curves (validation; training loss where there is no val split), mean over seeds: flat tails mean the budget was enough",
-                        figures.training_curves(data.curves, figure_dir / "training_curves.png"),
-                    )
-                ],
-            )
-        )
     return sections
+
+
+def scaling_sections(data: RunData, figure_dir: Path, n_boot: int) -> list[Section]:
+    """The data-scaling table and curve (empty without data-scaling runs)."""
+    scaling = scaling_table(data, n_boot)
+    if not scaling:
+        return []
+    first = scaling[0]
+    shares = " / ".join(str(p) for p in sorted({r["percent"] for r in scaling} - {100}))
+    return [
+        Section(
+            f"Data scaling (suite `{first['suite']}`, training seed {first['seed']})",
+            [
+                f"Each policy retrained with the same seed, steps and perception set on the first {shares} % of the training split's demonstrations "
+                "(nested subsets, `copolicy train --train-percent`); the 100 % point is the training-matrix run of that seed (the striking table pools all its seeds). "
+                "One training seed a point: the CIs cover scenes only."
+            ],
+            Table(
+                ["Method", "demonstrations", "share", "Acc_a", "Acc", "n trials", "seed"],
+                [
+                    [
+                        r["label"],
+                        str(r["demos"]),
+                        f"{r['percent']} %",
+                        _ci(r["metrics"]["acc_a"]),
+                        _ci(r["metrics"]["acc"], 3),
+                        str(r["metrics"]["n"]),
+                        str(r["seed"]),
+                    ]
+                    for r in scaling
+                ],
+            ),
+            [
+                (
+                    "Data scaling (95 % CI over scenes): a steeper line gains more from more demonstrations",
+                    figures.data_scaling(scaling, figure_dir / "data_scaling.png"),
+                )
+            ],
+        )
+    ]
+
+
+def ladder_sections(data: RunData, figure_dir: Path) -> list[Section]:
+    """The learnability ladder (empty when it was not run)."""
+    if data.ladder is None:
+        return []
+    lad, c = data.ladder, data.ladder["consistency"]
+    privileged = (
+        "of the privileged learner (GMP's head and training on the recorded rack pose instead of the frame: a "
+        "reference that reads the scene, not a policy) "
+        if any(r["kind"] == "privileged" for r in lad["rungs"])
+        else ""
+    )
+    return [
+        Section(
+            f"Learnability ladder (suite `{lad['suite']}`, seed {lad['suite_seed']}: selection data, not an evaluation suite)",
+            [
+                f"Closed-loop Acc_a [95% CI] of the scripted expert under known errors (a mis-located rack, constant joint offsets, blind = planning "
+                f"for the nominal rack pose), {privileged}and of each policy, on the same {lad['trials']} trials. "
+                f"Demonstration consistency: the operator's joint waypoints for the same tube, arm and mode in scenes {c['near_shift_m'] * 1000:g} mm "
+                f"apart differ by a median {c['median_rad']:.4f} rad (p90 {c['p90_rad']:.4f}; n = {c['n']}; strike_jitter {c['strike_jitter']})."
+            ],
+            Table(
+                ["Rung", "kind", "Acc_a", "n", "main failures"],
+                [
+                    [
+                        r["rung"],
+                        r["kind"],
+                        _ci(r["acc_a"]),
+                        str(r["n"]),
+                        ", ".join(f"{k} {v}" for k, v in sorted(r.get("reasons", {}).items(), key=lambda kv: -kv[1]) if k != "ok") or "—",
+                    ]
+                    for r in lad["rungs"]
+                ],
+            ),
+            [
+                (
+                    "Learnability ladder (Acc_a, 95% CI): a policy's bar between two expert rungs says how precise it already is",
+                    figures.ladder_bars(lad["rungs"], figure_dir / "ladder.png"),
+                )
+            ],
+        )
+    ]
+
+
+def training_sections(data: RunData, figure_dir: Path, profile: str) -> list[Section]:
+    """Training cost and loss curves per policy (empty without training runs)."""
+    train = training_table(data)
+    if not train:
+        return []
+    return [
+        Section(
+            f"Training ({profile} profile)",
+            [
+                "Same demonstrations, conditioning, perception set, auxiliary read-out and step budget for every policy of the comparison; each "
+                "learns the task-space strike (`action.strike`), except the representation ablations (`gmp_joints`, `diffusion_joints`: the H = 32 "
+                "joint segment). Wall time per run on the machine that ran it (2 CPU threads). Validation losses are each policy's own objective and "
+                "are not comparable across policy families."
+            ],
+            Table(
+                ["Policy", "stages", "parameters", "steps × batch", "wall s / run", "samples/s", "final val loss (mean ± sd)", "seeds"],
+                [
+                    [
+                        t["policy"],
+                        "+".join(t["stages"]),
+                        f"{t['parameters']:,}",
+                        f"{t['steps']} × {t['batch_size']}",
+                        f"{t['wall_s']:.0f}",
+                        f"{t['samples_per_s']:.1f}",
+                        f"{t['val_loss_mean']:.3f} ± {t['val_loss_sd']:.3f}" if t["val_loss_mean"] is not None else "n/a (no val split)",
+                        _seeds(tuple(t["seeds"])),
+                    ]
+                    for t in train
+                ],
+            ),
+            [
+                (
+                    "Loss curves (validation; training loss where there is no val split), mean over seeds: flat tails mean the budget was enough",
+                    figures.training_curves(data.curves, figure_dir / "training_curves.png"),
+                )
+            ],
+        )
+    ]
+
+
+def build(data: RunData, figure_dir: Path, n_boot: int, profile: str = "default") -> list[Section]:
+    """The report's sections: the claims table first, then the tables it draws on (striking,
+    ablation, co-creation and its validity, generalisation), then the diagnostics (perception,
+    error labels, data scaling, the ladder) and training."""
+    striking, _ = striking_section(data, figure_dir, n_boot)
+    return [
+        claims_section(data, n_boot),
+        striking,
+        *ablation_sections(data, n_boot),
+        *cocreation_sections(data, figure_dir),
+        *generalisation_sections(data, n_boot),
+        *perception_sections(data),
+        *error_sections(data, figure_dir, n_boot),
+        *scaling_sections(data, figure_dir, n_boot),
+        *ladder_sections(data, figure_dir),
+        *training_sections(data, figure_dir, profile),
+    ]
 
 
 def _md_cell(cell: str) -> str:

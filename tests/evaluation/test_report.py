@@ -131,7 +131,16 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
         "one training seed: CI covers scenes only",
     ):
         assert text in md, text
-    assert md.index("## Claims of the paper") < md.index("## Evaluation of chime striking") < md.index("## Ablation study")
+    # the claims table opens the report, the tables it draws on follow, the diagnostics come after them
+    order = [
+        "## Claims of the paper",
+        "## Evaluation of chime striking",
+        "## Ablation study",
+        "## Perception diagnostic",
+        "## Error labels",
+    ]
+    order += ["## Data scaling", "## Learnability ladder", "## Training"]
+    assert [md.index(title) for title in order] == sorted(md.index(title) for title in order)
     droid = next(line for line in md.splitlines() if line.startswith("| DROID-adapted BC |"))
     assert paired_zero in droid
     html = (out / "report.html").read_text()
