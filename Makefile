@@ -14,7 +14,7 @@ PYTEST_ARGS ?= -n 2 --dist loadgroup
 # (never committed); override with `make setup DVC_CACHE=/path`.
 DVC_CACHE ?= $(HOME)/.cache/copolicy/dvc-cache
 
-.PHONY: setup dvc-cache repro smoke test test-slow lint format deps bench clean-venv
+.PHONY: setup dvc-cache repro default-report smoke test test-slow lint format deps bench clean-venv
 
 setup: $(STAMP) dvc-cache
 
@@ -30,8 +30,17 @@ $(STAMP): requirements.lock pyproject.toml
 	rm -f $(VENV)/.installed-*
 	touch $@
 
+# The run's log (every line time-stamped; a resumed run appends to it): stage times for the report.
+REPRO_LOG ?= $(HOME)/.cache/copolicy/logs/repro-$(shell git rev-parse --short HEAD 2>/dev/null || echo unversioned).log
+
 repro: setup
-	$(RUN) $(BIN)/dvc repro
+	mkdir -p "$(dir $(REPRO_LOG))"
+	$(RUN) bash -o pipefail -c '{ echo "START commit $$(git rev-parse HEAD)"; $(BIN)/dvc repro 2>&1; rc=$$?; echo "END rc $$rc"; exit $$rc; } \
+		| $(BIN)/python -u -m copolicy.stamp_log | tee -a "$(REPRO_LOG)"'
+
+# Publish evaluation/reports as docs/default-report (refused unless the tree is clean and dvc status is).
+default-report: setup
+	$(RUN) $(BIN)/python -m copolicy.publish_report --out docs/default-report --log "$(REPRO_LOG)"
 
 smoke: setup
 	cp params.yaml .params.yaml.saved

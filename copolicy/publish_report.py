@@ -1,0 +1,202 @@
+"""Publish the pipeline's report as the project's reference report: one commit, one report.
+
+`python -m copolicy.publish_report --out docs/default-report [--log RUN.log]` (`make default-report`)
+copies `evaluation/reports/` and `dvc.lock` into `--out` with a provenance header (commit, profile,
+CPU, training precision, stage times), but only when the report is this commit's: the work tree is
+clean (`git status`) and `dvc status` finds every stage up to date, so every number in the report
+comes from runs whose inputs DVC recorded at this commit. Otherwise it exits 2 naming what is stale.
+Not a DVC stage: its output names the commit, which no stage may depend on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from dataclasses import asdict, dataclass
+from datetime import datetime
+from pathlib import Path
+
+from copolicy.params import load_params
+
+STAGE_RUN = re.compile(r"^(\S+) Running stage '([^']+)':")
+STAGE_CACHED = re.compile(r"^(\S+) Stage '([^']+)' is cached")
+STAGE_UNCHANGED = re.compile(r"^(\S+) Stage '([^']+)' didn't change")
+LOG_START = re.compile(r"^(\S+) START ")
+LOG_END = re.compile(r"^(\S+) END rc (\d+)")
+
+
+class PublishError(RuntimeError):
+    """The report is not this commit's (or an input is missing): nothing was written."""
+
+
+@dataclass(frozen=True)
+class StageTime:
+    stage: str
+    how: str  # "ran" | "interrupted" | "restored from the run cache" | "up to date"
+    seconds: float | None  # wall time of a stage that ran to its end
+
+
+def stage_times(log_lines: list[str]) -> list[StageTime]:
+    """Stage times from a time-stamped `dvc repro` log (each line `<ISO-8601 UTC> <dvc output>`):
+    a stage that ran lasts from its "Running stage" line to the next stage event or its run's END line.
+    A log may hold several runs (a run resumed after an interruption appends its own START ... END):
+    a stage whose run ended without it finishing is "interrupted", and a later run's entry for the
+    same stage replaces an earlier one."""
+    events: list[tuple[datetime, str, str]] = []
+    patterns = ((STAGE_RUN, "ran"), (STAGE_CACHED, "restored from the run cache"), (STAGE_UNCHANGED, "up to date"))
+    for line in log_lines:
+        for pattern, how in patterns:
+            m = pattern.match(line)
+            if m:
+                events.append((_utc(m.group(1)), m.group(2), how))
+        for pattern, how in ((LOG_START, "start"), (LOG_END, "end")):
+            m = pattern.match(line)
+            if m:
+                events.append((_utc(m.group(1)), "", how))
+    times: dict[str, StageTime] = {}
+    for (t, stage, how), following in zip(events, events[1:] + [None]):
+        if how in ("start", "end"):
+            continue
+        if how == "ran" and (following is None or following[2] == "start"):
+            how, seconds = "interrupted", None
+        else:
+            seconds = (following[0] - t).total_seconds() if how == "ran" else None
+        times.pop(stage, None)
+        times[stage] = StageTime(stage, how, seconds)
+    return list(times.values())
+
+
+def _utc(stamp: str) -> datetime:
+    return datetime.fromisoformat(stamp.replace("Z", "+00:00"))
+
+
+def cpu_description(cpuinfo: str) -> str:
+    """`<model name>, <n> logical CPUs, <native bf16 / AMX flags or "AVX2 only">` from /proc/cpuinfo's text."""
+    models = re.findall(r"^model name\s*:\s*(.+)$", cpuinfo, flags=re.M)
+    flags = set((re.search(r"^flags\s*:\s*(.+)$", cpuinfo, flags=re.M) or [None, ""])[1].split())
+    native = [f for f in ("avx512_bf16", "amx_bf16", "amx_tile") if f in flags]
+    isa = ", ".join(native) if native else ("AVX2 only (no native bf16)" if "avx2" in flags else "no AVX2")
+    return f"{models[0].strip() if models else 'unknown CPU'}, {len(models)} logical CPUs, {isa}"
+
+
+def _run(cmd: list[str], cwd: Path) -> str:
+    done = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise PublishError(f"`{' '.join(cmd)}` failed (rc {done.returncode}): {done.stderr.strip()[-2000:]}")
+    return done.stdout
+
+
+def check_one_commit(root: Path, out: Path) -> str:
+    """The commit the report belongs to; PublishError naming what is uncommitted or stale."""
+    commit = _run(["git", "rev-parse", "HEAD"], root).strip()
+    try:
+        rel_out = out.resolve().relative_to(root.resolve()).as_posix()
+    except ValueError:
+        rel_out = None
+    dirty = [
+        line
+        for line in _run(["git", "status", "--porcelain", "--untracked-files=no"], root).splitlines()
+        if rel_out is None or not line[3:].startswith(rel_out + "/")
+    ]
+    if dirty:
+        raise PublishError("the work tree differs from the commit (commit dvc.lock and the code first):\n" + "\n".join(dirty))
+    status = json.loads(_run([sys.executable, "-m", "dvc", "status", "--json"], root) or "{}")
+    if status:
+        stale = ", ".join(sorted(status))
+        raise PublishError(f"dvc status: stages not up to date at {commit[:12]}: {stale} (run `dvc repro` first)")
+    return commit
+
+
+def training_precisions(train_dir: Path) -> dict[str, str]:
+    """`{policy/seed: precision}` of every training run (runs/train/<policy>/<seed>/metrics.json)."""
+    return {
+        f"{m.parent.parent.name}/{m.parent.name}": json.loads(m.read_text()).get("precision", "?")
+        for m in sorted(train_dir.glob("*/*/metrics.json"))
+    }
+
+
+def provenance_lines(commit: str, profile: str, cpu: str, precisions: dict[str, str], times: list[StageTime]) -> list[str]:
+    """The header, as markdown lines: what ran, where, and how long each stage took."""
+    used = ", ".join(f"{p} ({sum(v == p for v in precisions.values())} runs)" for p in sorted(set(precisions.values())))
+    lines = [
+        f"**Provenance.** Commit `{commit}`, profile `{profile}`, one `dvc repro` whose `dvc.lock` is beside this report "
+        f"(`dvc status` clean at that commit). CPU: {cpu}. Training precision: {used or 'no training runs'}.",
+        "",
+    ]
+    ran = [t for t in times if t.how == "ran" and t.seconds is not None]
+    if times:
+        total = sum(t.seconds for t in ran)
+        restored = [t.stage for t in times if t.how in ("restored from the run cache", "up to date")]
+        lines += [
+            f"Stage times of the run ({len(ran)} stages ran, {total / 3600:.2f} h summed"
+            + (f"; {len(restored)} restored from the cache of an earlier run at the same inputs: {', '.join(restored)}" if restored else "")
+            + "):",
+            "",
+            "| stage | s |",
+            "|---|---|",
+            *[f"| `{t.stage}` | {t.seconds:.0f} |" for t in ran],
+            "",
+        ]
+    return lines
+
+
+def publish(root: Path, out: Path, log: Path | None, cpuinfo: str) -> Path:
+    """Write `out` (report.md, report.html, figures/, dvc.lock, provenance.json) atomically."""
+    reports = root / "evaluation" / "reports"
+    for needed in (reports / "report.md", reports / "report.html", root / "dvc.lock"):
+        if not needed.is_file():
+            raise PublishError(f"{needed}: missing (run `dvc repro` first)")
+    commit = check_one_commit(root, out)
+    profile = load_params(root / "params.yaml").profile
+    times = stage_times(log.read_text().splitlines()) if log is not None else []
+    precisions = training_precisions(root / "runs" / "train")
+    header = provenance_lines(commit, profile, cpu_description(cpuinfo), precisions, times)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        shutil.copytree(reports, staging, dirs_exist_ok=True)
+        md = (staging / "report.md").read_text().split("\n", 1)
+        (staging / "report.md").write_text(md[0] + "\n\n" + "\n".join(header) + "\n" + (md[1] if len(md) > 1 else ""))
+        html_text = (staging / "report.html").read_text()
+        block = "<p>" + header[0].replace("**Provenance.**", "<strong>Provenance.</strong>") + "</p>"
+        (staging / "report.html").write_text(html_text.replace("</h1>", "</h1>\n" + re.sub(r"`([^`]*)`", r"<code>\1</code>", block), 1))
+        shutil.copy2(root / "dvc.lock", staging / "dvc.lock")
+        record = {"commit": commit, "profile": profile, "cpu": cpu_description(cpuinfo), "training_precision": precisions}
+        record["stage_times"] = [asdict(t) for t in times]
+        (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
+        if out.exists():
+            old = out.with_name(f".{out.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            out.rename(old)
+            staging.rename(out)
+            shutil.rmtree(old)
+        else:
+            staging.rename(out)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--root", type=Path, default=Path("."), help="the project checkout (default: .)")
+    parser.add_argument("--out", type=Path, default=Path("docs/default-report"))
+    parser.add_argument("--log", type=Path, help="the run's time-stamped `dvc repro` log, for the stage-time table")
+    args = parser.parse_args(argv)
+    try:
+        out = publish(args.root, args.out if args.out.is_absolute() else args.root / args.out, args.log, Path("/proc/cpuinfo").read_text())
+    except PublishError as e:
+        print(f"publish_report: {e}", file=sys.stderr)
+        return 2
+    print(f"publish_report: {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,117 @@
+"""The reference report is published only from a clean commit whose stages DVC finds up to date."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from copolicy.publish_report import PublishError, cpu_description, publish, stage_times
+
+ROOT = Path(__file__).resolve().parents[2]
+CPUINFO = "processor\t: 0\nmodel name\t: AMD EPYC\nflags\t\t: fpu avx2 avx512f avx512_bf16\n\nprocessor\t: 1\nmodel name\t: AMD EPYC\nflags\t\t: fpu avx2\n"
+
+
+def test_stage_times_follow_the_log_across_an_interrupted_and_a_resumed_run():
+    log = [
+        "2026-12-20T01:00:00Z START commit abc",
+        "2026-12-20T01:00:05Z Stage 'collect@0' is cached - skipping run, checking out outputs",
+        "2026-12-20T01:00:10Z Running stage 'train@gmp-0':",
+        "2026-12-20T01:06:10Z Running stage 'train@gmp-1':",
+        "2026-12-20T01:07:00Z   some output",  # cut off here: no END line
+        "2026-12-20T03:00:00Z START commit abc",
+        "2026-12-20T03:00:01Z Stage 'collect@0' didn't change, skipping",
+        "2026-12-20T03:00:02Z Stage 'train@gmp-0' didn't change, skipping",
+        "2026-12-20T03:00:03Z Running stage 'train@gmp-1':",
+        "2026-12-20T03:05:03Z END rc 0",
+    ]
+    times = {t.stage: t for t in stage_times(log)}
+    assert times["train@gmp-1"].how == "ran" and times["train@gmp-1"].seconds == 300.0  # the resumed run's, not the cut-off one
+    assert times["train@gmp-0"].how == "up to date" and times["collect@0"].seconds is None
+    first_run_only = stage_times(log[:5])
+    assert [(t.stage, t.how, t.seconds) for t in first_run_only][1:] == [
+        ("train@gmp-0", "ran", 360.0),
+        ("train@gmp-1", "interrupted", None),
+    ]
+
+
+def test_cpu_description_names_the_native_bf16_flags():
+    assert cpu_description(CPUINFO) == "AMD EPYC, 2 logical CPUs, avx512_bf16"
+    assert "AVX2 only" in cpu_description(CPUINFO.replace(" avx512f avx512_bf16", ""))
+
+
+def _git(repo: Path, *args: str) -> None:
+    subprocess.run(["git", *args], cwd=repo, check=True, capture_output=True)
+
+
+def _dvc(repo: Path, *args: str) -> None:
+    subprocess.run([sys.executable, "-m", "dvc", *args], cwd=repo, check=True, capture_output=True)
+
+
+@pytest.fixture
+def project(tmp_path) -> Path:
+    """A git + DVC project with one stage run, a report and a training run's metrics, committed."""
+    repo = tmp_path / "p"
+    (repo / "evaluation" / "reports" / "figures").mkdir(parents=True)
+    _git(repo, "init", "-q")
+    _git(repo, "config", "user.email", "t@example.org")
+    _git(repo, "config", "user.name", "t")
+    _dvc(repo, "init", "-q")
+    shutil.copy(ROOT / "params.yaml", repo / "params.yaml")
+    (repo / "a.txt").write_text("input\n")
+    (repo / "dvc.yaml").write_text("stages:\n  copy:\n    cmd: cp a.txt b.txt\n    deps: [a.txt]\n    outs: [b.txt]\n")
+    _dvc(repo, "repro", "-q")
+    reports = repo / "evaluation" / "reports"
+    (reports / "report.md").write_text("# Title\n\nbody\n")
+    (reports / "report.html").write_text("<html><body><h1>Title</h1><p>body</p></body></html>")
+    (reports / "figures" / "f.png").write_bytes(b"png")
+    metrics = repo / "runs" / "train" / "gmp" / "0" / "metrics.json"
+    metrics.parent.mkdir(parents=True)
+    metrics.write_text(json.dumps({"precision": "bf16"}))
+    (repo / ".gitignore").write_text("/b.txt\n/runs\n/evaluation/reports\n")
+    _git(repo, "add", "-A")
+    _git(repo, "commit", "-q", "-m", "run")
+    return repo
+
+
+def test_publish_writes_the_report_with_its_commit_cpu_and_lock(project, tmp_path):
+    log = tmp_path / "run.log"
+    log.write_text("2026-12-20T01:00:00Z START commit x\n2026-12-20T01:00:01Z Running stage 'copy':\n2026-12-20T01:00:31Z END rc 0\n")
+    out = publish(project, project / "docs" / "default-report", log, CPUINFO)
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=project, capture_output=True, text=True).stdout.strip()
+    md = (out / "report.md").read_text()
+    assert md.startswith("# Title\n\n**Provenance.** Commit `" + commit) and "avx512_bf16" in md and "bf16 (1 runs)" in md
+    assert "| `copy` | 30 |" in md and md.rstrip().endswith("body")
+    assert f"<code>{commit}</code>" in (out / "report.html").read_text()
+    assert (out / "dvc.lock").read_text() == (project / "dvc.lock").read_text() and (out / "figures" / "f.png").is_file()
+    assert json.loads((out / "provenance.json").read_text())["commit"] == commit
+    # republishing over its own output is allowed (the output folder does not make the tree dirty)
+    assert publish(project, out, None, CPUINFO) == out
+
+
+def test_publish_refuses_a_dirty_tree_and_a_stale_stage_and_writes_nothing(project):
+    out = project / "docs" / "default-report"
+    (project / "params.yaml").write_text((project / "params.yaml").read_text() + "\n")
+    with pytest.raises(PublishError, match=r"(?s)work tree differs.*params.yaml"):
+        publish(project, out, None, CPUINFO)
+    _git(project, "checkout", "--", "params.yaml")
+    (project / "a.txt").write_text("changed input\n")
+    _git(project, "commit", "-q", "-am", "new input, not reproduced")
+    with pytest.raises(PublishError, match="stages not up to date at .*: copy"):
+        publish(project, out, None, CPUINFO)
+    assert not out.exists()
+
+
+def test_stamp_log_prefixes_lines_the_way_stage_times_reads_them():
+    import io
+
+    from copolicy.stamp_log import stamp
+
+    out = io.StringIO()
+    stamp(["Running stage 'copy':\n", "END rc 0\n"], out)
+    times = stage_times(out.getvalue().splitlines())
+    assert [(t.stage, t.how) for t in times] == [("copy", "ran")] and times[0].seconds is not None
