@@ -1,9 +1,13 @@
 # The README's two commands: `make repro` (set up + the whole pipeline on the active profile)
 # and `make test` (set up + the test suite). `make setup` is idempotent: it reinstalls only when
-# requirements.lock, pyproject.toml or the checkout's location change.
+# requirements.lock, pyproject.toml or the checkout's location change. The dependencies live in a
+# venv shared by the clones of this machine (built once per lock file); each clone gets a thin venv
+# of its own on top of it, holding its editable install (scripts/clone_venv.sh).
 PYTHON ?= python3.11
 VENV ?= .venv
 BIN := $(VENV)/bin
+VENV_CACHE ?= $(or $(COPOLICY_VENV_CACHE),$(HOME)/.cache/copolicy)
+SHARED_VENV ?= $(VENV_CACHE)/venv-$(shell sha256sum requirements.lock | cut -c1-16)
 KEY := $(shell cat requirements.lock pyproject.toml | sha256sum | cut -c1-12)-$(shell echo $(CURDIR) | sha256sum | cut -c1-8)
 STAMP := $(VENV)/.installed-$(KEY)
 RUN := env PATH="$(CURDIR)/$(BIN):$$PATH" HF_HUB_OFFLINE=1 WANDB_MODE=disabled DVC_NO_ANALYTICS=1 \
@@ -22,12 +26,8 @@ dvc-cache:
 	mkdir -p "$(DVC_CACHE)"
 	$(BIN)/dvc cache dir --local "$(DVC_CACHE)"
 
-$(STAMP): requirements.lock pyproject.toml
-	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
-	$(BIN)/python -m pip check
-	rm -f $(VENV)/.installed-*
+$(STAMP): requirements.lock pyproject.toml scripts/clone_venv.sh
+	scripts/clone_venv.sh $(PYTHON) "$(SHARED_VENV)" $(VENV)
 	touch $@
 
 # The run's log (every line time-stamped; a resumed run appends to it): stage times for the report.
