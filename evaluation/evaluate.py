@@ -157,7 +157,7 @@ def evaluate(
     import pyarrow.parquet as pq
     from tqdm import tqdm
 
-    out = own_output(out, "evaluate", force=force)
+    out = own_output(out, "evaluate", inputs=[spec.checkpoint], force=force)  # never into the checkpoint it reads
     for folder in (out, out / "trials", out / "audio"):
         if folder.exists():
             remove_stale_partials(folder)

@@ -112,7 +112,7 @@ def run_ladder(
     from evaluation.scenarios import expand, load_suite
     from pipeline.outputs import own_output
 
-    out = own_output(out, "ladder", force=force)
+    out = own_output(out, "ladder", inputs=[p.checkpoint for p in policies], force=force)
     suite = load_suite(config.suite)
     scenarios = expand(suite, world, teleop, config.trials)
     rows = []

@@ -3,8 +3,9 @@
 Every folder a `copolicy` command writes carries a marker file, `.copolicy-output.json`, naming
 the command that wrote it. Before writing, a command claims its output:
 
-- an output that equals or contains one of the command's inputs is refused (a build into the
-  folder that holds its raw recordings would replace them), even with `--force`;
+- an output that equals, contains or lies inside one of the command's inputs is refused (a build
+  into the folder that holds its raw recordings would replace them; an evaluation written into the
+  checkpoint it reads would overwrite the training run's files), even with `--force`;
 - a path that is a file is refused;
 - an existing, non-empty folder is refused unless its marker names the same command (a previous
   output being replaced, or an interrupted run being resumed) or `force` is given.
@@ -51,10 +52,12 @@ def claim_output(
         if item is None:
             continue
         source = Path(item).expanduser().resolve()
-        if _contains(resolved, source):
+        inside = not source.is_file() and source in resolved.parents
+        if _contains(resolved, source) or inside:
+            relation = "is" if resolved == source else ("lies inside" if inside else "contains")
             raise OutputError(
-                f"{option} {path}: {'is' if resolved == source else 'contains'} the input {item}; "
-                f"`copolicy {command}` would replace it. Choose an output folder outside its inputs"
+                f"{option} {path}: {relation} the input {item}; `copolicy {command}` never writes into what it reads "
+                "(--force or not). Choose an output folder outside its inputs"
             )
     if resolved.is_file():
         raise OutputError(f"{option} {path}: is a file; expected a folder for `copolicy {command}` to write")

@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.planner.parsers import AnchoredParser, UnanchoredParser
     from pipeline.sim.scene import sample_scene
 
-    own_output(args.out, "live", force=args.force)
+    own_output(args.out, "live", inputs=[args.checkpoint, args.bank, args.seed_audio, args.speech], force=args.force)
 
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     torch.set_num_threads(1)

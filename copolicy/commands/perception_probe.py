@@ -42,7 +42,7 @@ def run_perception_command(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(args.threads)
     params = params_from_args(args)
-    out = own_output(args.out, "diagnose-perception", force=args.force)
+    out = own_output(args.out, "diagnose-perception", inputs=[args.checkpoint], force=args.force)
     _, scenarios = scenarios_from_args(args.suite, args.scenarios, params, args.trials)
     result = diagnose_perception(
         args.checkpoint, scenarios, params.world, params.teleop, params.perception_probe, args.policy, progress=not args.no_progress

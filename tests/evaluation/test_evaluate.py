@@ -67,10 +67,25 @@ def test_a_checkpoint_evaluates_through_the_cli(tiny_checkpoint, tmp_path, capsy
     assert [r["trial"] for r in rows] == [0, 1] and all(r["controller"] == "gmp" for r in rows)
 
 
+def test_an_evaluation_never_writes_into_the_checkpoint_it_reads(tiny_checkpoint, capsys):
+    from copolicy.cli import main
+
+    before = {p: p.read_bytes() for p in sorted(tiny_checkpoint.rglob("*")) if p.is_file()}
+    for out, relation in ((tiny_checkpoint, "is the input"), (tiny_checkpoint / "eval", "lies inside the input")):
+        args = ["evaluate", "--checkpoint", str(tiny_checkpoint), "--suite", "ablation", "--trials", "1", "--out", str(out), "--force"]
+        assert main(args) == 2
+        assert relation in capsys.readouterr().err
+    assert {p: p.read_bytes() for p in sorted(tiny_checkpoint.rglob("*")) if p.is_file()} == before
+    assert not (tiny_checkpoint / "eval").exists()
+
+
 def test_cli_errors_name_the_problem(tmp_path, capsys):
     from copolicy.cli import main
 
-    assert main(["evaluate", "--checkpoint", str(tmp_path), "--suite", "ablation", "--trials", "1", "--out", str(tmp_path / "o")]) == 2
+    (tmp_path / "run").mkdir()
+    assert (
+        main(["evaluate", "--checkpoint", str(tmp_path / "run"), "--suite", "ablation", "--trials", "1", "--out", str(tmp_path / "o")]) == 2
+    )
     assert "no config.json" in capsys.readouterr().err
     assert main(["evaluate", "--row", "nope", "--out", str(tmp_path / "o")]) == 2
     assert "not in evaluation_rows" in capsys.readouterr().err

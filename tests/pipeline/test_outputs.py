@@ -38,6 +38,10 @@ def test_an_output_that_is_or_holds_an_input_is_refused_even_when_forced(tmp_pat
         with pytest.raises(OutputError, match="the input"):
             claim_output(out, "build", inputs=[raw], force=True)
     claim_output(tmp_path / "datasets" / "chime", "build", inputs=[raw])  # a sibling is fine
+    with pytest.raises(OutputError, match="raw/sub: lies inside the input"):
+        claim_output(raw / "sub", "build", inputs=[raw], force=True)  # nor a folder inside an input folder
+    (tmp_path / "params.yaml").write_text("x")
+    claim_output(tmp_path / "out", "report", inputs=[tmp_path / "params.yaml"])  # an input file's folder is not an input
 
 
 def test_a_file_is_not_an_output_folder(tmp_path):
