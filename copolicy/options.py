@@ -19,13 +19,19 @@ def add_params_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", help="params profile: smoke, default or paper (default: the params file's `profile`)")
 
 
-def _number(kind: type, minimum: float, inclusive: bool, what: str):
+def _number(kind: type, minimum: float, inclusive: bool, what: str, maximum: float = float("inf")):
     def parse(text: str):
         try:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-        if value != value or value in (float("inf"), float("-inf")) or value < minimum or (value == minimum and not inclusive):
+        if (
+            value != value
+            or value in (float("inf"), float("-inf"))
+            or value < minimum
+            or (value == minimum and not inclusive)
+            or value > maximum
+        ):
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
         return value
 
@@ -38,3 +44,4 @@ positive_number = _number(float, 0.0, False, "a positive number")
 non_negative_number = _number(float, 0.0, True, "a number >= 0")
 positive_int = _number(int, 1, True, "a whole number >= 1")
 non_negative_int = _number(int, 0, True, "a whole number >= 0")
+port_number = _number(int, 0, True, "a TCP port in 0-65535 (0: any free port)", maximum=65535)

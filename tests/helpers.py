@@ -1,5 +1,7 @@
 """Test helpers shared across test modules."""
 
+import datetime as dt
+
 import numpy as np
 
 from pipeline.sim.config import WorldConfig
@@ -58,6 +60,9 @@ def fit(policy, batch: dict, steps: int, lr: float = 1e-3) -> list[float]:
     return losses
 
 
+STUDY_CREATED = dt.datetime(2026, 11, 1, tzinfo=dt.UTC)  # the test studies' creation time: the tests' ratings are dated after it
+
+
 def make_study(
     tmp_path,
     conditions: tuple[str, ...],
@@ -87,5 +92,5 @@ def make_study(
                 sf.write(seed, (0.2 * np.sin(2 * np.pi * 330 * t)).astype(np.float32), 22050)
             clips.append(ClipSpec(str(path), seconds, c, brief=brief.format(i=i), seed_path=str(seed) if seeds else ""))
     root = tmp_path / "study"
-    create_study(root, clips, raters)
+    create_study(root, clips, raters, created=STUDY_CREATED)
     return root

@@ -8,7 +8,7 @@ import logging
 from pathlib import Path
 
 from copolicy.commands.anchors import DEFAULT_BANK
-from copolicy.options import add_params_options, positive_number
+from copolicy.options import add_params_options, port_number, positive_number
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -54,7 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--planner", default="anchored", choices=["anchored", "unanchored"])
     v.add_argument("--bank", type=Path, default=DEFAULT_BANK)
     v.add_argument("--host", default="127.0.0.1")
-    v.add_argument("--port", type=int, default=8765)
+    v.add_argument("--port", type=port_number, default=8765)
     add_params_options(v)
     v.set_defaults(handler=run_serve)
 
@@ -160,9 +160,10 @@ def run_serve(args: argparse.Namespace) -> int:
     from copolicy.params import params_from_args
     from pipeline.anchors.bank import AnchorBank
     from pipeline.planner.service import PlanService, make_server
-    from pipeline.serving import serve_until_interrupted
+    from pipeline.serving import listening, serve_until_interrupted
 
     params = params_from_args(args)
     parser = PLANNERS[args.planner](args, lambda: AnchorBank.load(args.bank, params.anchors))
-    server = make_server(PlanService(parser, params.world.rack.notes), args.host, args.port)
+    service = PlanService(parser, params.world.rack.notes)
+    server = listening(lambda: make_server(service, args.host, args.port), args.host, args.port)
     return serve_until_interrupted(server, f"serve: {args.planner} planner (POST /plan, GET /health)")

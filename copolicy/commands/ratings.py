@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from copolicy.options import positive_int
+from copolicy.options import port_number
 
 DEFAULT_STUDY = Path("datasets/ratings")
 REFERENCE, ANCHOR = "control:planned_clean", "control:flail"  # the hidden reference and low anchor of a cocreate study
@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     serve.add_argument("--study", type=Path, default=DEFAULT_STUDY)
     serve.add_argument("--host", default="127.0.0.1")
-    serve.add_argument("--port", type=positive_int, default=8766)
+    serve.add_argument("--port", type=port_number, default=8766)
     serve.set_defaults(handler=run_serve)
 
 
@@ -87,7 +87,7 @@ def run_serve(args: argparse.Namespace) -> int:
 
     server = make_server(args.study, args.host, args.port)
     print(
-        f"ratings serve: http://{args.host}:{server.server_port}/ — each rater's link: copolicy ratings links --study {args.study} "
-        f"--base-url http://{args.host}:{server.server_port}"
+        f"ratings serve: http://{args.host}:{server.port}/ — each rater's link: copolicy ratings links --study {args.study} "
+        f"--base-url http://{args.host}:{server.port}"
     )
     return serve_until_interrupted(server, f"ratings serve: {args.study}")

@@ -578,7 +578,7 @@ def run_cocreate(
     from tqdm import tqdm
 
     from pipeline.outputs import own_output
-    from pipeline.ratings.study import append_ratings, create_study
+    from pipeline.ratings.study import append_ratings, create_study, study_created
     from training.registry import policy_spec
 
     out = own_output(out, "cocreate", inputs=[bank_dir], force=force)
@@ -623,6 +623,7 @@ def run_cocreate(
     render_seeds(planned, world, out)
     study = out / "study"
     kept, tokens = _human_ratings(study)
+    created = study_created(study) if kept else None  # the human ratings carried over are no older than the first build
     if study.exists():  # the study is rebuilt from the clips; proxy ratings are regenerated, human ratings kept
         import shutil
 
@@ -632,7 +633,7 @@ def run_cocreate(
         for policy in [job.policy for job in jobs] + [f"{CONTROL_PREFIX}{c}" for c in config.controls]
         for p in planned
     ]
-    create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)] + list(config.human_raters), tokens)
+    create_study(study, clips, [f"proxy-{i:02d}" for i in range(config.raters)] + list(config.human_raters), tokens, created)
     atomic_write_json(out / "panel.json", {"source": PROXY_SOURCE, "listeners": rate_study(study, config.raters, config.panel_seed)})
     if kept:
         append_ratings(study, _carried_over(study, kept), where="human ratings kept from the previous study")

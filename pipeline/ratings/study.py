@@ -42,6 +42,8 @@ ASSIGNMENTS_FILE = "blind/assignments.parquet"
 RATINGS_FILE = "ratings.parquet"
 KEY_FILE = "key/key.parquet"
 RATERS_FILE = "private/raters.json"  # rater id -> secret link token
+CREATED_FILE = "private/created.json"  # when the study was built: no rating is older
+CLOCK_SKEW_S = 300.0  # a rating may carry a time this far ahead of this machine's clock
 LOCK_FILE = ".lock"
 CSV_COLUMNS = ("rater_id", "clip_id", "axis", "score", "time")
 STUDY_FOLDERS = ("", "audio", "blind", "key", "private")
@@ -49,6 +51,10 @@ STUDY_FOLDERS = ("", "audio", "blind", "key", "private")
 
 class RatingImportError(ValueError):
     """A ratings file was rejected; nothing was written."""
+
+
+class StudyFileError(ValueError):
+    """A file of the study is damaged; the message names it and what to do."""
 
 
 @dataclass(frozen=True)
@@ -72,12 +78,13 @@ def _write(table: pa.Table, path: Path) -> None:
 
 
 @contextlib.contextmanager
-def study_lock(root: Path | str) -> Iterator[None]:
-    """An exclusive lock on the study that holds across processes (flock on `<study>/.lock`):
-    every read-modify-write of the ratings table runs inside it."""
+def study_lock(root: Path | str, shared: bool = False) -> Iterator[None]:
+    """A lock on the study that holds across processes and threads (flock on `<study>/.lock`, one
+    open file each time): every write runs under the exclusive lock, every read of a mutable table
+    under the shared one. Not re-entrant: a holder of the exclusive lock reads with `_read_unlocked`."""
     path = Path(root) / LOCK_FILE
     with open(path, "a") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
+        fcntl.flock(handle, fcntl.LOCK_SH if shared else fcntl.LOCK_EX)
         try:
             yield
         finally:
@@ -85,20 +92,29 @@ def study_lock(root: Path | str) -> Iterator[None]:
 
 
 def remove_study_partials(root: Path | str) -> list[Path]:
-    """Temp files left in the study's folders by an interrupted writer (call before serving)."""
-    return [p for folder in STUDY_FOLDERS if (Path(root) / folder).is_dir() for p in remove_stale_partials(Path(root) / folder)]
+    """Temp files left in the study's folders by an interrupted writer (call before serving).
+    Under the exclusive lock: every live writer writes its temp file under that lock, so none is mid-write."""
+    with study_lock(root):
+        return [p for folder in STUDY_FOLDERS if (Path(root) / folder).is_dir() for p in remove_stale_partials(Path(root) / folder)]
 
 
 def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], tokens: dict[str, str] | None = None) -> dict[str, str]:
+def create_study(
+    root: Path | str,
+    clips: list[ClipSpec],
+    raters: list[str],
+    tokens: dict[str, str] | None = None,
+    created: dt.datetime | None = None,
+) -> dict[str, str]:
     """Every rater rates every clip, each in an independent random order drawn from a secret;
     clip ids are secret random tokens; the audio is copied to `audio/<clip_id><ext>` (each distinct
     seed phrase once, to `audio/seed-<token><ext>`) with one modification time for all files. Requires the same number of clips in every condition and
     design axes for every clip. Returns each rater's secret link token (also in `private/`);
-    `tokens` keeps the links of raters of a previous build of the study."""
+    `tokens` keeps the links of raters of a previous build of the study and `created` its creation
+    time (the human ratings it carries over are no older)."""
     root = Path(root)
     for c in clips:
         if not Path(c.source_path).is_file():
@@ -149,7 +165,38 @@ def create_study(root: Path | str, clips: list[ClipSpec], raters: list[str], tok
     with atomic_open(root / RATERS_FILE, "w") as handle:
         json.dump(tokens, handle, indent=2, sort_keys=True)
     os.chmod(root / RATERS_FILE, 0o600)
+    with atomic_open(root / CREATED_FILE, "w") as handle:
+        json.dump({"created": (created or dt.datetime.fromtimestamp(stamp, dt.UTC)).isoformat()}, handle)
     return tokens
+
+
+def study_created(root: Path | str) -> dt.datetime:
+    """When the study was built (`private/created.json`; a study built before that file existed:
+    its clip table's modification time)."""
+    path = Path(root) / CREATED_FILE
+    try:
+        return dt.datetime.fromisoformat(json.loads(path.read_text())["created"])
+    except FileNotFoundError:
+        return dt.datetime.fromtimestamp((Path(root) / CLIPS_FILE).stat().st_mtime, dt.UTC).replace(microsecond=0)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StudyFileError(f'{path}: damaged ({exc}); expected {{"created": <ISO 8601 time>}}') from None
+
+
+def _time_in_life(label: str, when, created: dt.datetime | None) -> dt.datetime:
+    """`when` as an aware UTC datetime; between the study's creation and now (+ clock skew) unless
+    `created` is None (the computational panel's rows carry a fixed synthetic time: determinism)."""
+    if not isinstance(when, dt.datetime):
+        raise RatingImportError(f"{label}: time {when!r} is not a date and time")
+    try:
+        utc = (when if when.tzinfo else when.replace(tzinfo=dt.UTC)).astimezone(dt.UTC)
+    except (OverflowError, ValueError):
+        raise RatingImportError(f"{label}: time {when.isoformat()!r} is outside the calendar once in UTC") from None
+    now = dt.datetime.now(dt.UTC)
+    if created is not None and not created <= utc <= now + dt.timedelta(seconds=CLOCK_SKEW_S):
+        raise RatingImportError(
+            f"{label}: time {when.isoformat()!r} is outside the study's life ({created.isoformat()} to now, {now.isoformat(timespec='seconds')})"
+        )
+    return utc
 
 
 def rater_tokens(root: Path | str) -> dict[str, str]:
@@ -162,23 +209,35 @@ def rater_tokens(root: Path | str) -> dict[str, str]:
 
 
 def read_table(root: Path | str, name: str) -> pa.Table:
-    path = Path(root) / name
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: missing; create the study first")
-    return pq.read_table(path)
+    """The study table `name`, read whole under the study's shared lock."""
+    with study_lock(root, shared=True):
+        return _read_unlocked(Path(root) / name)
+
+
+def _read_unlocked(path: Path) -> pa.Table:
+    """One read of the file's bytes, then parsing from memory: a writer replacing the file
+    (atomic rename) never meets a reader half-way through it."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: missing; create the study first") from None
+    return pq.read_table(pa.BufferReader(data))
 
 
 def append_ratings(root: Path | str, rows: list[dict], where: str = "ratings") -> int:
     """Validate `rows` (rater_id, clip_id, axis, score, time: datetime, source) against the study
     and append them, under the study's lock. Raises RatingImportError naming the row and field;
-    writes nothing on error. A clip takes only its own design axes."""
+    writes nothing on error. A clip takes only its own design axes; a human rating's time lies
+    between the study's creation and now."""
     root = Path(root)
+    rows = list(rows)
     clip_axes = {c["clip_id"]: tuple(c["axes"]) for c in read_table(root, CLIPS_FILE).select(["clip_id", "axes"]).to_pylist()}
     assignments = read_table(root, ASSIGNMENTS_FILE).to_pylist()
     raters = {a["rater_id"] for a in assignments}
     assigned = {(a["rater_id"], a["clip_id"]) for a in assignments}
+    created = study_created(root)
     with study_lock(root):
-        existing = read_table(root, RATINGS_FILE)
+        existing = _read_unlocked(root / RATINGS_FILE)
         seen = {(r["rater_id"], r["clip_id"], r["axis"]) for r in existing.select(["rater_id", "clip_id", "axis"]).to_pylist()}
         for n, row in enumerate(rows, start=1):
             label = f"{where} row {n}"
@@ -198,6 +257,8 @@ def append_ratings(root: Path | str, rows: list[dict], where: str = "ratings") -
                 or not SCORE_RANGE[0] <= score <= SCORE_RANGE[1]
             ):
                 raise RatingImportError(f"{label}: score {score!r} is outside {list(SCORE_RANGE)}")
+            row = {**row, "time": _time_in_life(label, row.get("time"), created if row.get("source") == "human" else None)}
+            rows[n - 1] = row
             key = (row["rater_id"], row["clip_id"], row["axis"])
             if key in seen:
                 raise RatingImportError(f"{label}: duplicate rating for rater {key[0]!r}, clip {key[1]!r}, axis {key[2]!r}")
@@ -219,8 +280,15 @@ def import_csv(root: Path | str, csv_path: Path | str, source: str = "human") ->
             raw = list(reader)
     except FileNotFoundError:
         raise RatingImportError(f"{csv_path}: file not found") from None
+    except IsADirectoryError:
+        raise RatingImportError(f"{csv_path}: is a folder; expected a CSV file") from None
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise RatingImportError(f"{csv_path}: not a readable CSV ({exc})") from None
     rows = []
     for n, r in enumerate(raw, start=1):
+        if None in r or any(r[c] is None for c in CSV_COLUMNS):
+            fields = len(reader.fieldnames) + len(r.get(None) or []) - sum(v is None for v in r.values())
+            raise RatingImportError(f"{csv_path} row {n}: {fields} fields; expected one per column {list(reader.fieldnames)}")
         try:
             score = float(r["score"])
         except ValueError:

@@ -5,8 +5,12 @@ with labelled ranges.
 
 - **Who rates:** each rater has a secret link token (`create_study` draws it; `copolicy ratings
   links` prints the links). The link opens a server-side session kept in the study's
-  `private/sessions.json`, so sessions survive a restart and end at logout; the cookie is
-  HttpOnly and SameSite=Strict, and every form carries the session's CSRF token.
+  `private/sessions.json`, so sessions survive a restart and end at logout, after
+  `SESSION_LIFETIME_S`, or when the rater opens their link `SESSIONS_PER_RATER` more times (the
+  file stays small however often a link is opened; a rater whose session ended opens their link
+  again and goes on where they were). The cookie is HttpOnly and SameSite=Strict, and every form
+  carries the session's CSRF token. A damaged `sessions.json` stops the server at start-up, and
+  answers 503 naming the file while it runs.
 - **What they see:** only the rater-facing tables (`blind/`, `ratings.parquet`); the condition
   key (`key/`) is never opened. Audio goes out without validators (no ETag, no Last-Modified,
   no caching), and only the rater's current clip is served.
@@ -24,6 +28,7 @@ import datetime as dt
 import hmac
 import json
 import secrets
+import sys
 import time
 from pathlib import Path
 
@@ -34,6 +39,7 @@ from pipeline.ratings.study import (
     CLIPS_FILE,
     RATINGS_FILE,
     RatingImportError,
+    StudyFileError,
     append_ratings,
     rater_tokens,
     read_table,
@@ -44,6 +50,8 @@ from pipeline.ratings.study import (
 SESSIONS_FILE = "private/sessions.json"
 COOKIE = "copolicy_rater_session"
 PLAYBACK_SLACK_S = 0.25  # a submission may come this much before the clip's duration has passed since it was served
+SESSION_LIFETIME_S = 12 * 3600.0  # a session ends this long after the link opened it
+SESSIONS_PER_RATER = 4  # opening a link again ends that rater's oldest session beyond this many
 SCALE = ((0, "bad"), (20, "poor"), (40, "fair"), (60, "good"), (80, "excellent"))  # BS.1534's labelled ranges
 
 AXIS_HELP = {
@@ -91,17 +99,37 @@ def _esc(text: str) -> str:
 
 
 class SessionStore:
-    """Rater sessions on disk (`private/sessions.json`, written atomically under the study lock):
-    session id -> rater, CSRF token, and when the rater's current clip was served."""
+    """Rater sessions on disk (`private/sessions.json`, written atomically under the study lock and
+    read under its shared lock): session id -> rater, CSRF token, creation time (s since the
+    epoch) and when the rater's current clip was served."""
 
     def __init__(self, study: Path):
         self.study, self.path = study, study / SESSIONS_FILE
 
     def _read(self) -> dict:
+        """Every session on file; StudyFileError naming the file when it is damaged."""
         try:
-            return json.loads(self.path.read_text())
+            text = self.path.read_text()
         except FileNotFoundError:
             return {}
+        try:
+            sessions = json.loads(text)
+            if not isinstance(sessions, dict) or not all(
+                isinstance(v, dict) and {"rater", "csrf", "served"} <= v.keys() for v in sessions.values()
+            ):
+                raise ValueError("expected {session id: {rater, csrf, created, served}}")
+        except ValueError as exc:
+            raise StudyFileError(f"{self.path}: damaged ({exc}); delete it to end every rater's session (no rating is lost)") from None
+        return sessions
+
+    @staticmethod
+    def _live(sessions: dict, now: float) -> dict:
+        return {sid: s for sid, s in sessions.items() if 0 <= now - s.get("created", -SESSION_LIFETIME_S) < SESSION_LIFETIME_S}
+
+    def check(self) -> None:
+        """StudyFileError when the sessions file is damaged (the server's start-up check)."""
+        with study_lock(self.study, shared=True):
+            self._read()
 
     def _write(self, sessions: dict) -> None:
         with atomic_open(self.path, "w") as handle:
@@ -109,15 +137,24 @@ class SessionStore:
         self.path.chmod(0o600)
 
     def create(self, rater: str) -> str:
-        sid = secrets.token_urlsafe(32)
+        """A new session for `rater`; expired sessions and the rater's oldest beyond
+        `SESSIONS_PER_RATER` end."""
+        sid, now = secrets.token_urlsafe(32), time.time()
         with study_lock(self.study):
-            sessions = self._read()
-            sessions[sid] = {"rater": rater, "csrf": secrets.token_urlsafe(24), "served": {}}
+            sessions = self._live(self._read(), now)
+            theirs = sorted((s["created"], k) for k, s in sessions.items() if s["rater"] == rater)
+            for _, old in theirs[: max(0, len(theirs) - SESSIONS_PER_RATER + 1)]:
+                del sessions[old]
+            sessions[sid] = {"rater": rater, "csrf": secrets.token_urlsafe(24), "created": now, "served": {}}
             self._write(sessions)
         return sid
 
     def get(self, sid: str | None) -> dict | None:
-        return self._read().get(sid) if sid else None
+        """The live session `sid`, else None."""
+        if not sid:
+            return None
+        with study_lock(self.study, shared=True):
+            return self._live(self._read(), time.time()).get(sid)
 
     def served(self, sid: str, clip_id: str) -> None:
         """Note the first time the rater's current clip was served in this session."""
@@ -139,7 +176,7 @@ class RatingSite:
 
     def __init__(self, study: Path | str):
         self.study = Path(study)
-        remove_study_partials(self.study)  # temp files of a writer that was killed
+        remove_study_partials(self.study)  # temp files of a writer that was killed (under the lock: no live writer is mid-write)
         clips = read_table(self.study, CLIPS_FILE).to_pylist()
         self.clips = {c["clip_id"]: c for c in clips}
         self.order: dict[str, list[str]] = {}
@@ -148,6 +185,7 @@ class RatingSite:
         read_table(self.study, RATINGS_FILE)  # the ratings table must exist before raters write to it
         self.tokens = rater_tokens(self.study)
         self.sessions = SessionStore(self.study)
+        self.sessions.check()
 
     def rater_of_token(self, token: str) -> str | None:
         """The rater whose secret link token this is (compared in constant time), else None."""
@@ -224,6 +262,14 @@ def create_app(study: Path | str):
         response = make_response(PAGE.format(body=body), status)
         response.headers.update({"Content-Type": "text/html; charset=utf-8", "Cache-Control": "no-store", "X-Frame-Options": "DENY"})
         return response
+
+    @app.errorhandler(StudyFileError)
+    def damaged(exc: StudyFileError):
+        print(f"ratings serve: {exc}", file=sys.stderr, flush=True)  # the organiser's console names the file
+        return page(
+            f'<p class="error" id="error">the study cannot be served right now: {_esc(Path(str(exc).split(":")[0]).name)} is damaged</p>',
+            503,
+        )
 
     def current() -> tuple[str | None, dict | None, str | None]:
         sid = request.cookies.get(COOKIE)
@@ -355,4 +401,11 @@ def make_server(study: Path | str, host: str = "127.0.0.1", port: int = 8766):
     """A threaded WSGI server of the page (call `serve_forever`; port 0 picks a free one)."""
     from werkzeug.serving import make_server as werkzeug_server
 
-    return werkzeug_server(host, port, create_app(study), threaded=True)
+    from pipeline.serving import bound_socket
+
+    app = create_app(study)
+    sock = bound_socket(host, port)  # a bind error is a RuntimeError naming the address, not werkzeug's exit(1)
+    try:
+        return werkzeug_server(host, sock.getsockname()[1], app, threaded=True, fd=sock.fileno())
+    finally:
+        sock.close()  # werkzeug serves a duplicate of it

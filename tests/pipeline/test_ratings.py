@@ -18,7 +18,7 @@ from pipeline.ratings.study import (
     import_csv,
     read_table,
 )
-from tests.helpers import make_study
+from tests.helpers import STUDY_CREATED, make_study
 
 CONDITIONS = ("anchored/gmp", "unanchored/gmp", "anchored/diffusion")
 
@@ -94,6 +94,11 @@ def test_import_appends_valid_ratings(study, tmp_path):
         (("rater0", "{clip}", "intent", 101, "2026-12-01T10:00:00"), r"score 101.0 is outside \[0.0, 100.0\]"),
         (("rater0", "{clip}", "intent", "great", "2026-12-01T10:00:00"), "score 'great' is not a number"),
         (("rater0", "{clip}", "intent", 50, "yesterday"), "not ISO 8601"),
+        (("rater0", "{clip}", "intent", 50, "9999-12-31T23:59:59-12:00"), "outside the calendar once in UTC"),
+        (("rater0", "{clip}", "intent", 50, "2026-10-31T23:59:59+00:00"), "outside the study's life"),  # before the study
+        (("rater0", "{clip}", "intent", 50, "2999-01-01T00:00:00"), "outside the study's life"),  # after now
+        (("rater0", "{clip}", "intent", 50), r"row 2: 4 fields; expected one per column"),  # a short row
+        (("rater0", "{clip}", "intent", 50, "2026-12-01T10:00:00", "extra"), r"row 2: 6 fields"),
     ],
 )
 def test_bad_rows_are_rejected_and_nothing_is_written(study, tmp_path, row, message):
@@ -175,7 +180,7 @@ def test_a_clip_takes_only_its_design_axes(tmp_path):
     source = tmp_path / "c.wav"
     source.write_bytes(b"RIFF")
     specs = [ClipSpec(str(source), 1, c, axes=("intent", "novelty", "coherence")) for c in ("x", "y")]
-    create_study(tmp_path / "s", specs, ["r"])
+    create_study(tmp_path / "s", specs, ["r"], created=STUDY_CREATED)
     clip = read_table(tmp_path / "s", CLIPS_FILE).column("clip_id")[0].as_py()
     now = dt.datetime(2026, 12, 1, tzinfo=dt.UTC)
     with pytest.raises(RatingImportError, match="axis 'complementarity' is not one of this clip's axes"):
@@ -220,3 +225,50 @@ def test_each_sessions_seed_phrase_is_one_anonymous_file_for_every_condition(tmp
     (tmp_path / "plain").mkdir()
     plain = read_table(make_study(tmp_path / "plain", ("a", "b"), 1, ["r1"]), CLIPS_FILE)
     assert plain.column("seed_audio_path").to_pylist() == [None, None]  # a study without seeds shows no seed player
+
+
+def test_an_import_that_is_not_a_csv_file_is_one_clear_error(study, tmp_path, capsys):
+    from copolicy.cli import main
+
+    with pytest.raises(RatingImportError, match="is a folder; expected a CSV file"):
+        import_csv(study, tmp_path)
+    before = (study / RATINGS_FILE).read_bytes()
+    assert main(["ratings", "import", str(tmp_path), "--study", str(study)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is a folder" in err and (study / RATINGS_FILE).read_bytes() == before
+
+
+def test_reads_never_meet_a_half_written_table(study):
+    """A reader beside a writer: every read sees a whole table (one read of the bytes, under the shared lock)."""
+    import threading
+
+    clips = read_table(study, CLIPS_FILE).column("clip_id").to_pylist()
+    rows = [
+        {
+            "rater_id": f"rater{r}",
+            "clip_id": c,
+            "axis": a,
+            "score": 50.0,
+            "time": dt.datetime(2026, 12, 1, tzinfo=dt.UTC),
+            "source": "human",
+        }
+        for r in range(3)
+        for c in clips
+        for a in ("intent", "novelty")
+    ]
+    failures, done = [], threading.Event()
+
+    def reader():
+        while not done.is_set():
+            try:
+                read_table(study, RATINGS_FILE)
+            except Exception as exc:  # noqa: BLE001 - any failure to read is the bug
+                failures.append(exc)
+
+    thread = threading.Thread(target=reader)
+    thread.start()
+    for row in rows:
+        append_ratings(study, [row])
+    done.set()
+    thread.join()
+    assert not failures and read_table(study, RATINGS_FILE).num_rows == len(rows)

@@ -296,3 +296,64 @@ def test_two_raters_complete_the_study_in_a_headless_browser_across_a_restart(st
     for condition in CONDITIONS:
         assert condition in summary.stdout
     assert "n=4 (2 clips, 2 raters)" in summary.stdout and "agreement, human raters: intent" in summary.stdout
+
+
+def test_sessions_expire_and_a_link_opened_many_times_keeps_the_file_small(study, monkeypatch):
+    import json
+
+    from pipeline.ratings import web
+
+    app = create_app(study)
+    first = app.test_client()
+    _open(first, study, "alice")
+    for _ in range(30):
+        _open(app.test_client(), study, "alice")
+    sessions = json.loads((study / web.SESSIONS_FILE).read_text())
+    assert sum(s["rater"] == "alice" for s in sessions.values()) == web.SESSIONS_PER_RATER
+    assert first.get("/rate").status_code == 302  # the oldest session ended: back to the welcome page
+    later = app.test_client()
+    page = _open(later, study, "alice")
+    assert 'id="position">1<' in page.text
+    clock = time.time() + web.SESSION_LIFETIME_S + 1
+    monkeypatch.setattr(web.time, "time", lambda: clock)
+    assert later.get("/rate").status_code == 302 and later.get("/api/progress").status_code == 403  # expired
+    assert 'id="position">1<' in _open(later, study, "alice").text  # the link opens a new one, progress kept
+
+
+def test_a_damaged_sessions_file_is_a_clear_error_at_start_and_a_503_while_serving(study, capsys):
+    from copolicy.cli import main
+    from pipeline.ratings import web
+    from pipeline.ratings.study import StudyFileError
+
+    app = create_app(study)
+    client = app.test_client()
+    _open(client, study, "alice")
+    (study / web.SESSIONS_FILE).write_text("{not json")
+    answer = client.get("/rate")
+    assert answer.status_code == 503 and "sessions.json is damaged" in answer.text and str(study) not in answer.text
+    assert "sessions.json: damaged" in capsys.readouterr().err
+    with pytest.raises(StudyFileError, match=r"private/sessions.json: damaged .*delete it"):
+        create_app(study)
+    assert main(["ratings", "serve", "--study", str(study), "--port", "0"]) == 2
+    assert "sessions.json: damaged" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", [["ratings", "serve", "--study", "x"], ["serve"]])
+def test_a_port_outside_0_65535_is_refused(command, capsys):
+    from copolicy.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main([*command, "--port", "99999"])
+    assert exit_.value.code == 2 and "expected a TCP port in 0-65535" in capsys.readouterr().err
+
+
+def test_a_port_in_use_is_one_line_naming_the_address(study, capsys):
+    from copolicy.cli import main
+
+    server = make_server(study, port=0)
+    try:
+        assert main(["ratings", "serve", "--study", str(study), "--port", str(server.port)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"--port {server.port}: cannot listen there" in err
+    finally:
+        server.server_close()
