@@ -90,7 +90,7 @@ def make_study(
             seed = source / f"seed_{i}.wav"
             if seeds and not seed.exists():
                 sf.write(seed, (0.2 * np.sin(2 * np.pi * 330 * t)).astype(np.float32), 22050)
-            clips.append(ClipSpec(str(path), seconds, c, brief=brief.format(i=i), seed_path=str(seed) if seeds else ""))
+            clips.append(ClipSpec(str(path), c, brief=brief.format(i=i), seed_path=str(seed) if seeds else "", group=f"session-{i}"))
     root = tmp_path / "study"
     create_study(root, clips, raters, created=STUDY_CREATED)
     return root

@@ -329,7 +329,12 @@ def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
     panel = make_panel(raters, panel_seed)
     key = {r["clip_id"]: r for r in pq.read_table(study / KEY_FILE).to_pylist()}
     clips = {
-        r["clip_id"]: {**r, "listener_brief": key[r["clip_id"]]["listener_brief"], "sha": key[r["clip_id"]]["source_sha256"]}
+        r["clip_id"]: {
+            **r,
+            "listener_brief": key[r["clip_id"]]["listener_brief"],
+            "sha": key[r["clip_id"]]["source_sha256"],
+            "analysis_path": key[r["clip_id"]]["analysis_path"],
+        }
         for r in pq.read_table(study / CLIPS_FILE).to_pylist()
     }
     cache: dict[str, dict] = {}
@@ -342,7 +347,7 @@ def rate_study(study: Path, raters: int, panel_seed: int) -> list[dict]:
             rng = np.random.default_rng([panel_seed, int(listener.rater_id.split("-")[1]), int(clip["sha"][:12], 16)])
             brief = _key_brief(clip["listener_brief"])
             if a["clip_id"] not in cache:
-                audio, sr = load_audio(study / clip["audio_path"])
+                audio, sr = load_audio(study / clip["analysis_path"])  # the unmodified clip, not the served copy
                 cache[a["clip_id"]] = features(robot_part(audio, sr, brief), brief)
             for axis, score in listener.rate(cache[a["clip_id"]], brief.kind, rng).items():
                 rows.append(
@@ -472,11 +477,10 @@ def study_hearing(out: Path, executions: list[dict]) -> list[dict]:
 
     from evaluation.cocreate.hearing import heard_by_context, hearing_table
     from pipeline.music.transcribe import load_audio
-    from pipeline.ratings.study import CLIPS_FILE, KEY_FILE
+    from pipeline.ratings.study import KEY_FILE
 
     study = out / "study"
     clean = {(e["policy"], e["planner"], e["session"]) for e in executions if e["struck_ok"] == e["notes"]}
-    audio_path = {r["clip_id"]: r["audio_path"] for r in pq.read_table(study / CLIPS_FILE).to_pylist()}
     clips = []
     for row in sorted(pq.read_table(study / KEY_FILE).to_pylist(), key=lambda r: r["condition"]):
         policy, planner, _ = row["condition"].split("|")
@@ -484,7 +488,7 @@ def study_hearing(out: Path, executions: list[dict]) -> list[dict]:
         if (policy, planner, session_id) not in clean:
             continue
         brief = _key_brief(row["listener_brief"])
-        audio, sr = load_audio(study / audio_path[row["clip_id"]])
+        audio, sr = load_audio(study / row["analysis_path"])  # the unmodified clip, not the served copy
         log = json.loads(_clip_path(out, policy, planner, session_id).with_suffix(".json").read_text())
         struck = [(n["planned_s"] + (n["timing_error_s"] or 0.0), n["pitch"]) for n in log["notes"]]
         human = list(zip(brief.human_onsets_s, brief.human_notes, strict=True))
@@ -511,7 +515,6 @@ def _clip_spec(out: Path, policy: str, planned: PlannedSession, world: WorldConf
     from pipeline.ratings.study import ClipSpec
 
     stem = _clip_stem(out, policy, planned)
-    info = json.loads(stem.with_suffix(".json").read_text())
     session = planned.session
     shown = {
         "instruction": session.instruction,
@@ -523,12 +526,12 @@ def _clip_spec(out: Path, policy: str, planned: PlannedSession, world: WorldConf
     seed = _seed_stem(out, session)
     return ClipSpec(
         str(stem.with_suffix(".flac")),
-        info["duration_s"],
         f"{policy}|{planned.planner}|{session.kind}",
         json.dumps(shown),
         AXES_BY_KIND[session.kind],
         json.dumps(listener),
         str(seed.with_suffix(".flac")) if seed.with_suffix(".json").exists() else "",
+        group=session.id,  # every policy, planner and control of a session: one served length and size
     )
 
 

@@ -12,8 +12,8 @@ SCORE_RANGE = (0.0, 100.0)
 CLIPS = pa.schema(
     [
         pa.field("clip_id", pa.string(), nullable=False),  # anonymised, random; reveals nothing about the condition
-        pa.field("audio_path", pa.string(), nullable=False),  # audio/<clip_id>.<ext>, relative to the study root
-        pa.field("duration_s", pa.float64(), nullable=False),
+        pa.field("audio_path", pa.string(), nullable=False),  # audio/<clip_id>.wav, relative to the study root: the served copy
+        pa.field("duration_s", pa.float64(), nullable=False),  # of the served copy (its group's length), s
         pa.field("brief", pa.string(), nullable=False),  # what raters are told: only what every condition of the clip's session shares
         pa.field("axes", pa.list_(pa.string()), nullable=False),  # the axes this clip is rated on (the study design's, per kind)
         # audio/seed-<token>.<ext>: the human's seed phrase, one file for every clip of its session (null: none)
@@ -50,5 +50,6 @@ KEY = pa.schema(
         pa.field(
             "source_sha256", pa.string(), nullable=False
         ),  # the audio's content hash: the same clip keeps its id when a study is rebuilt
+        pa.field("analysis_path", pa.string(), nullable=False),  # key/analysis/<token>.<ext>: the unmodified clip the analysis reads
     ]
 )

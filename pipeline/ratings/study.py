@@ -7,8 +7,11 @@ tokens and the rating page's session key). Blinded by construction:
 
 - clip ids and every rater's presentation order come from a secret drawn at creation
   (`secrets`), never from a public seed, so nothing in params recovers which clip is which;
-- the audio is copied under the id with one modification time for every file, so no file
-  attribute orders the clips by condition;
+- the served audio is a copy changed inaudibly by a secret of the study, padded to one length
+  and one size per group (`pipeline.ratings.served_audio`), written in a secret order with one
+  modification time for every file, so neither a hash, a size, a duration nor a file attribute
+  names a condition; the unmodified clips the analysis reads are kept in the key;
+- the key and the private folder are readable by their owner only;
 - a clip's brief holds only what the caller says every condition of its session shares.
 
 Every write is atomic and runs under a lock that holds across processes (`study_lock`), so the
@@ -36,17 +39,20 @@ import pyarrow.parquet as pq
 
 from pipeline.atomic import atomic_open, remove_stale_partials
 from pipeline.ratings.schemas import ASSIGNMENTS, AXES, CLIPS, KEY, RATINGS, SCORE_RANGE
+from pipeline.ratings.served_audio import ServedClip, write_served
 
 CLIPS_FILE = "blind/clips.parquet"
 ASSIGNMENTS_FILE = "blind/assignments.parquet"
 RATINGS_FILE = "ratings.parquet"
 KEY_FILE = "key/key.parquet"
 RATERS_FILE = "private/raters.json"  # rater id -> secret link token
+AUDIO_SECRET_FILE = "private/audio_secret"  # the bytes that change the served copies (served_audio)
 CREATED_FILE = "private/created.json"  # when the study was built: no rating is older
 CLOCK_SKEW_S = 300.0  # a rating may carry a time this far ahead of this machine's clock
 LOCK_FILE = ".lock"
 CSV_COLUMNS = ("rater_id", "clip_id", "axis", "score", "time")
-STUDY_FOLDERS = ("", "audio", "blind", "key", "private")
+STUDY_FOLDERS = ("", "audio", "blind", "key", "key/analysis", "private")
+PRIVATE_FOLDERS = ("key", "key/analysis", "private")  # mode 0700, their files 0600
 
 
 class RatingImportError(ValueError):
@@ -63,13 +69,13 @@ class ClipSpec:
     condition of its session shares; `listener_brief` (kept in the key, never shown) is what a
     computational listener scores against; `axes` are the study design's axes for this clip."""
 
-    source_path: str  # audio file to present; copied into the study under the anonymous id
-    duration_s: float
+    source_path: str  # audio file to present; served from a secret copy under the anonymous id (served_audio)
     condition: str
     brief: str = ""
     axes: tuple[str, ...] = AXES
     listener_brief: str = ""
     seed_path: str = ""  # the human's seed phrase, played beside the clip; the same file for every condition of a session
+    group: str = ""  # clips of one group (e.g. a session) are served at one length and one file size
 
 
 def _write(table: pa.Table, path: Path) -> None:
@@ -110,8 +116,10 @@ def create_study(
     created: dt.datetime | None = None,
 ) -> dict[str, str]:
     """Every rater rates every clip, each in an independent random order drawn from a secret;
-    clip ids are secret random tokens; the audio is copied to `audio/<clip_id><ext>` (each distinct
-    seed phrase once, to `audio/seed-<token><ext>`) with one modification time for all files. Requires the same number of clips in every condition and
+    clip ids are secret random tokens; each clip is served from `audio/<clip_id>.wav` (a secret,
+    inaudibly changed copy at its group's length, `served_audio`) and kept unmodified for the analysis
+    under `key/analysis/`; each distinct seed phrase is copied once, to `audio/seed-<token><ext>`;
+    every served file has one modification time. Requires the same number of clips in every condition and
     design axes for every clip. Returns each rater's secret link token (also in `private/`);
     `tokens` keeps the links of raters of a previous build of the study and `created` its creation
     time (the human ratings it carries over are no older)."""
@@ -130,19 +138,33 @@ def create_study(
         raise ValueError(f"raters must be unique and non-empty, got {raters}")
     rng = np.random.default_rng(int.from_bytes(secrets.token_bytes(16), "big"))  # the order's secret
     ids = [f"clip-{secrets.token_hex(8)}" for _ in clips]
-    audio = [f"audio/{ids[i]}{Path(c.source_path).suffix}" for i, c in enumerate(clips)]
+    audio = [f"audio/{ids[i]}.wav" for i in range(len(clips))]
+    analysis = [f"key/analysis/{secrets.token_hex(8)}{Path(c.source_path).suffix}" for c in clips]
     seeds = {path: f"audio/seed-{secrets.token_hex(8)}{Path(path).suffix}" for path in sorted({c.seed_path for c in clips} - {""})}
     stamp = dt.datetime.now(dt.UTC).replace(microsecond=0).timestamp()
-    for source, rel in [(c.source_path, rel) for c, rel in zip(clips, audio)] + list(seeds.items()):
+    for folder in STUDY_FOLDERS:
+        (root / folder).mkdir(parents=True, exist_ok=True)
+    for folder in PRIVATE_FOLDERS:
+        os.chmod(root / folder, 0o700)
+    audio_secret = secrets.token_bytes(32)
+    with atomic_open(root / AUDIO_SECRET_FILE, "wb") as handle:
+        handle.write(audio_secret)
+    served = write_served(
+        [ServedClip(Path(c.source_path), root / rel, c.group, ids[i]) for i, (c, rel) in enumerate(zip(clips, audio))],
+        audio_secret,
+        rng.permutation(len(clips)),  # the write order: inode numbers and change times follow no condition
+    )
+    for source, rel in [(c.source_path, rel) for c, rel in zip(clips, analysis)] + list(seeds.items()):
         with atomic_open(root / rel, "wb") as handle:
             handle.write(Path(source).read_bytes())
+    for rel in audio + list(seeds.values()):
         os.utime(root / rel, (stamp, stamp))  # every file the same time: no order by mtime
     shuffled = rng.permutation(len(clips))  # the clip table's row order carries no condition either
     clip_rows = [
         {
             "clip_id": ids[i],
             "audio_path": audio[i],
-            "duration_s": float(clips[i].duration_s),
+            "duration_s": served[root / audio[i]],
             "brief": clips[i].brief,
             "axes": list(clips[i].axes),
             "seed_audio_path": seeds.get(clips[i].seed_path),
@@ -151,7 +173,13 @@ def create_study(
     ]
     _write(pa.Table.from_pylist(clip_rows, schema=CLIPS), root / CLIPS_FILE)
     key_rows = [
-        {"clip_id": ids[i], "condition": c.condition, "listener_brief": c.listener_brief, "source_sha256": _sha256(Path(c.source_path))}
+        {
+            "clip_id": ids[i],
+            "condition": c.condition,
+            "listener_brief": c.listener_brief,
+            "source_sha256": _sha256(Path(c.source_path)),
+            "analysis_path": analysis[i],
+        }
         for i, c in enumerate(clips)
     ]
     _write(pa.Table.from_pylist([key_rows[i] for i in shuffled], schema=KEY), root / KEY_FILE)
@@ -167,6 +195,10 @@ def create_study(
     os.chmod(root / RATERS_FILE, 0o600)
     with atomic_open(root / CREATED_FILE, "w") as handle:
         json.dump({"created": (created or dt.datetime.fromtimestamp(stamp, dt.UTC)).isoformat()}, handle)
+    for folder in PRIVATE_FOLDERS:
+        for path in (root / folder).iterdir():
+            if path.is_file():
+                os.chmod(path, 0o600)
     return tokens
 
 

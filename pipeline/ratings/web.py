@@ -16,8 +16,10 @@ with labelled ranges.
   no caching), and only the rater's current clip is served.
 - **What is kept:** a submission is accepted only for the rater's next clip in their assigned
   order, only on that clip's design axes, and only once the clip has been played to its end
-  (the page enables the button on the audio's `ended` event; the server checks that the clip's
-  duration has passed since it served the audio). It goes through `study.append_ratings` (the
+  (the page enables the button on the audio's `ended` event; the server checks that every byte
+  of the clip's audio was sent to this session — byte ranges counted as they go out, so a HEAD
+  or an aborted download counts for nothing — and that the clip's duration has passed since the
+  first of them went out). It goes through `study.append_ratings` (the
   validation of `copolicy ratings import`) under the study's cross-process lock, so no
   acknowledged rating is lost and none is stored twice.
 """
@@ -52,6 +54,7 @@ COOKIE = "copolicy_rater_session"
 PLAYBACK_SLACK_S = 0.25  # a submission may come this much before the clip's duration has passed since it was served
 SESSION_LIFETIME_S = 12 * 3600.0  # a session ends this long after the link opened it
 SESSIONS_PER_RATER = 4  # opening a link again ends that rater's oldest session beyond this many
+AUDIO_CHUNK = 64 * 1024  # bytes a write of the audio response
 SCALE = ((0, "bad"), (20, "poor"), (40, "fair"), (60, "good"), (80, "excellent"))  # BS.1534's labelled ranges
 
 AXIS_HELP = {
@@ -156,12 +159,22 @@ class SessionStore:
         with study_lock(self.study, shared=True):
             return self._live(self._read(), time.time()).get(sid)
 
-    def served(self, sid: str, clip_id: str) -> None:
-        """Note the first time the rater's current clip was served in this session."""
+    def sent(self, sid: str, clip_id: str, start: int, stop: int, first_byte_time: float) -> None:
+        """Note that bytes [start, stop) of the clip's audio went out to session `sid` (merged with
+        what went out before) and when its first bytes did."""
         with study_lock(self.study):
             sessions = self._read()
             if sid in sessions:
-                sessions[sid]["served"].setdefault(clip_id, time.time())
+                session = sessions[sid]
+                session["served"].setdefault(clip_id, first_byte_time)
+                spans = sorted([*session.setdefault("sent", {}).get(clip_id, []), [start, stop]])
+                merged = [spans[0]]
+                for a, b in spans[1:]:
+                    if a <= merged[-1][1]:
+                        merged[-1][1] = max(merged[-1][1], b)
+                    else:
+                        merged.append([a, b])
+                session["sent"][clip_id] = merged
                 self._write(sessions)
 
     def delete(self, sid: str) -> None:
@@ -219,7 +232,9 @@ class RatingSite:
             raise RatingImportError(f"clip {clip_id!r} is not your next clip; clips are rated in your assigned order")
         clip = self.clips[clip_id]
         served = session["served"].get(clip_id)
-        if form.get("played") != "1" or served is None or time.time() - served < clip["duration_s"] - PLAYBACK_SLACK_S:
+        size = (self.study / clip["audio_path"]).stat().st_size
+        whole = session.get("sent", {}).get(clip_id) == [[0, size]]
+        if form.get("played") != "1" or not whole or served is None or time.time() - served < clip["duration_s"] - PLAYBACK_SLACK_S:
             raise RatingImportError("play the clip to its end before rating it")
         rows = []
         now = dt.datetime.now(dt.UTC)
@@ -253,7 +268,7 @@ def _slider(axis: str) -> str:
 
 def create_app(study: Path | str):
     """The Flask app of the rating page for `study`."""
-    from flask import Flask, abort, jsonify, make_response, redirect, request, send_file, url_for
+    from flask import Flask, Response, abort, jsonify, make_response, redirect, request, send_file, url_for
 
     site = RatingSite(study)
     app = Flask("copolicy.ratings")
@@ -370,8 +385,39 @@ def create_app(study: Path | str):
         path = site.audio_path(rater, clip_id) if rater else None
         if path is None:
             abort(404)
-        site.sessions.served(sid, clip_id)
-        return audio_response(path)
+        size = path.stat().st_size
+        start, stop, status = 0, size, 200
+        if request.range is not None:
+            span = request.range.range_for_length(size)
+            if span is None:
+                response = make_response("", 416)
+                response.headers["Content-Range"] = f"bytes */{size}"
+                return response
+            (start, stop), status = span, 206
+
+        def body():
+            """The bytes as they go out; what went out is recorded when the response ends (a HEAD
+            sends none, a client that stops listening counts only what it got)."""
+            sent, first = start, None
+            try:
+                with open(path, "rb") as handle:
+                    handle.seek(start)
+                    while sent < stop:
+                        chunk = handle.read(min(AUDIO_CHUNK, stop - sent))
+                        if not chunk:
+                            break
+                        first = first if first is not None else time.time()
+                        yield chunk
+                        sent += len(chunk)
+            finally:
+                if sent > start:
+                    site.sessions.sent(sid, clip_id, start, sent, first)
+
+        response = Response(body(), status, mimetype="audio/wav", direct_passthrough=True)
+        response.headers.update({"Content-Length": str(stop - start), "Accept-Ranges": "bytes", "Cache-Control": "no-store"})
+        if status == 206:
+            response.headers["Content-Range"] = f"bytes {start}-{stop - 1}/{size}"
+        return response
 
     @app.get("/seed/<clip_id>")
     def seed(clip_id: str):

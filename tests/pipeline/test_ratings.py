@@ -56,14 +56,14 @@ def test_unequal_conditions_and_missing_audio_are_refused(tmp_path):
     for name in "abc":
         (tmp_path / f"{name}.wav").write_bytes(b"RIFF")
     specs = [
-        ClipSpec(str(tmp_path / "a.wav"), 1, "x"),
-        ClipSpec(str(tmp_path / "b.wav"), 1, "x"),
-        ClipSpec(str(tmp_path / "c.wav"), 1, "y"),
+        ClipSpec(str(tmp_path / "a.wav"), "x"),
+        ClipSpec(str(tmp_path / "b.wav"), "x"),
+        ClipSpec(str(tmp_path / "c.wav"), "y"),
     ]
     with pytest.raises(ValueError, match="same number of clips"):
         create_study(tmp_path / "s", specs, ["r"])
     with pytest.raises(FileNotFoundError, match="nope.wav: clip audio not found"):
-        create_study(tmp_path / "s", [ClipSpec(str(tmp_path / "nope.wav"), 1, "x")], ["r"])
+        create_study(tmp_path / "s", [ClipSpec(str(tmp_path / "nope.wav"), "x")], ["r"])
 
 
 def _csv(path, rows):
@@ -177,9 +177,14 @@ def test_ids_and_orders_come_from_a_secret_not_from_the_inputs(tmp_path):
 
 
 def test_a_clip_takes_only_its_design_axes(tmp_path):
+    import soundfile as sf
+
     source = tmp_path / "c.wav"
-    source.write_bytes(b"RIFF")
-    specs = [ClipSpec(str(source), 1, c, axes=("intent", "novelty", "coherence")) for c in ("x", "y")]
+    (tmp_path / "bad.wav").write_bytes(b"RIFF")
+    with pytest.raises(ValueError, match="bad.wav: not readable audio"):
+        create_study(tmp_path / "u", [ClipSpec(str(tmp_path / "bad.wav"), "x")], ["r"])
+    sf.write(source, np.zeros(2205, dtype=np.float32), 22050)
+    specs = [ClipSpec(str(source), c, axes=("intent", "novelty", "coherence")) for c in ("x", "y")]
     create_study(tmp_path / "s", specs, ["r"], created=STUDY_CREATED)
     clip = read_table(tmp_path / "s", CLIPS_FILE).column("clip_id")[0].as_py()
     now = dt.datetime(2026, 12, 1, tzinfo=dt.UTC)
@@ -188,7 +193,7 @@ def test_a_clip_takes_only_its_design_axes(tmp_path):
             tmp_path / "s", [{"rater_id": "r", "clip_id": clip, "axis": "complementarity", "score": 50.0, "time": now, "source": "human"}]
         )
     with pytest.raises(ValueError, match="axes"):
-        create_study(tmp_path / "t", [ClipSpec(str(source), 1, "x", axes=("beauty",))], ["r"])
+        create_study(tmp_path / "t", [ClipSpec(str(source), "x", axes=("beauty",))], ["r"])
 
 
 def test_human_and_computational_agreement_are_kept_apart_and_raters_are_screened(study):
@@ -272,3 +277,76 @@ def test_reads_never_meet_a_half_written_table(study):
     done.set()
     thread.join()
     assert not failures and read_table(study, RATINGS_FILE).num_rows == len(rows)
+
+
+def _tone(path, seconds: float, rate: int = 22050):
+    import soundfile as sf
+
+    t = np.arange(int(seconds * rate)) / rate
+    sf.write(path, (0.3 * np.sin(2 * np.pi * 440 * t)).astype(np.float32), rate)
+    return path
+
+
+def test_served_copies_match_no_public_file_and_a_group_shares_one_length_and_size(tmp_path):
+    """Blinding against regeneration: cocreate is deterministic, so a served file equal to its clip
+    would be identified by its hash; and a silence control must not be the smallest file."""
+    import hashlib
+
+    import soundfile as sf
+
+    from pipeline.ratings.served_audio import GAIN_DB_MAX
+    from pipeline.ratings.study import AUDIO_SECRET_FILE
+
+    sources = {("s1", "policy"): 2.0, ("s1", "silence"): 0.0, ("s1", "short"): 0.5, ("s2", "policy"): 1.0, ("s2", "silence"): 0.0}
+    sources |= {("s2", "short"): 0.25}
+    specs = []
+    for (session, condition), seconds in sources.items():
+        path = _tone(tmp_path / f"{session}-{condition}.wav", seconds) if seconds else tmp_path / f"{session}-{condition}.wav"
+        if not seconds:
+            sf.write(path, np.zeros(1, dtype=np.float32), 22050)
+        specs.append(ClipSpec(str(path), condition, group=session, listener_brief=session))
+    studies = [tmp_path / "a", tmp_path / "b"]
+    for study in studies:
+        create_study(study, specs, ["r"])
+    public = {hashlib.sha256(p.read_bytes()).hexdigest() for p in tmp_path.glob("*.wav")}
+    for study in studies:
+        clips = {c["clip_id"]: c for c in read_table(study, CLIPS_FILE).to_pylist()}
+        key = {k["clip_id"]: k for k in read_table(study, KEY_FILE).to_pylist()}
+        by_group: dict[str, set] = {}
+        for clip_id, clip in clips.items():
+            served = study / clip["audio_path"]
+            assert hashlib.sha256(served.read_bytes()).hexdigest() not in public  # no public file is a served file
+            analysis = study / key[clip_id]["analysis_path"]
+            assert hashlib.sha256(analysis.read_bytes()).hexdigest() == key[clip_id]["source_sha256"]  # the analysis reads the clip itself
+            info = sf.info(served)
+            by_group.setdefault(key[clip_id]["listener_brief"], set()).add((served.stat().st_size, info.frames, clip["duration_s"]))
+        assert all(len(shapes) == 1 for shapes in by_group.values()), by_group  # one size, one length, one duration a group
+        assert (study / AUDIO_SECRET_FILE).stat().st_mode & 0o777 == 0o600
+        for private in ("key", "key/analysis", "private"):
+            assert (study / private).stat().st_mode & 0o777 == 0o700
+        assert (study / KEY_FILE).stat().st_mode & 0o777 == 0o600
+    # a policy clip's served copy is the clip, inaudibly changed: within the gain bound, plus ~1 LSB of dither
+    a = studies[0]
+    clip = next(
+        c
+        for c, k in {k["clip_id"]: k for k in read_table(a, KEY_FILE).to_pylist()}.items()
+        if k["condition"] == "policy" and k["listener_brief"] == "s1"
+    )
+    served, _ = sf.read(a / f"audio/{clip}.wav")
+    source, _ = sf.read(tmp_path / "s1-policy.wav")
+    lag = int(np.argmax(np.abs(served[:2000]) > 1e-3)) - int(np.argmax(np.abs(source[:2000]) > 1e-3))
+    aligned = served[lag : lag + len(source)]
+    ratio = np.dot(aligned, source) / np.dot(source, source)
+    assert abs(20 * np.log10(ratio)) <= GAIN_DB_MAX + 0.01 and np.max(np.abs(aligned - ratio * source)) < 4 / 32768
+    hashes = [{hashlib.sha256(p.read_bytes()).hexdigest() for p in (s / "audio").glob("clip-*.wav")} for s in studies]
+    assert not hashes[0] & hashes[1]  # two builds of the same clips: two secrets, no served file in common
+
+
+def test_files_on_disk_follow_no_condition_order(study):
+    """Inode numbers (creation order) of the served files are a secret permutation, not the conditions' order."""
+    key = {k["clip_id"]: k["condition"] for k in read_table(study, KEY_FILE).to_pylist()}
+    by_inode = sorted(key, key=lambda c: (study / "audio" / f"{c}.wav").stat().st_ino)
+    runs = sum(1 for a, b in zip(by_inode, by_inode[1:]) if key[a] != key[b])
+    assert runs > len(CONDITIONS) - 1  # grouped by condition would change condition only twice (p ≈ 2e-4 by chance)
+    mtimes = {(study / "audio" / f"{c}.wav").stat().st_mtime for c in key}
+    assert len(mtimes) == 1

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from pipeline.ratings.schemas import AXES
+from pipeline.ratings.served_audio import LEAD_IN_MAX_S
 from pipeline.ratings.study import KEY_FILE, RATINGS_FILE, rater_tokens, read_table
 from pipeline.ratings.web import COOKIE, create_app, make_server, rater_links
 from tests.helpers import make_study
@@ -37,8 +38,10 @@ def _field(html: str, name: str) -> str:
     return html.split(f'name="{name}" value="')[1].split('"')[0]
 
 
-def _play(client, clip: str, wait_s: float = CLIP_S - 0.24) -> None:
-    assert client.get(f"/audio/{clip}").status_code == 200
+def _play(client, clip: str, wait_s: float = CLIP_S + LEAD_IN_MAX_S - 0.24) -> None:
+    """Download the clip's audio (every byte: the page counts what went out) and wait for most of it to play."""
+    answer = client.get(f"/audio/{clip}")
+    assert answer.status_code == 200 and answer.data
     time.sleep(wait_s)
 
 
@@ -357,3 +360,27 @@ def test_a_port_in_use_is_one_line_naming_the_address(study, capsys):
         assert err.count("\n") == 1 and f"--port {server.port}: cannot listen there" in err
     finally:
         server.server_close()
+
+
+def _form(html: str, value: int = 50) -> dict:
+    return {"csrf": _field(html, "csrf"), "clip_id": _field(html, "clip_id"), "played": "1", **{a: str(value) for a in AXES}}
+
+
+def test_playback_means_bytes_sent_a_head_or_a_partial_download_counts_for_nothing(study):
+    client = create_app(study).test_client()
+    page = _open(client, study, "alice")
+    clip = _field(page.text, "clip_id")
+    head = client.head(f"/audio/{clip}")
+    size = int(head.headers["Content-Length"])
+    assert head.status_code == 200 and head.headers["Accept-Ranges"] == "bytes"
+    time.sleep(CLIP_S + LEAD_IN_MAX_S)
+    assert client.post("/rate", data=_form(page.text)).status_code == 400  # a HEAD started no timer
+    first = client.get(f"/audio/{clip}", headers={"Range": f"bytes=0-{size // 2 - 1}"})
+    assert first.status_code == 206 and len(first.data) == size // 2 and first.headers["Content-Range"] == f"bytes 0-{size // 2 - 1}/{size}"
+    time.sleep(CLIP_S + LEAD_IN_MAX_S)
+    assert client.post("/rate", data=_form(page.text)).status_code == 400  # half the audio is not the clip
+    rest = client.get(f"/audio/{clip}", headers={"Range": f"bytes={size // 2}-"})
+    assert rest.status_code == 206 and first.data + rest.data == client.get(f"/audio/{clip}").data
+    assert client.get(f"/audio/{clip}", headers={"Range": f"bytes={size}-"}).status_code == 416
+    saved = client.post("/rate", data=_form(page.text))
+    assert saved.status_code == 200 and 'id="saved"' in saved.text  # every byte went out, and the clip's time has passed
