@@ -611,6 +611,7 @@ stages:
       - pipeline/ratings/__init__.py
       - pipeline/ratings/aggregate.py
       - pipeline/ratings/schemas.py
+      - pipeline/ratings/served_audio.py
       - pipeline/ratings/study.py
       - pipeline/ray_cluster.py
       - pipeline/record/__init__.py
