@@ -61,6 +61,9 @@ def claim_output(
             )
     if resolved.is_file():
         raise OutputError(f"{option} {path}: is a file; expected a folder for `copolicy {command}` to write")
+    above = next((p for p in resolved.parents if p.exists()), None)
+    if above is not None and not above.is_dir():
+        raise OutputError(f"{option} {path}: {above} is a file, so no folder can be made under it")
     if resolved.is_dir() and any(resolved.iterdir()) and not force:
         owner = owner_of(resolved)
         if owner != command:

@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from copolicy.options import add_params_options, non_negative_number, positive_number
+from copolicy.options import add_params_options, beats_per_bar, non_negative_number, tempo_bpm
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -30,13 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument("--session", required=True, help="session id in the sessions file")
     s.add_argument("--clip", type=Path, required=True, help="audio file (WAV, FLAC, ...; mono or mixed down)")
-    s.add_argument("--tempo", type=positive_number, required=True, help="BPM of the clip")
+    s.add_argument("--tempo", type=tempo_bpm, required=True, help="BPM of the clip")
     s.add_argument("--response-start", type=non_negative_number, required=True, help="seconds: where the robot's part starts")
     s.add_argument("--sessions", help="built-in session set or a YAML/JSON file (default: params cocreate.sessions)")
     s.add_argument(
         "--seed-start", type=non_negative_number, help="seconds: where the human's seed starts (default: the session set's lead_in_s)"
     )
-    s.add_argument("--meter-beats", type=positive_number, default=4.0, help="beats per bar (default 4)")
+    s.add_argument("--meter-beats", type=beats_per_bar, default=4.0, help="beats per bar (default 4)")
     add_params_options(s)
     s.set_defaults(handler=run)
 

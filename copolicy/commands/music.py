@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from copolicy.options import add_params_options, positive_number
+from copolicy.options import add_params_options, tempo_bpm
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,7 +18,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--unknown-instrument uses yin instead), and quantise to the beat grid at --tempo (quarter-note BPM).",
     )
     t.add_argument("audio", type=Path, help="WAV/FLAC/OGG file (mono or mixed down)")
-    t.add_argument("--tempo", type=positive_number, required=True, help="session tempo, quarter-note BPM")
+    t.add_argument("--tempo", type=tempo_bpm, required=True, help="session tempo, quarter-note BPM")
     t.add_argument("--instrument", type=Path, help="instrument JSON")
     t.add_argument("--unknown-instrument", action="store_true", help="no instrument model: pitch by yin")
     add_params_options(t)

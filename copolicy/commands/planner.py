@@ -8,7 +8,7 @@ import logging
 from pathlib import Path
 
 from copolicy.commands.anchors import DEFAULT_BANK
-from copolicy.options import add_params_options, port_number, positive_number
+from copolicy.options import add_params_options, port_number, tempo_bpm
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--occluded", default="", help="comma-separated tubes hidden by occluders")
     p.add_argument("--vibrating", default="", help="comma-separated tubes still swinging")
     p.add_argument("--unreachable", default="", help="comma-separated tubes no arm can reach")
-    p.add_argument("--tempo", type=positive_number, help="tempo in BPM (default: the planner's choice)")
+    p.add_argument("--tempo", type=tempo_bpm, help="tempo in BPM (default: the planner's choice)")
     p.add_argument("--frame", type=Path, help="the egocentric frame (PNG) for the vision-language backends (transformers, openai)")
     p.add_argument("--planner", default="anchored", choices=sorted(PLANNERS))
     p.add_argument("--bank", type=Path, default=DEFAULT_BANK)
@@ -41,6 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--endpoint", help="openai: base URL, e.g. http://127.0.0.1:8000/v1")
     p.add_argument("--model", default="Qwen/Qwen2.5-VL-7B-Instruct", help="openai: served model name")
     p.add_argument("--midi", type=Path, help="also write seed + response as MIDI")
+    p.add_argument("--force", action="store_true", help="replace an existing --midi file that `copolicy plan` did not write")
     add_params_options(p)
     p.set_defaults(handler=run)
 
@@ -109,13 +110,15 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.anchors.bank import AnchorBank
     from pipeline.music.instrument import Instrument
     from pipeline.music.transcribe import load_audio, transcribe
-    from pipeline.planner.midi import write_midi
+    from pipeline.planner.midi import check_midi_target, write_midi
     from pipeline.planner.request import PlanRequest
     from pipeline.planner.service import plan_record
     from pipeline.planner.variation import respond
 
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     params = params_from_args(args)
+    if args.midi:
+        check_midi_target(args.midi, args.force)  # before any planning: nothing is written on a bad path
     instrument = params.world.rack.notes
     if args.seed_notes:
         items = [s.split(":") for s in _notes(args.seed_notes)]

@@ -214,4 +214,7 @@ def load_audio(path: Path | str) -> tuple[np.ndarray, int]:
         data, sr = sf.read(str(path), dtype="float32", always_2d=True)
     except Exception as exc:
         raise ValueError(f"{path}: not a readable audio file ({exc})") from None
+    bad = int(np.count_nonzero(~np.isfinite(data)))
+    if bad:
+        raise ValueError(f"{path}: {bad} of {data.size} samples are NaN or infinite; expected finite audio")
     return data.mean(axis=1), int(sr)

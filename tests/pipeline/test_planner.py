@@ -2,6 +2,7 @@ import http.server
 import json
 import logging
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -361,6 +362,22 @@ def test_the_plan_service_answers_like_the_cli_and_rejects_bad_requests(small_ba
         ):
             status, reply = post(bad)
             assert status == 400 and field in reply["error"], (bad, reply)
+        status, reply = post(b'{"instruction": "\\ud800", "seed_notes": ["C4"]}')  # a lone surrogate, JSON-escaped
+        assert status == 400 and "lone surrogate" in reply["error"]
+        started = time.perf_counter()
+        status, reply = post(json.dumps({**body, "seed_notes": ["C4"] * 5000, "seed_durations_beats": [1] * 5000}).encode())
+        assert status == 413 and "at most 64 notes" in reply["error"] and time.perf_counter() - started < 2.0  # bounded work
+        assert post(b" " * (64 * 1024 + 1))[0] == 413
+        import http.client
+
+        for length in ("abc", "-1"):
+            connection = http.client.HTTPConnection("127.0.0.1", server.server_address[1], timeout=10)
+            connection.putrequest("POST", "/plan")
+            connection.putheader("Content-Length", length)
+            connection.endheaders()
+            answer = connection.getresponse()
+            assert answer.status == 400 and "Content-Length" in json.loads(answer.read())["error"]
+            connection.close()
     finally:
         server.shutdown()
         server.server_close()
