@@ -149,16 +149,20 @@ def create_study(
     audio_secret = secrets.token_bytes(32)
     with atomic_open(root / AUDIO_SECRET_FILE, "wb") as handle:
         handle.write(audio_secret)
+    write_order = rng.permutation(len(clips))  # inode numbers and change times follow no condition
     served = write_served(
         [ServedClip(Path(c.source_path), root / rel, c.group, ids[i]) for i, (c, rel) in enumerate(zip(clips, audio))],
         audio_secret,
-        rng.permutation(len(clips)),  # the write order: inode numbers and change times follow no condition
+        write_order,
     )
-    for source, rel in [(c.source_path, rel) for c, rel in zip(clips, analysis)] + list(seeds.items()):
+    for i in rng.permutation(len(clips)):
+        with atomic_open(root / analysis[i], "wb") as handle:
+            handle.write(Path(clips[i].source_path).read_bytes())
+    for source, rel in seeds.items():
         with atomic_open(root / rel, "wb") as handle:
             handle.write(Path(source).read_bytes())
-    for rel in audio + list(seeds.values()):
-        os.utime(root / rel, (stamp, stamp))  # every file the same time: no order by mtime
+    for rel in [audio[i] for i in write_order] + list(seeds.values()):
+        os.utime(root / rel, (stamp, stamp))  # every file the same time (no order by mtime), touched in the secret order
     shuffled = rng.permutation(len(clips))  # the clip table's row order carries no condition either
     clip_rows = [
         {

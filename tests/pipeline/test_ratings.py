@@ -343,10 +343,12 @@ def test_served_copies_match_no_public_file_and_a_group_shares_one_length_and_si
 
 
 def test_files_on_disk_follow_no_condition_order(study):
-    """Inode numbers (creation order) of the served files are a secret permutation, not the conditions' order."""
+    """Inode numbers (creation order) and change times of the served files follow a secret
+    permutation, not the conditions' order."""
     key = {k["clip_id"]: k["condition"] for k in read_table(study, KEY_FILE).to_pylist()}
-    by_inode = sorted(key, key=lambda c: (study / "audio" / f"{c}.wav").stat().st_ino)
-    runs = sum(1 for a, b in zip(by_inode, by_inode[1:]) if key[a] != key[b])
-    assert runs > len(CONDITIONS) - 1  # grouped by condition would change condition only twice (p ≈ 2e-4 by chance)
+    for attribute in ("st_ino", "st_ctime_ns"):
+        ordered = sorted(key, key=lambda c: getattr((study / "audio" / f"{c}.wav").stat(), attribute))
+        changes = sum(1 for a, b in zip(ordered, ordered[1:]) if key[a] != key[b])
+        assert changes > len(CONDITIONS) - 1, attribute  # grouped by condition would change only twice (p ≈ 2e-4 by chance)
     mtimes = {(study / "audio" / f"{c}.wav").stat().st_mtime for c in key}
     assert len(mtimes) == 1
