@@ -89,7 +89,16 @@ def study_lock(root: Path | str, shared: bool = False) -> Iterator[None]:
     open file each time): every write runs under the exclusive lock, every read of a mutable table
     under the shared one. Not re-entrant: a holder of the exclusive lock reads with `_read_unlocked`."""
     path = Path(root) / LOCK_FILE
-    with open(path, "a") as handle:
+    if not Path(root).is_dir():
+        raise FileNotFoundError(f"{root}: no study there; create the study first")
+    try:
+        handle = open(path, "a")  # noqa: SIM115 - closed by the `with` below; a read-only study needs the except
+    except OSError:  # a study on read-only storage: nobody can write it, so a reader needs no lock
+        if not shared:
+            raise
+        yield
+        return
+    with handle:
         fcntl.flock(handle, fcntl.LOCK_SH if shared else fcntl.LOCK_EX)
         try:
             yield

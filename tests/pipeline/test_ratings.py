@@ -352,3 +352,23 @@ def test_files_on_disk_follow_no_condition_order(study):
         assert changes > len(CONDITIONS) - 1, attribute  # grouped by condition would change only twice (p ≈ 2e-4 by chance)
     mtimes = {(study / "audio" / f"{c}.wav").stat().st_mtime for c in key}
     assert len(mtimes) == 1
+
+
+def test_a_missing_study_is_named_and_a_read_only_one_can_still_be_read(study, tmp_path, capsys, monkeypatch):
+    import builtins
+
+    from copolicy.cli import main
+    from pipeline.ratings import study as study_module
+
+    assert main(["ratings", "summary", "--study", str(tmp_path / "nope")]) == 2
+    assert "nope: no study there; create the study first" in capsys.readouterr().err
+
+    def read_only_storage(path, mode="r", *args, **kwargs):
+        if "a" in mode or "w" in mode:
+            raise PermissionError(13, "Read-only file system", str(path))
+        return builtins.open(path, mode, *args, **kwargs)
+
+    monkeypatch.setattr(study_module, "open", read_only_storage, raising=False)
+    assert read_table(study, CLIPS_FILE).num_rows == 12  # a reader needs no lock where nobody can write
+    with pytest.raises(PermissionError):
+        append_ratings(study, [])  # a writer never goes on without the lock

@@ -294,8 +294,9 @@ def test_two_raters_complete_the_study_in_a_headless_browser_across_a_restart(st
         SCREENSHOT.parent.mkdir(exist_ok=True)
         shutil.copyfile(shot, SCREENSHOT)
     summary = subprocess.run(
-        [sys.executable, "-m", "copolicy.cli", "ratings", "summary", "--study", str(study)], capture_output=True, text=True, check=True
+        [sys.executable, "-m", "copolicy.cli", "ratings", "summary", "--study", str(study)], capture_output=True, text=True
     )
+    assert summary.returncode == 0, f"ratings summary: rc {summary.returncode}\n{summary.stderr[-3000:]}"
     for condition in CONDITIONS:
         assert condition in summary.stdout
     assert "n=4 (2 clips, 2 raters)" in summary.stdout and "agreement, human raters: intent" in summary.stdout
