@@ -266,7 +266,7 @@ def _read_unlocked(path: Path) -> pa.Table:
         data = path.read_bytes()
     except FileNotFoundError:
         raise FileNotFoundError(f"{path}: missing; create the study first") from None
-    return pq.read_table(pa.BufferReader(data))
+    return pq.read_table(pa.BufferReader(data), use_threads=False)  # small tables; no thread pool left running at exit
 
 
 def append_ratings(root: Path | str, rows: list[dict], where: str = "ratings") -> int:
