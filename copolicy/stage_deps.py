@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import ast
 import shlex
+import shutil
 import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -153,20 +154,30 @@ class Stage:
 
 
 def dvc_stages(root: Path = ROOT) -> list[Stage]:
-    """The stages of `root/dvc.yaml`, templates resolved by DVC itself."""
+    """The stages of `root/dvc.yaml`, templates resolved by DVC itself.
+
+    DVC reads `dvc.yaml` and `params.yaml` from a private copy: loading the project itself would also
+    read `dvc.lock`, which a `dvc repro` running beside this reader rewrites in place."""
+    import tempfile
+
     from dvc.repo import Repo
 
-    with Repo(str(root)) as repo:
-        return [
-            Stage(
-                stage.addressing,
-                stage.addressing.split("@")[0],
-                stage.cmd,
-                tuple(d.def_path for d in stage.deps),
-                tuple(o.def_path for o in stage.outs),
-            )
-            for stage in repo.index.stages
-        ]
+    with tempfile.TemporaryDirectory(prefix="copolicy-stages-") as scratch:
+        for name in ("dvc.yaml", "params.yaml"):
+            if (root / name).exists():
+                shutil.copyfile(root / name, Path(scratch) / name)
+        Repo.init(scratch, no_scm=True).close()
+        with Repo(scratch) as repo:
+            return [
+                Stage(
+                    stage.name,
+                    stage.name.split("@")[0],
+                    stage.cmd,
+                    tuple(d.def_path for d in stage.deps),
+                    tuple(o.def_path for o in stage.outs),
+                )
+                for stage in repo.index.stages
+            ]
 
 
 def missing_deps(stages: list[Stage], root: Path = ROOT) -> list[str]:

@@ -42,6 +42,14 @@ def test_a_missing_module_is_named_with_its_stage(stages):
     assert f"{collect.address}: pipeline/record/collect.py" in problems
 
 
+def test_stages_are_read_while_a_repro_beside_them_is_halfway_through_dvc_lock(tmp_path, stages):
+    # `.ci/run` runs the tests beside a smoke `dvc repro` in the same clone, which rewrites dvc.lock in place
+    for name in ("dvc.yaml", "params.yaml"):
+        (tmp_path / name).write_text((ROOT / name).read_text())
+    (tmp_path / "dvc.lock").write_text("schema: '2.0'\nstages:\n  collect:\n    cmd: copol")
+    assert dvc_stages(tmp_path) == stages
+
+
 def test_the_parameter_loader_imports_no_implementation_code():
     files = {str(p) for p in import_closure(["copolicy.params"])}
     heavy = {"pipeline/anchors/bank.py", "pipeline/dataset/build.py", "pipeline/dataset/perception.py", "pipeline/teleop/operator.py"}
