@@ -166,7 +166,8 @@ def dvc_stages(root: Path = ROOT) -> list[Stage]:
         for name in ("dvc.yaml", "params.yaml"):
             if (root / name).exists():
                 shutil.copyfile(root / name, Path(scratch) / name)
-        Repo.init(scratch, no_scm=True).close()
+        (Path(scratch) / ".dvc").mkdir()
+        (Path(scratch) / ".dvc" / "config").write_text("[core]\n    no_scm = true\n")  # what `dvc init --no-scm` writes, without its banner
         with Repo(scratch) as repo:
             return [
                 Stage(
