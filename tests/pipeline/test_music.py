@@ -146,3 +146,25 @@ def test_the_simulators_room_noise_and_servo_hum_alone_give_no_notes():
     for seed in range(6):
         background = synthesize([], freqs, (), 2.0, SoundConfig(), 22050, np.random.default_rng(seed))
         assert transcribe(background, 22050, 120.0, Instrument.nominal(DIATONIC7)) == [], seed
+
+
+def test_the_strike_recogniser_hears_a_re_strike_at_any_phase_of_the_ringing():
+    from pipeline.music.strike_hearing import hear_strikes
+
+    rng = np.random.default_rng(9)
+    for gap_s in np.linspace(0.3, 0.9, 13):  # the second strike meets the first's vibration at 13 phases
+        audio = _session([4, 4], [0.3, 0.3 + float(gap_s)], RACK, rng)
+        notes = hear_strikes(audio, 22050, 120.0, Instrument.nominal(DIATONIC7))
+        assert [n.note for n in notes] == ["G4", "G4"], gap_s
+        assert abs(notes[1].onset_s - (0.3 + gap_s)) < 0.01  # the onset sits at the attack
+
+
+def test_the_strike_recogniser_hears_nothing_in_noise_and_hum():
+    from pipeline.music.strike_hearing import hear_strikes
+
+    freqs = np.array(Instrument.nominal(DIATONIC7).fundamentals_hz)
+    for seed in range(4):
+        background = synthesize([], freqs, (), 2.0, SoundConfig(), 22050, np.random.default_rng(seed))
+        noise = (np.random.default_rng(seed).standard_normal(22050 * 2) * 0.01).astype(np.float32)
+        assert hear_strikes(background, 22050, 120.0, Instrument.nominal(DIATONIC7)) == [], seed
+        assert hear_strikes(noise, 22050, 120.0, Instrument.nominal(DIATONIC7)) == [], seed

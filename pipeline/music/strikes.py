@@ -1,0 +1,167 @@
+"""Which notes an onset newly sounds, by what the strike adds to the sound, not by energy gain.
+
+A tube that is still ringing when it is struck again (a re-strike), or a note struck a few tens of
+milliseconds after another player's note (a collision or unison), is heard by what is *new*:
+
+1. **Ringing subtraction.** Over the window before the onset (`ringing_s`, from just after the
+   previous onset), the signal is fitted by least squares with one sinusoid (cosine and sine, so
+   any phase) at every partial of every note of the instrument; that fit, continued past the
+   onset, is the ringing a listener expects to keep hearing. The residual after the onset (up to
+   `listen_s`, or just before the next onset) is the sound the onset added. A new strike's partials
+   appear in it at full size whatever the phase at which they meet the old vibration, which is
+   what an energy-gain test cannot see (E-049: a re-strike of a ringing tube measured a gain of
+   2-4, about like a tube that only keeps ringing).
+2. **Note pursuit.** The residual is explained note by note: the note whose partials (fitted at
+   any phase) take the most energy out of it is the strike; its fit is removed and the next note
+   is tried (up to `max_notes`, each at least `chord_ratio` of the first one's energy), so the
+   leakage of one note into a neighbour's partial bands is explained away before the neighbour
+   is considered.
+
+A note is newly struck when its new energy is at least `min_new_ratio` of the energy it was
+ringing with (the ringing's continuation is not exact: decay over the window, a partial slightly
+off the instrument's ratios) and at least `min_snr` times what the clip's quietest window holds
+in its partials (room noise, hum). Limits (E-053): two strikes of one tube closer than ~40 ms
+are one onset to the onset detector and are heard as one note.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.music.instrument import Instrument
+
+GUARD_S = 0.003  # the windows stop this far from an onset (the attack's first samples)
+LISTEN_DELAY_S = 0.005  # the residual is read from this long after the onset
+MIN_RINGING_S = 0.03  # a shorter window before the onset fits no ringing (the whole sound after it counts as new)
+MIN_LISTEN_S = 0.02  # an onset with less sound than this before the next one is not analysed
+NYQUIST_MARGIN_HZ = 200.0  # partials this close to Nyquist are left out of the model
+RINGING_OVER_FLOOR = 10.0  # a note rings when its fitted energy is this many times the quiet stretches'
+
+
+@dataclass(frozen=True)
+class NewNote:
+    """A note an onset newly sounds."""
+
+    index: int  # the instrument's note index
+    energy: float  # its share of the residual's energy over the listening window (sum of squares)
+    new_ratio: float  # energy over the energy it was ringing with before the onset
+    snr: float  # energy over what the clip's quietest window holds in its partials
+    share: float  # energy over the residual's whole energy (0..1): how much of the new sound it explains
+    onset_weight: float  # its energy in the first half of the window over the second half's
+    was_ringing: bool  # the note rang before the onset (its ringing was continued and subtracted)
+
+
+def _solve(basis: np.ndarray, x: np.ndarray, ridge: float) -> np.ndarray:
+    """Least-squares coefficients of `x` (n,) on `basis` (n, m), Tikhonov-regularised relative to its mean diagonal."""
+    gram = basis.T @ basis
+    scale = ridge * np.trace(gram) / len(gram) + 1e-12
+    return np.linalg.solve(gram + scale * np.eye(len(gram)), basis.T @ x)
+
+
+class StrikeAnalyser:
+    """New-note analysis of one clip (mono float audio at `sample_rate` Hz) on one instrument."""
+
+    def __init__(
+        self,
+        audio: np.ndarray,
+        sample_rate: int,
+        instrument: Instrument,
+        ringing_s: float,
+        listen_s: float,
+        ridge: float = 1e-3,
+    ) -> None:
+        self.y = np.asarray(audio, dtype=np.float64)
+        self.sr = sample_rate
+        self.ringing_s = ringing_s
+        self.listen_s = listen_s
+        self.ridge = ridge
+        top = sample_rate / 2 - NYQUIST_MARGIN_HZ
+        self.partials = [np.array([f0 * r for r in instrument.partial_ratios if f0 * r < top]) for f0 in instrument.fundamentals_hz]
+        self.all_partials = np.concatenate(self.partials)
+        self.floor = self._floor_energy()
+
+    def _basis(self, freqs: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """(len(t), 2 len(freqs)): cosines then sines at `freqs` Hz, `t` seconds from the onset."""
+        phase = 2 * np.pi * t[:, None] * freqs[None, :]
+        return np.concatenate([np.cos(phase), np.sin(phase)], axis=1)
+
+    def _note_energy(self, x: np.ndarray, t: np.ndarray, note: int) -> float:
+        """Energy of `x` (n,) in the note's partials, each at any phase."""
+        basis = self._basis(self.partials[note], t)
+        fit = basis @ _solve(basis, x, 1e-9)
+        return float(fit @ fit)
+
+    def _explained(self, x: np.ndarray, t: np.ndarray, note: int) -> np.ndarray:
+        """What of `x` the note explains, each partial free to drift in amplitude and phase across
+        the window (a linear term): a partial a little off the instrument's ratio, beating or
+        decaying is removed whole, not left to leak into a neighbour's bands."""
+        basis = self._basis(self.partials[note], t)
+        basis = np.concatenate([basis, basis * t[:, None]], axis=1)
+        return basis @ _solve(basis, x, 1e-9)
+
+    def _floor_energy(self) -> np.ndarray:
+        """Per note, the energy a listening window of the clip's quiet stretches holds in its
+        partials (room noise, hum): the median over its three quietest windows."""
+        n, hop = int(self.listen_s * self.sr), int(0.05 * self.sr)
+        starts = sorted(range(0, max(1, len(self.y) - n + 1), hop), key=lambda k: float(np.mean(self.y[k : k + n] ** 2)))
+        quiet = [self.y[k : k + n] for k in starts[:3]]
+        return np.array(
+            [np.median([self._note_energy(w, np.arange(len(w)) / self.sr, k) for w in quiet]) for k in range(len(self.partials))]
+        )
+
+    def _ringing(self, onset: int, previous_s: float | None, t_listen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(the ringing's continuation over the listening window, per-note ringing energy over it)."""
+        a = max(0, onset - int(self.ringing_s * self.sr), int((previous_s + GUARD_S) * self.sr) if previous_s is not None else 0)
+        b = onset - int(GUARD_S * self.sr)
+        if b - a < int(MIN_RINGING_S * self.sr):
+            return np.zeros(len(t_listen)), np.zeros(len(self.partials))
+        coef = _solve(self._basis(self.all_partials, (np.arange(a, b) - onset) / self.sr), self.y[a:b], self.ridge)
+        cosines, sines = np.split(coef, 2)
+        edges = np.cumsum([0] + [len(p) for p in self.partials])
+        per_sample = np.array([((cosines[lo:hi] ** 2 + sines[lo:hi] ** 2) / 2).sum() for lo, hi in zip(edges, edges[1:])])
+        # a note that rings no louder than the quiet stretches is noise the fit followed: it is not continued
+        ringing = per_sample * len(t_listen) >= RINGING_OVER_FLOOR * self.floor
+        keep = np.repeat(ringing, np.diff(edges))
+        coef = coef * np.concatenate([keep, keep])
+        return self._basis(self.all_partials, t_listen) @ coef, np.where(ringing, per_sample * len(t_listen), 0.0)
+
+    def new_notes(
+        self, onset_s: float, previous_s: float | None, next_s: float | None, max_notes: int, chord_ratio: float
+    ) -> list[NewNote]:
+        """The notes the onset at `onset_s` newly sounds, best first (at most `max_notes`); the
+        previous and next onsets (s) bound the windows."""
+        onset = int(onset_s * self.sr)
+        a, b = onset + int(LISTEN_DELAY_S * self.sr), onset + int(self.listen_s * self.sr)
+        if next_s is not None:
+            b = min(b, int((next_s - GUARD_S) * self.sr))
+        b = min(b, len(self.y))
+        if b - a < int(MIN_LISTEN_S * self.sr):
+            return []
+        t = (np.arange(a, b) - onset) / self.sr
+        ringing, ringing_energy = self._ringing(onset, previous_s, t)
+        residual = self.y[a:b] - ringing
+        total = float(residual @ residual) + 1e-30
+        out: list[NewNote] = []
+        for _ in range(max_notes):
+            energies = [self._note_energy(residual, t, k) for k in range(len(self.partials))]
+            best = int(np.argmax(energies))
+            energy = energies[best]
+            if out and energy < chord_ratio * out[0].energy:
+                break
+            explained = self._explained(residual, t, best)
+            half = len(t) // 2
+            out.append(
+                NewNote(
+                    best,
+                    energy,
+                    energy / (ringing_energy[best] + 1e-30),
+                    energy / (self.floor[best] + 1e-30),
+                    min(1.0, energy / total),
+                    float(explained[:half] @ explained[:half]) / (float(explained[half:] @ explained[half:]) + 1e-30),
+                    bool(ringing_energy[best] > 0),
+                )
+            )
+            residual = residual - explained
+        return out
