@@ -4,14 +4,17 @@ The expert-consistency check compares a policy's and the scripted expert's clean
 the same plan; it means something only if the listeners hear those notes, and hear them alike.
 Each note a performer struck is put in one context, first match wins:
 
-- ``unison``: the briefed human part has the same note within `UNISON_S`: a listener cannot tell
-  whose it is, and `listeners.robot_part` gives it to the human;
+- ``unison``: the briefed human part has the same note within `UNISON_S`: the panel's hearing
+  gives every such heard note to the human; the ringing-subtraction hearing lets the human note
+  take one, so the robot's is heard when it is an onset of its own (about 40 ms or more after the
+  human's; `listeners.Hearing`, E-053);
 - ``collision``: a human note of another pitch within `COLLISION_S`: one onset for two strikes;
 - ``re-strike``: the same tube sounded (by either player) less than `RINGING_S` before: the tube
   still rings, so the strike only adds to (or, out of phase, takes from) its partials;
 - ``free``: none of these.
 
-A note counts as heard when the listener's robot part has that note within `HEARD_S` of it (E-049).
+A note counts as heard when the listener's robot part has that note within `HEARD_S` of it (E-049);
+a heard note counts as heard-not-struck when nothing sounded that note within `HEARD_S` of it.
 """
 
 from __future__ import annotations
@@ -51,13 +54,20 @@ def heard_by_context(struck: Sequence[Note], heard: Sequence[Note], human: Seque
     return out
 
 
-def hearing_table(clips: Iterable[tuple[str, dict[str, tuple[int, int]]]]) -> list[dict]:
-    """Per performer, from (performer, `heard_by_context`) of each of its clean clips: the clip
-    count, the overall recall and, per context, heard / struck. Performers in first-seen order."""
+def heard_not_struck(heard: Sequence[Note], sounded: Sequence[Note]) -> int:
+    """Heard notes with nothing sounding that note within `HEARD_S` of them (`sounded`: every strike or clink)."""
+    return sum(not any(abs(t - u) <= HEARD_S and n == p for u, p in sounded) for t, n in heard)
+
+
+def hearing_table(clips: Iterable[tuple[str, dict[str, tuple[int, int]], int]]) -> list[dict]:
+    """Per performer, from (performer, `heard_by_context`, `heard_not_struck`) of each of its clean
+    clips: the clip count, the overall recall, per context heard / struck, and the heard notes
+    nobody struck. Performers in first-seen order."""
     rows: dict[str, dict] = {}
-    for performer, counts in clips:
-        row = rows.setdefault(performer, {"performer": performer, "clips": 0, **{c: [0, 0] for c in CONTEXTS}})
+    for performer, counts, unstruck in clips:
+        row = rows.setdefault(performer, {"performer": performer, "clips": 0, "heard_not_struck": 0, **{c: [0, 0] for c in CONTEXTS}})
         row["clips"] += 1
+        row["heard_not_struck"] += unstruck
         for context, (a, b) in counts.items():
             row[context][0] += a
             row[context][1] += b

@@ -2,7 +2,8 @@
 
 A listener gets what a human rater gets: the clip's audio and the session brief (kind, the
 human's seed with its rhythm and intended style, tempo, when the robot starts). It transcribes the
-audio with the project's note recogniser, removes the human part it was told about (notes within
+audio with the panel's note recogniser (`PANEL_HEARING`; `STRIKE_HEARING` hears every strike and
+is measured beside it, E-053), removes the human part it was told about (notes within
 80 ms and on the same pitch as a briefed human note), and scores the robot's part from the
 features of `evaluation.cocreate.features` (each in [0, 1]).
 
@@ -25,13 +26,15 @@ untouched check and check2 sessions, and are checked on every study (`evaluation
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from evaluation.cocreate.features import HUMAN_MATCH_S
 from pipeline.music.instrument import Instrument
-from pipeline.music.transcribe import TranscriberConfig, transcribe
+from pipeline.music.strike_hearing import StrikeHearingConfig, hear_strikes
+from pipeline.music.transcribe import TranscribedNote, TranscriberConfig, transcribe
 
 AXES_BY_KIND = {"semantic": ("intent", "novelty", "coherence"), "concerto": ("complementarity", "novelty", "coherence")}
 AXIS_WEIGHTS = {
@@ -63,18 +66,49 @@ class Brief:
     instrument_hz: tuple[float, ...]
 
 
-def robot_part(audio: np.ndarray, sample_rate: int, brief: Brief) -> list[tuple[float, str]]:
-    """(onset s, note) heard after the response start, the briefed human notes removed."""
-    heard = transcribe(audio, sample_rate, brief.tempo_bpm, Instrument(brief.instrument, brief.instrument_hz), HEARING)
-    human = list(zip(brief.human_onsets_s, brief.human_notes))
-    out = []
-    for n in heard:
-        if n.onset_s < brief.response_start_s - EARLY_S:
-            continue
-        if any(abs(n.onset_s - t) <= HUMAN_MATCH_S and n.note == h for t, h in human):
-            continue
-        out.append((n.onset_s, n.note))
-    return out
+def _panel_recogniser(audio: np.ndarray, sample_rate: int, tempo_bpm: float, instrument: Instrument) -> list[TranscribedNote]:
+    return transcribe(audio, sample_rate, tempo_bpm, instrument, HEARING)
+
+
+def _strike_recogniser(audio: np.ndarray, sample_rate: int, tempo_bpm: float, instrument: Instrument) -> list[TranscribedNote]:
+    return hear_strikes(audio, sample_rate, tempo_bpm, instrument, STRIKE_HEARING_CONFIG)
+
+
+@dataclass(frozen=True)
+class Hearing:
+    """How a listener hears a clip: its note recogniser (audio, Hz, BPM, instrument -> notes) and
+    how a briefed human note is told from the robot's: `one_each` (each human note takes the one
+    heard note of its pitch nearest to it within `HUMAN_MATCH_S`, so a robot note in unison heard
+    as its own onset stays the robot's) or every heard note of that pitch within `HUMAN_MATCH_S`."""
+
+    name: str
+    recognise: Callable[[np.ndarray, int, float, Instrument], list[TranscribedNote]]
+    one_each: bool
+
+
+STRIKE_HEARING_CONFIG = StrikeHearingConfig(max_notes_per_onset=2)
+PANEL_HEARING = Hearing("energy gain (the panel's; E-049)", _panel_recogniser, one_each=False)
+STRIKE_HEARING = Hearing("ringing subtraction (E-053)", _strike_recogniser, one_each=True)
+HEARINGS = (PANEL_HEARING, STRIKE_HEARING)
+
+
+def robot_part(
+    audio: np.ndarray, sample_rate: int, brief: Brief, instrument: Instrument | None = None, hearing: Hearing = PANEL_HEARING
+) -> list[tuple[float, str]]:
+    """(onset s, note) heard after the response start by `hearing`, the briefed human notes
+    removed. `instrument` (default: the brief's tubes with the chime's partial ratios) is what
+    the listener knows of the instrument."""
+    heard = hearing.recognise(audio, sample_rate, brief.tempo_bpm, instrument or Instrument(brief.instrument, brief.instrument_hz))
+    human = list(zip(brief.human_onsets_s, brief.human_notes, strict=True))
+    if hearing.one_each:
+        taken: set[int] = set()
+        for t, h in human:
+            mine = [i for i, n in enumerate(heard) if i not in taken and n.note == h and abs(n.onset_s - t) <= HUMAN_MATCH_S]
+            if mine:
+                taken.add(min(mine, key=lambda i: abs(heard[i].onset_s - t)))
+    else:
+        taken = {i for i, n in enumerate(heard) if any(abs(n.onset_s - t) <= HUMAN_MATCH_S and n.note == h for t, h in human)}
+    return [(n.onset_s, n.note) for i, n in enumerate(heard) if i not in taken and n.onset_s >= brief.response_start_s - EARLY_S]
 
 
 def answer_gate(feats: dict[str, float]) -> float:

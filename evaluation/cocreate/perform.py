@@ -62,6 +62,17 @@ def _shift(event: ContactEvent, dt: float) -> ContactEvent:
     )
 
 
+def sounded(events: list[ContactEvent], rack: tuple[str, ...]) -> list[tuple[float, str]]:
+    """(time s, note) of every tube the events set sounding: a strike its tube, a tube-tube clink both."""
+    out = []
+    for e in events:
+        if e.kind == "strike":
+            out.append((e.t_start_s, rack[e.tube]))
+        elif e.kind == "tube_tube":
+            out += [(e.t_start_s, rack[e.tube]), (e.t_start_s, rack[e.other])]
+    return out
+
+
 def perform(
     controller,
     world_config: WorldConfig,
@@ -73,7 +84,8 @@ def perform(
     seed: int,
     rollout: RolloutConfig = RolloutConfig(),
 ) -> tuple[np.ndarray, list[dict]]:
-    """(clip audio (n,) float32, one row per response note). `response.lead_in_s` places beat 0."""
+    """(clip audio (n,) float32, one row per response note). `response.lead_in_s` places beat 0.
+    A row's `sounded` lists every tube its trial set sounding (time in the clip s, note)."""
     rack = world_config.rack.notes
     events = list(human)
     rows = []
@@ -101,7 +113,8 @@ def perform(
         )
         row, _, note_events = run_trial(world_config, teleop, scenario, controller, rollout)
         planned_s = response.onset_s(note)
-        events += [_shift(e, planned_s - NOTE_LEAD_S) for e in note_events]
+        shifted = [_shift(e, planned_s - NOTE_LEAD_S) for e in note_events]
+        events += shifted
         rows.append(
             {
                 "note": k,
@@ -113,6 +126,7 @@ def perform(
                 "timing_error_s": row["timing_error_s"],
                 "label": row["label"],
                 "first_call_latency_s": row["first_call_latency_s"],
+                "sounded": sounded(shifted, rack),
             }
         )
     return synthesize_clip(events, world_config, scene, response.lead_in_s, np.random.default_rng([seed, 99])), rows

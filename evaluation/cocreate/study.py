@@ -27,7 +27,7 @@ import numpy as np
 
 from evaluation.cocreate.controls import CONTROL_PREFIX, clean_strikes, control_notes
 from evaluation.cocreate.features import features
-from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, make_panel, robot_part
+from evaluation.cocreate.listeners import AXES_BY_KIND, HEARINGS, PANEL_HEARING, STRIKE_HEARING, Brief, Hearing, make_panel, robot_part
 from evaluation.cocreate.perform import human_events, perform, reachability, synthesize_clip
 from evaluation.cocreate.sessions import Session, SessionSet, load_sessions
 from evaluation.cocreate.validity import validity_summary
@@ -469,13 +469,15 @@ def study_claims(study: Path, executions: list[dict], n_boot: int, seed: int) ->
     )
 
 
-def study_hearing(out: Path, executions: list[dict]) -> list[dict]:
-    """The panel's hearing recall on every clean performance, by performer and musical context
+def study_hearing(out: Path, executions: list[dict], hearing: Hearing = PANEL_HEARING) -> list[dict]:
+    """`hearing`'s recall on every clean performance, by performer and musical context
     (`evaluation.cocreate.hearing`): the struck notes come from the clip's own log, what is heard
-    from the listeners' transcription of its audio against its brief."""
+    from `hearing`'s transcription of its audio against its brief; a heard note counts as
+    heard-not-struck when no contact of the performance (a strike or a clink, the log's `sounded`)
+    and no human note sounded it."""
     import pyarrow.parquet as pq
 
-    from evaluation.cocreate.hearing import heard_by_context, hearing_table
+    from evaluation.cocreate.hearing import heard_by_context, heard_not_struck, hearing_table
     from pipeline.music.transcribe import load_audio
     from pipeline.ratings.study import KEY_FILE
 
@@ -492,8 +494,27 @@ def study_hearing(out: Path, executions: list[dict]) -> list[dict]:
         log = json.loads(_clip_path(out, policy, planner, session_id).with_suffix(".json").read_text())
         struck = [(n["planned_s"] + (n["timing_error_s"] or 0.0), n["pitch"]) for n in log["notes"]]
         human = list(zip(brief.human_onsets_s, brief.human_notes, strict=True))
-        clips.append((policy, heard_by_context(struck, robot_part(audio, sr, brief), human)))
+        sounded = [(t, note) for n in log["notes"] for t, note in n["sounded"]] + human
+        heard = robot_part(audio, sr, brief, hearing=hearing)
+        clips.append((policy, heard_by_context(struck, heard, human), heard_not_struck(heard, sounded)))
     return hearing_table(clips)
+
+
+def known_strike_hearing(planned: list[PlannedSession], world: WorldConfig) -> list[dict]:
+    """Each hearing's recall on the study's own plans performed by construction, every strike
+    known (`evaluation.cocreate.hearing_bench`; one rendition a planned session, seeded by it):
+    one `hearing_table` row per hearing of `listeners.HEARINGS`, its name in `hearing`."""
+    from evaluation.cocreate.hearing_bench import hearing as known_hearing
+    from evaluation.cocreate.hearing_bench import performed_plan
+
+    clips = [
+        performed_plan(p, brief_of(p, world), world, np.random.default_rng([p.index, len(p.planner), 53]), f"{p.session.id}|{p.planner}")
+        for p in planned
+    ]
+    return [
+        {**known_hearing(clips, lambda a, sr, b, h=h: robot_part(a, sr, b, hearing=h), "known strikes"), "hearing": h.name}
+        for h in HEARINGS
+    ]
 
 
 def resummarize(out: Path, bootstrap: int, panel_seed: int) -> dict:
@@ -670,6 +691,8 @@ def run_cocreate(
             "controls": list(config.controls),
             **study_claims(study, executions, config.bootstrap, config.panel_seed),
             "hearing": study_hearing(out, executions),
+            "hearing_strikes": study_hearing(out, executions, STRIKE_HEARING),
+            "hearing_known": known_strike_hearing(planned, world),
         }
     )
     atomic_write_json(out / "summary.json", summary)

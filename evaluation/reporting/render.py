@@ -190,6 +190,56 @@ def striking_section(data: RunData, figure_dir: Path, n_boot: int) -> tuple[Sect
     return section, strike
 
 
+def _hearing_table(rows: list[dict], labels: dict) -> Table:
+    return Table(
+        ["Performer", "clean clips", "heard", *CONTEXTS, "heard, nobody struck"],
+        [
+            [
+                labels.get(h["performer"], h["performer"]),
+                str(h["clips"]),
+                f"{h['recall']:.2f} ({h['heard']}/{h['struck']})" if h["recall"] is not None else "—",
+                *(f"{h[x][0]}/{h[x][1]}" for x in CONTEXTS),
+                str(h["heard_not_struck"]) if "heard_not_struck" in h else "—",
+            ]
+            for h in rows
+        ],
+    )
+
+
+def hearing_sections(c: dict, labels: dict) -> list[Section]:
+    """What the panel's recogniser and the ringing-subtraction recogniser hear of the clean
+    performances, and of the study's plans performed with every strike known (E-049, E-053)."""
+    known = {k["hearing"]: k for k in c.get("hearing_known", [])}
+    out = []
+    for key, title, which in (
+        ("hearing", "Listener validity: what the panel hears of a clean performance", "energy gain (the panel's; E-049)"),
+        (
+            "hearing_strikes",
+            "Listener validity: what the ringing-subtraction recogniser hears (not yet the panel's)",
+            "ringing subtraction (E-053)",
+        ),
+    ):
+        if not c.get(key):
+            continue
+        rows = c[key] + ([known[which]] if which in known else [])
+        out.append(
+            Section(
+                title,
+                [
+                    f"Recogniser: {which}. The notes a performer struck in its clean clips, and the share heard as the robot's, by "
+                    "context: *unison* (the human plays the same note within 0.15 s), *collision* (another human note within 0.12 s), "
+                    "*re-strike* (the tube sounded < 1 s before, still ringing) and *free* (`evaluation/cocreate/hearing.py`); *heard, "
+                    "nobody struck*: heard robot notes that no contact of the performance and no human note sounded. A context heard "
+                    "more for one performer is a rating difference the plan does not explain (E-049). The *known strikes* row is the "
+                    "study's own plans performed by construction, every strike known (`evaluation/cocreate/hearing_bench.py`); "
+                    "targets: free and re-strike ≥ 0.95, overall ≥ 0.90, heard-nobody-struck ≤ 1 % of the notes struck (E-053)."
+                ],
+                _hearing_table(rows, labels),
+            )
+        )
+    return out
+
+
 def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
     co_rows = cocreation_table(data)
     if not co_rows:
@@ -304,31 +354,7 @@ def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
                 ),
             )
         )
-    if c.get("hearing"):
-        sections.append(
-            Section(
-                "Listener validity: what the panel hears of a clean performance",
-                [
-                    "The notes a performer struck in its clean clips, and the share the listeners' transcription hears as the robot's, by "
-                    "context: *unison* (the human plays the same note within 0.15 s: given to the human), *collision* (another human note "
-                    "within 0.12 s), *re-strike* (the tube sounded < 1 s before, still ringing) and *free* (`evaluation/cocreate/hearing.py`). "
-                    "Look for the same shares across performers: a context heard more for one of them is a rating difference the plan "
-                    "does not explain (E-049)."
-                ],
-                Table(
-                    ["Performer", "clean clips", "heard", *CONTEXTS],
-                    [
-                        [
-                            labels.get(h["performer"], h["performer"]),
-                            str(h["clips"]),
-                            f"{h['recall']:.2f} ({h['heard']}/{h['struck']})" if h["recall"] is not None else "—",
-                            *(f"{h[x][0]}/{h[x][1]}" for x in CONTEXTS),
-                        ]
-                        for h in c["hearing"]
-                    ],
-                ),
-            )
-        )
+    sections += hearing_sections(c, labels)
     exec_rows: dict = {}
     for e in (e for e in c["executions"] if not e["policy"].startswith("control:")):
         a, b = exec_rows.get((e["policy"], e["planner"]), (0, 0))

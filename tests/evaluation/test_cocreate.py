@@ -9,6 +9,7 @@ from evaluation.cocreate.listeners import AXES_BY_KIND, Brief, make_panel
 from evaluation.cocreate.sessions import load_sessions
 from evaluation.config import CocreateConfig, RolloutConfig
 from pipeline.config_loading import ConfigError
+from pipeline.music.plan import NotePlan
 from pipeline.ratings.study import KEY_FILE, RATINGS_FILE
 
 
@@ -175,5 +176,12 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
 
     sections = {s.title: s for s in cocreation_sections(RunData(cocreate=summary), tmp_path / "figures")}
     heard = sections["Listener validity: what the panel hears of a clean performance"].table.rows
-    assert [row[0] for row in heard] == [summary["policy_labels"].get(h["performer"], h["performer"]) for h in summary["hearing"]]
+    assert [row[0] for row in heard] == [summary["policy_labels"].get(h["performer"], h["performer"]) for h in summary["hearing"]] + [
+        "known strikes"
+    ]
+    planned_notes = sum(len(NotePlan.from_dict(p["response"]).notes) for p in json.loads((out / "plans.json").read_text()))
+    assert [k["struck"] for k in summary["hearing_known"]] == [planned_notes, planned_notes]  # both recognisers, the same known strikes
+    assert [h["performer"] for h in summary["hearing_strikes"]] == [h["performer"] for h in summary["hearing"]]
+    strikes = sections["Listener validity: what the ringing-subtraction recogniser hears (not yet the panel's)"].table.rows
+    assert len(strikes) == len(summary["hearing_strikes"]) + 1
     assert heard[[h["performer"] for h in summary["hearing"]].index("expert")][1] == str(hearing["expert"]["clips"])

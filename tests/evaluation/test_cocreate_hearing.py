@@ -1,6 +1,6 @@
 """The panel's hearing recall by context, on note lists whose answers are known."""
 
-from evaluation.cocreate.hearing import CONTEXTS, heard_by_context, hearing_table, note_context
+from evaluation.cocreate.hearing import CONTEXTS, heard_by_context, heard_not_struck, hearing_table, note_context
 
 HUMAN = [(0.0, "C4"), (1.0, "G4"), (2.0, "E4")]
 
@@ -22,7 +22,13 @@ def test_a_note_is_heard_only_at_its_own_pitch_and_time():
 def test_the_table_sums_clips_per_performer():
     a = heard_by_context([(4.0, "A4")], [(4.0, "A4")], HUMAN)
     b = heard_by_context([(4.0, "A4"), (1.0, "G4")], [], HUMAN)
-    rows = {r["performer"]: r for r in hearing_table([("expert", a), ("gmp", b), ("expert", a)])}
+    rows = {r["performer"]: r for r in hearing_table([("expert", a, 0), ("gmp", b, 1), ("expert", a, 2)])}
     assert rows["expert"]["clips"] == 2 and rows["expert"]["recall"] == 1.0 and rows["expert"]["free"] == (2, 2)
+    assert rows["expert"]["heard_not_struck"] == 2 and rows["gmp"]["heard_not_struck"] == 1
     assert rows["gmp"]["recall"] == 0.0 and rows["gmp"]["unison"] == (0, 1) and rows["gmp"]["struck"] == 2
     assert hearing_table([]) == []
+
+
+def test_a_heard_note_is_unstruck_only_when_nothing_sounded_it():
+    sounded = [(1.0, "G4"), (2.0, "E4"), (2.01, "F4")]  # a strike on E4 that clinked F4
+    assert heard_not_struck([(1.05, "G4"), (2.03, "F4"), (3.0, "A4"), (1.3, "G4")], sounded) == 2
