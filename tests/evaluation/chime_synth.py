@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.fft import next_fast_len
 
 BEAM_ROOTS = np.array([4.7300, 7.8532, 10.9956, 14.1372, 17.2788])  # free-free Euler-Bernoulli beam, beta_n L
 SAMPLE_RATE = 22050
@@ -59,6 +60,7 @@ def render(strikes, rack: ChimeRack, duration_s: float, rng: np.random.Generator
         pulse = _force_pulse(velocity)
         k = int(round(time_s * SAMPLE_RATE))
         force[tube][k : k + len(pulse)] += pulse[: n - k]
+    size = next_fast_len(2 * n)  # linear, not circular, convolution
     out = np.zeros(n)
     position = rng.uniform(0.2, 0.3)  # where the mallet meets the tube (fraction of its length)
     for tube, f in force.items():
@@ -71,11 +73,12 @@ def render(strikes, rack: ChimeRack, duration_s: float, rng: np.random.Generator
             for split in (-0.5, 0.5):
                 w = 2 * np.pi * (freq + split * rack.split_hz[tube, m])
                 response += shape * 0.5 * np.exp(-t / rack.decays_s[tube, m]) * np.cos(w * t)
-        out += np.fft.irfft(np.fft.rfft(f, 2 * n) * np.fft.rfft(response, 2 * n))[:n]
+        out += np.fft.irfft(np.fft.rfft(f, size) * np.fft.rfft(response, size), size)[:n]
     ir_t = np.arange(int(0.4 * SAMPLE_RATE)) / SAMPLE_RATE
     room = rng.standard_normal(len(ir_t)) * np.exp(-ir_t / 0.06) * 0.02
     room[0] = 1.0
-    out = np.fft.irfft(np.fft.rfft(out, n + len(room)) * np.fft.rfft(room, n + len(room)))[:n]
+    size = next_fast_len(n + len(room))
+    out = np.fft.irfft(np.fft.rfft(out, size) * np.fft.rfft(room, size), size)[:n]
     out /= np.max(np.abs(out)) + 1e-12
     noise = np.cumsum(rng.standard_normal(n)) * 0.02
     noise = (noise - np.convolve(noise, np.ones(64) / 64, mode="same")) + rng.standard_normal(n)  # pink-ish, no drift
