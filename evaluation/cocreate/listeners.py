@@ -79,16 +79,18 @@ class Hearing:
     """How a listener hears a clip: its note recogniser (audio, Hz, BPM, instrument -> notes) and
     how a briefed human note is told from the robot's: `one_each` (each human note takes the one
     heard note of its pitch nearest to it within `HUMAN_MATCH_S`, so a robot note in unison heard
-    as its own onset stays the robot's) or every heard note of that pitch within `HUMAN_MATCH_S`."""
+    as its own onset stays the robot's) or every heard note of that pitch within `HUMAN_MATCH_S`.
+    A study writes its hearing table under `summary_key`."""
 
     name: str
     recognise: Callable[[np.ndarray, int, float, Instrument], list[TranscribedNote]]
     one_each: bool
+    summary_key: str
 
 
 STRIKE_HEARING_CONFIG = StrikeHearingConfig(max_notes_per_onset=2)
-PANEL_HEARING = Hearing("energy gain (the panel's; E-049)", _panel_recogniser, one_each=False)
-STRIKE_HEARING = Hearing("ringing subtraction (E-053)", _strike_recogniser, one_each=True)
+PANEL_HEARING = Hearing("energy gain (the panel's; E-049)", _panel_recogniser, one_each=False, summary_key="hearing")
+STRIKE_HEARING = Hearing("ringing subtraction (E-053)", _strike_recogniser, one_each=True, summary_key="hearing_strikes")
 HEARINGS = (PANEL_HEARING, STRIKE_HEARING)
 
 

@@ -20,7 +20,7 @@ from evaluation.config import RolloutConfig
 from evaluation.rollout import run_trial
 from evaluation.scenarios import Scenario
 from pipeline.music.plan import NotePlan
-from pipeline.sim.audio import synthesize
+from pipeline.sim.audio import excitations_from_events, synthesize
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.constraints import estimate_constraints
 from pipeline.sim.contacts import ContactEvent
@@ -63,14 +63,8 @@ def _shift(event: ContactEvent, dt: float) -> ContactEvent:
 
 
 def sounded(events: list[ContactEvent], rack: tuple[str, ...]) -> list[tuple[float, str]]:
-    """(time s, note) of every tube the events set sounding: a strike its tube, a tube-tube clink both."""
-    out = []
-    for e in events:
-        if e.kind == "strike":
-            out.append((e.t_start_s, rack[e.tube]))
-        elif e.kind == "tube_tube":
-            out += [(e.t_start_s, rack[e.tube]), (e.t_start_s, rack[e.other])]
-    return out
+    """(time s, note) of every tube the events set sounding, as the synthesis excites them (a strike its tube, a clink both)."""
+    return [(x.t_s, rack[x.tube]) for x in excitations_from_events(events, 1.0)]
 
 
 def perform(

@@ -27,7 +27,7 @@ import numpy as np
 
 from evaluation.cocreate.controls import CONTROL_PREFIX, clean_strikes, control_notes
 from evaluation.cocreate.features import features
-from evaluation.cocreate.listeners import AXES_BY_KIND, HEARINGS, PANEL_HEARING, STRIKE_HEARING, Brief, Hearing, make_panel, robot_part
+from evaluation.cocreate.listeners import AXES_BY_KIND, HEARINGS, Brief, make_panel, robot_part
 from evaluation.cocreate.perform import human_events, perform, reachability, synthesize_clip
 from evaluation.cocreate.sessions import Session, SessionSet, load_sessions
 from evaluation.cocreate.validity import validity_summary
@@ -469,12 +469,12 @@ def study_claims(study: Path, executions: list[dict], n_boot: int, seed: int) ->
     )
 
 
-def study_hearing(out: Path, executions: list[dict], hearing: Hearing = PANEL_HEARING) -> list[dict]:
-    """`hearing`'s recall on every clean performance, by performer and musical context
-    (`evaluation.cocreate.hearing`): the struck notes come from the clip's own log, what is heard
-    from `hearing`'s transcription of its audio against its brief; a heard note counts as
-    heard-not-struck when no contact of the performance (a strike or a clink, the log's `sounded`)
-    and no human note sounded it."""
+def study_hearing(out: Path, executions: list[dict]) -> dict[str, list[dict]]:
+    """Each hearing's recall on every clean performance, by performer and musical context
+    (`evaluation.cocreate.hearing`), under its `summary_key`: the struck notes come from the
+    clip's own log, what is heard from each hearing's transcription of its audio against its brief
+    (each clip read once); a heard note counts as heard-not-struck when no contact of the
+    performance (a strike or a clink, the log's `sounded`) and no human note sounded it."""
     import pyarrow.parquet as pq
 
     from evaluation.cocreate.hearing import heard_by_context, heard_not_struck, hearing_table
@@ -483,7 +483,7 @@ def study_hearing(out: Path, executions: list[dict], hearing: Hearing = PANEL_HE
 
     study = out / "study"
     clean = {(e["policy"], e["planner"], e["session"]) for e in executions if e["struck_ok"] == e["notes"]}
-    clips = []
+    clips: dict[str, list] = {h.summary_key: [] for h in HEARINGS}
     for row in sorted(pq.read_table(study / KEY_FILE).to_pylist(), key=lambda r: r["condition"]):
         policy, planner, _ = row["condition"].split("|")
         session_id = json.loads(row["listener_brief"])["session"]
@@ -495,15 +495,17 @@ def study_hearing(out: Path, executions: list[dict], hearing: Hearing = PANEL_HE
         struck = [(n["planned_s"] + (n["timing_error_s"] or 0.0), n["pitch"]) for n in log["notes"]]
         human = list(zip(brief.human_onsets_s, brief.human_notes, strict=True))
         sounded = [(t, note) for n in log["notes"] for t, note in n["sounded"]] + human
-        heard = robot_part(audio, sr, brief, hearing=hearing)
-        clips.append((policy, heard_by_context(struck, heard, human), heard_not_struck(heard, sounded)))
-    return hearing_table(clips)
+        for hearing in HEARINGS:
+            heard = robot_part(audio, sr, brief, hearing=hearing)
+            clips[hearing.summary_key].append((policy, heard_by_context(struck, heard, human), heard_not_struck(heard, sounded)))
+    return {key: hearing_table(rows) for key, rows in clips.items()}
 
 
 def known_strike_hearing(planned: list[PlannedSession], world: WorldConfig) -> list[dict]:
     """Each hearing's recall on the study's own plans performed by construction, every strike
     known (`evaluation.cocreate.hearing_bench`; one rendition a planned session, seeded by it):
-    one `hearing_table` row per hearing of `listeners.HEARINGS`, its name in `hearing`."""
+    one `hearing_table` row per hearing of `listeners.HEARINGS`, its name in `hearing` and the
+    summary key of its table on the study's clips in `summary_key`."""
     from evaluation.cocreate.hearing_bench import hearing as known_hearing
     from evaluation.cocreate.hearing_bench import performed_plan
 
@@ -512,7 +514,11 @@ def known_strike_hearing(planned: list[PlannedSession], world: WorldConfig) -> l
         for p in planned
     ]
     return [
-        {**known_hearing(clips, lambda a, sr, b, h=h: robot_part(a, sr, b, hearing=h), "known strikes"), "hearing": h.name}
+        {
+            **known_hearing(clips, lambda a, sr, b, h=h: robot_part(a, sr, b, hearing=h), "known strikes"),
+            "hearing": h.name,
+            "summary_key": h.summary_key,
+        }
         for h in HEARINGS
     ]
 
@@ -690,8 +696,7 @@ def run_cocreate(
             "policy_labels": POLICY_LABELS,
             "controls": list(config.controls),
             **study_claims(study, executions, config.bootstrap, config.panel_seed),
-            "hearing": study_hearing(out, executions),
-            "hearing_strikes": study_hearing(out, executions, STRIKE_HEARING),
+            **study_hearing(out, executions),
             "hearing_known": known_strike_hearing(planned, world),
         }
     )

@@ -209,24 +209,21 @@ def _hearing_table(rows: list[dict], labels: dict) -> Table:
 def hearing_sections(c: dict, labels: dict) -> list[Section]:
     """What the panel's recogniser and the ringing-subtraction recogniser hear of the clean
     performances, and of the study's plans performed with every strike known (E-049, E-053)."""
-    known = {k["hearing"]: k for k in c.get("hearing_known", [])}
+    known = {k["summary_key"]: k for k in c.get("hearing_known", [])}
     out = []
-    for key, title, which in (
-        ("hearing", "Listener validity: what the panel hears of a clean performance", "energy gain (the panel's; E-049)"),
-        (
-            "hearing_strikes",
-            "Listener validity: what the ringing-subtraction recogniser hears (not yet the panel's)",
-            "ringing subtraction (E-053)",
-        ),
+    for key, title in (
+        ("hearing", "Listener validity: what the panel hears of a clean performance"),
+        ("hearing_strikes", "Listener validity: what the ringing-subtraction recogniser hears (not yet the panel's)"),
     ):
         if not c.get(key):
             continue
-        rows = c[key] + ([known[which]] if which in known else [])
+        rows = c[key] + ([known[key]] if key in known else [])
+        named = f"Recogniser: {known[key]['hearing']}. " if key in known else ""
         out.append(
             Section(
                 title,
                 [
-                    f"Recogniser: {which}. The notes a performer struck in its clean clips, and the share heard as the robot's, by "
+                    f"{named}The notes a performer struck in its clean clips, and the share heard as the robot's, by "
                     "context: *unison* (the human plays the same note within 0.15 s), *collision* (another human note within 0.12 s), "
                     "*re-strike* (the tube sounded < 1 s before, still ringing) and *free* (`evaluation/cocreate/hearing.py`); *heard, "
                     "nobody struck*: heard robot notes that no contact of the performance and no human note sounded. A context heard "

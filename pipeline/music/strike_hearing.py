@@ -19,7 +19,7 @@ import numpy as np
 
 from pipeline.music.instrument import Instrument
 from pipeline.music.strikes import StrikeAnalyser
-from pipeline.music.transcribe import HOP, TranscribedNote, TranscriberConfig, _precise_peak, detect_onsets, quantize
+from pipeline.music.transcribe import HOP, TranscribedNote, TranscriberConfig, detect_onsets, precise_fundamental, quantize
 
 ATTACK_WINDOW_S = 0.0015  # energy window of the attack search (s)
 
@@ -108,7 +108,7 @@ def hear_strikes(
     if y.ndim != 1:
         raise ValueError(f"expected mono audio, got shape {y.shape}")
     found = [
-        (t, _precise_peak(y, sr, int(t * sr) + int(0.01 * sr), instrument.fundamentals_hz[k]), instrument.notes[k], share)
+        (t, precise_fundamental(y, sr, t, instrument.fundamentals_hz[k]), instrument.notes[k], share)
         for t, k, share in struck_notes(y, sr, strike_onsets(y, sr, config), instrument, config)
     ]
     beats, durations = quantize([f[0] for f in found], tempo_bpm, config.subdivisions, t0_s)

@@ -45,7 +45,7 @@ class NewNote:
     """A note an onset newly sounds."""
 
     index: int  # the instrument's note index
-    energy: float  # its share of the residual's energy over the listening window (sum of squares)
+    energy: float  # the residual's energy in its partials over the listening window (sum of squares)
     new_ratio: float  # energy over the energy it was ringing with before the onset
     snr: float  # energy over what the clip's quietest window holds in its partials
     share: float  # energy over the residual's whole energy (0..1): how much of the new sound it explains

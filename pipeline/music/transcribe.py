@@ -67,7 +67,10 @@ def _band_max(spec: np.ndarray, freqs: np.ndarray, f: float, cents: float) -> fl
     return float(spec[band].max()) if band.any() else 0.0
 
 
-def _precise_peak(y: np.ndarray, sr: int, start: int, f_guess: float) -> float:
+def precise_fundamental(y: np.ndarray, sr: int, onset_s: float, f_guess: float) -> float:
+    """F_s (Hz): the peak within `SEARCH_CENTS` of `f_guess` in the `PITCH_S` window from 10 ms
+    after the onset (zero-padded FFT, parabolic interpolation); `f_guess` when none is found."""
+    start = int(onset_s * sr) + int(0.01 * sr)
     n = int(PITCH_S * sr)
     n_fft = 1 << 16
     spec = _spectrum(y, start, start + n, n_fft)
@@ -200,7 +203,7 @@ def transcribe(
         rivals = [c for c in candidates if c[1] == index and abs(c[0] - t) < config.merge_s]
         if max(rivals, key=lambda c: c[3])[0] != t:
             continue  # another detection of the same strike is stronger
-        f_s = _precise_peak(y, sr, int(t * sr) + int(0.01 * sr), instrument.fundamentals_hz[index])
+        f_s = precise_fundamental(y, sr, t, instrument.fundamentals_hz[index])
         found.append((t, f_s, instrument.notes[index], confidence))
     beats, durations = quantize([f[0] for f in found], tempo_bpm, config.subdivisions, t0_s)
     return [TranscribedNote(t, b, d, f, n, c) for (t, f, n, c), b, d in zip(found, beats, durations)]
