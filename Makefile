@@ -33,10 +33,11 @@ $(STAMP): requirements.lock pyproject.toml scripts/clone_venv.sh
 # The run's log (every line time-stamped; a resumed run appends to it): stage times for the report.
 REPRO_LOG ?= $(HOME)/.cache/copolicy/logs/repro-$(shell git rev-parse --short HEAD 2>/dev/null || echo unversioned).log
 
+# `dvc repro`, with stages side by side where their cores allow (copolicy/repro.py): the same
+# stages, dvc.lock and cache as `dvc repro`, which also works and runs them one at a time.
 repro: setup
 	mkdir -p "$(dir $(REPRO_LOG))"
-	$(RUN) bash -o pipefail -c '{ echo "START commit $$(git rev-parse HEAD)"; $(BIN)/dvc repro 2>&1; rc=$$?; echo "END rc $$rc"; exit $$rc; } \
-		| $(BIN)/python -u -m copolicy.stamp_log | tee -a "$(REPRO_LOG)"'
+	$(RUN) bash -o pipefail -c '$(BIN)/python -u -m copolicy.repro 2>&1 | tee -a "$(REPRO_LOG)"'
 
 # Publish evaluation/reports as docs/default-report (refused unless the tree is clean and dvc status is).
 default-report: setup

@@ -88,7 +88,7 @@ anchors:
 
 train:
   batch_size: 16
-  threads: 2                # torch.set_num_threads
+  threads: 1                # torch.set_num_threads; 1: `make repro` (copolicy/repro.py) runs two 1-core training stages side by side on 2 cores (E-051, E-054)
   precision: auto           # bf16 autocast (fp32 weights/heads/losses) where the device has native bf16 (AMX/AVX512-BF16, CUDA), else fp32: emulated bf16 is ~10x slower (E-042, E-044)
   warmup_steps: 30          # linear warm-up, then cosine decay to 5 % of the peak lr
   ema_decay: 0.0            # 0 = off, e.g. 0.995

@@ -23,11 +23,11 @@ from pathlib import Path
 
 from copolicy.params import load_params
 
-STAGE_RUN = re.compile(r"^(\S+) Running stage '([^']+)':")
-STAGE_CACHED = re.compile(r"^(\S+) Stage '([^']+)' is cached")
-STAGE_UNCHANGED = re.compile(r"^(\S+) Stage '([^']+)' didn't change")
+STAGE_STARTED = re.compile(r"^(\S+) Stage '([^']+)' started")
+STAGE_FINISHED = re.compile(r"^(\S+) Stage '([^']+)' finished: (?:ran in ([0-9.]+) s|(restored from the run cache|up to date)|failed)")
 LOG_START = re.compile(r"^(\S+) START ")
 LOG_END = re.compile(r"^(\S+) END rc (\d+)")
+STAMP = re.compile(r"^(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ) ")
 
 
 class PublishError(RuntimeError):
@@ -37,38 +37,58 @@ class PublishError(RuntimeError):
 @dataclass(frozen=True)
 class StageTime:
     stage: str
-    how: str  # "ran" | "interrupted" | "restored from the run cache" | "up to date"
+    how: str  # "ran" | "interrupted" | "failed" | "restored from the run cache" | "up to date"
     seconds: float | None  # wall time of a stage that ran to its end
 
 
 def stage_times(log_lines: list[str]) -> list[StageTime]:
-    """Stage times from a time-stamped `dvc repro` log (each line `<ISO-8601 UTC> <dvc output>`):
-    a stage that ran lasts from its "Running stage" line to the next stage event or its run's END line.
+    """Stage times from the log of `python -m copolicy.repro` (`make repro`; every line
+    `<ISO-8601 UTC> <text>`), which ends every stage with a `Stage 'NAME' finished: ...` line.
     A log may hold several runs (a run resumed after an interruption appends its own START ... END):
-    a stage whose run ended without it finishing is "interrupted", and a later run's entry for the
-    same stage replaces an earlier one."""
-    events: list[tuple[datetime, str, str]] = []
-    patterns = ((STAGE_RUN, "ran"), (STAGE_CACHED, "restored from the run cache"), (STAGE_UNCHANGED, "up to date"))
-    for line in log_lines:
-        for pattern, how in patterns:
-            m = pattern.match(line)
-            if m:
-                events.append((_utc(m.group(1)), m.group(2), how))
-        for pattern, how in ((LOG_START, "start"), (LOG_END, "end")):
-            m = pattern.match(line)
-            if m:
-                events.append((_utc(m.group(1)), "", how))
+    a stage that started in a run that ended before it finished is "interrupted", and a later run's
+    entry for the same stage replaces an earlier one."""
     times: dict[str, StageTime] = {}
-    for (t, stage, how), following in zip(events, events[1:] + [None]):
-        if how in ("start", "end"):
-            continue
-        if how == "ran" and (following is None or following[2] == "start"):
-            how, seconds = "interrupted", None
-        else:
-            seconds = (following[0] - t).total_seconds() if how == "ran" else None
-        times.pop(stage, None)
-        times[stage] = StageTime(stage, how, seconds)
+    started: set[str] = set()
+
+    def record(time: StageTime) -> None:
+        times.pop(time.stage, None)
+        times[time.stage] = time
+
+    for line in log_lines:
+        if (m := STAGE_STARTED.match(line)) is not None:
+            started.add(m.group(2))
+        elif (m := STAGE_FINISHED.match(line)) is not None:
+            started.discard(m.group(2))
+            ran, other = m.group(3), m.group(4)
+            record(StageTime(m.group(2), "ran" if ran else other or "failed", float(ran) if ran else None))
+        elif LOG_START.match(line) or LOG_END.match(line):
+            for stage in sorted(started):
+                record(StageTime(stage, "interrupted", None))
+            started.clear()
+    for stage in sorted(started):
+        record(StageTime(stage, "interrupted", None))
     return list(times.values())
+
+
+def run_wall_seconds(log_lines: list[str]) -> float:
+    """Wall time of the run(s) in a log: each START to its END (or to the last line before the next
+    START, for a run cut off), summed over the runs a resumed log holds."""
+    total, begun, last = 0.0, None, None
+    for line in log_lines:
+        if (m := STAMP.match(line)) is None:
+            continue
+        t = _utc(m.group(1))
+        if LOG_START.match(line):
+            if begun is not None:
+                total += (last - begun).total_seconds()
+            begun = t
+        elif LOG_END.match(line) and begun is not None:
+            total += (t - begun).total_seconds()
+            begun = None
+        last = t
+    if begun is not None:
+        total += (last - begun).total_seconds()
+    return total
 
 
 def _utc(stamp: str) -> datetime:
@@ -120,12 +140,13 @@ def training_precisions(train_dir: Path) -> dict[str, str]:
     }
 
 
-def provenance_lines(commit: str, profile: str, cpu: str, precisions: dict[str, str], times: list[StageTime]) -> list[str]:
-    """The header, as markdown lines: what ran, where, and how long each stage took."""
+def provenance_lines(commit: str, profile: str, cpu: str, precisions: dict[str, str], times: list[StageTime], wall_s: float) -> list[str]:
+    """The header, as markdown lines: what ran, where, and how long each stage and the run took."""
     used = ", ".join(f"{p} ({sum(v == p for v in precisions.values())} runs)" for p in sorted(set(precisions.values())))
     lines = [
-        f"**Provenance.** Commit `{commit}`, profile `{profile}`, one `dvc repro` whose `dvc.lock` is beside this report "
-        f"(`dvc status` clean at that commit). CPU: {cpu}. Training precision: {used or 'no training runs'}.",
+        f"**Provenance.** Commit `{commit}`, profile `{profile}`, one `make repro` (`python -m copolicy.repro`: DVC's stages, "
+        f"side by side where their cores allow) whose `dvc.lock` is beside this report (`dvc status` clean at that commit). "
+        f"CPU: {cpu}. Training precision: {used or 'no training runs'}.",
         "",
     ]
     ran = [t for t in times if t.how == "ran" and t.seconds is not None]
@@ -133,7 +154,7 @@ def provenance_lines(commit: str, profile: str, cpu: str, precisions: dict[str, 
         total = sum(t.seconds for t in ran)
         restored = [t.stage for t in times if t.how in ("restored from the run cache", "up to date")]
         lines += [
-            f"Stage times of the run ({len(ran)} stages ran, {total / 3600:.2f} h summed"
+            f"Stage times of the run ({len(ran)} stages ran, {total / 3600:.2f} h summed over stages, {wall_s / 3600:.2f} h wall"
             + (f"; {len(restored)} restored from the cache of an earlier run at the same inputs: {', '.join(restored)}" if restored else "")
             + "):",
             "",
@@ -153,9 +174,10 @@ def publish(root: Path, out: Path, log: Path | None, cpuinfo: str) -> Path:
             raise PublishError(f"{needed}: missing (run `dvc repro` first)")
     commit = check_one_commit(root, out)
     profile = load_params(root / "params.yaml").profile
-    times = stage_times(log.read_text().splitlines()) if log is not None else []
+    log_lines = log.read_text().splitlines() if log is not None else []
+    times, wall_s = stage_times(log_lines), run_wall_seconds(log_lines)
     precisions = training_precisions(root / "runs" / "train")
-    header = provenance_lines(commit, profile, cpu_description(cpuinfo), precisions, times)
+    header = provenance_lines(commit, profile, cpu_description(cpuinfo), precisions, times, wall_s)
     out.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
@@ -168,6 +190,7 @@ def publish(root: Path, out: Path, log: Path | None, cpuinfo: str) -> Path:
         shutil.copy2(root / "dvc.lock", staging / "dvc.lock")
         record = {"commit": commit, "profile": profile, "cpu": cpu_description(cpuinfo), "training_precision": precisions}
         record["stage_times"] = [asdict(t) for t in times]
+        record["wall_s"] = wall_s
         (staging / "provenance.json").write_text(json.dumps(record, indent=2) + "\n")
         if out.exists():
             old = out.with_name(f".{out.name}.old")
@@ -187,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--root", type=Path, default=Path("."), help="the project checkout (default: .)")
     parser.add_argument("--out", type=Path, default=Path("docs/default-report"))
-    parser.add_argument("--log", type=Path, help="the run's time-stamped `dvc repro` log, for the stage-time table")
+    parser.add_argument("--log", type=Path, help="the log of `make repro` (copolicy.repro), for the stage-time table")
     args = parser.parse_args(argv)
     try:
         out = publish(args.root, args.out if args.out.is_absolute() else args.root / args.out, args.log, Path("/proc/cpuinfo").read_text())

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from copolicy.publish_report import PublishError, cpu_description, publish, stage_times
+from copolicy.publish_report import PublishError, cpu_description, publish, run_wall_seconds, stage_times
 
 ROOT = Path(__file__).resolve().parents[2]
 CPUINFO = "processor\t: 0\nmodel name\t: AMD EPYC\nflags\t\t: fpu avx2 avx512f avx512_bf16\n\nprocessor\t: 1\nmodel name\t: AMD EPYC\nflags\t\t: fpu avx2\n"
@@ -19,24 +19,38 @@ CPUINFO = "processor\t: 0\nmodel name\t: AMD EPYC\nflags\t\t: fpu avx2 avx512f a
 def test_stage_times_follow_the_log_across_an_interrupted_and_a_resumed_run():
     log = [
         "2026-12-20T01:00:00Z START commit abc",
-        "2026-12-20T01:00:05Z Stage 'collect@0' is cached - skipping run, checking out outputs",
-        "2026-12-20T01:00:10Z Running stage 'train@gmp-0':",
-        "2026-12-20T01:06:10Z Running stage 'train@gmp-1':",
-        "2026-12-20T01:07:00Z   some output",  # cut off here: no END line
+        "2026-12-20T01:00:01Z Stage 'collect@0' started (1/3, 2 cores)",
+        "2026-12-20T01:00:05Z Stage 'collect@0' finished: restored from the run cache",
+        "2026-12-20T01:00:06Z Stage 'train@gmp-0' started (2/3, 1 core)",
+        "2026-12-20T01:00:06Z Stage 'train@gmp-1' started (3/3, 1 core)",
+        "2026-12-20T01:00:07Z [train@gmp-0] Running stage 'train@gmp-0':",
+        "2026-12-20T01:06:10Z Stage 'train@gmp-0' finished: ran in 364.0 s",
+        "2026-12-20T01:07:00Z [train@gmp-1] some output",  # cut off here: no END line
         "2026-12-20T03:00:00Z START commit abc",
-        "2026-12-20T03:00:01Z Stage 'collect@0' didn't change, skipping",
-        "2026-12-20T03:00:02Z Stage 'train@gmp-0' didn't change, skipping",
-        "2026-12-20T03:00:03Z Running stage 'train@gmp-1':",
-        "2026-12-20T03:05:03Z END rc 0",
+        "2026-12-20T03:00:01Z Stage 'collect@0' finished: up to date",
+        "2026-12-20T03:00:02Z Stage 'train@gmp-0' finished: up to date",
+        "2026-12-20T03:05:03Z Stage 'train@gmp-1' finished: ran in 300.0 s",
+        "2026-12-20T03:05:04Z END rc 0",
     ]
     times = {t.stage: t for t in stage_times(log)}
     assert times["train@gmp-1"].how == "ran" and times["train@gmp-1"].seconds == 300.0  # the resumed run's, not the cut-off one
     assert times["train@gmp-0"].how == "up to date" and times["collect@0"].seconds is None
-    first_run_only = stage_times(log[:5])
-    assert [(t.stage, t.how, t.seconds) for t in first_run_only][1:] == [
-        ("train@gmp-0", "ran", 360.0),
+    first_run_only = stage_times(log[:8])
+    assert [(t.stage, t.how, t.seconds) for t in first_run_only] == [
+        ("collect@0", "restored from the run cache", None),
+        ("train@gmp-0", "ran", 364.0),
         ("train@gmp-1", "interrupted", None),
     ]
+    assert run_wall_seconds(log) == 420.0 + 304.0  # the cut-off run to its last line, then the resumed run
+
+
+def test_a_failed_stage_is_not_a_stage_time():
+    log = [
+        "2026-12-20T01:00:00Z START commit abc",
+        "2026-12-20T01:00:09Z Stage 'build' finished: failed (rc 2) after 9.0 s",
+        "2026-12-20T01:00:10Z END rc 2",
+    ]
+    assert [(t.stage, t.how, t.seconds) for t in stage_times(log)] == [("build", "failed", None)]
 
 
 def test_cpu_description_names_the_native_bf16_flags():
@@ -80,12 +94,14 @@ def project(tmp_path) -> Path:
 
 def test_publish_writes_the_report_with_its_commit_cpu_and_lock(project, tmp_path):
     log = tmp_path / "run.log"
-    log.write_text("2026-12-20T01:00:00Z START commit x\n2026-12-20T01:00:01Z Running stage 'copy':\n2026-12-20T01:00:31Z END rc 0\n")
+    log.write_text(
+        "2026-12-20T01:00:00Z START commit x\n2026-12-20T01:00:31Z Stage 'copy' finished: ran in 30.2 s\n2026-12-20T01:00:40Z END rc 0\n"
+    )
     out = publish(project, project / "docs" / "default-report", log, CPUINFO)
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=project, capture_output=True, text=True).stdout.strip()
     md = (out / "report.md").read_text()
     assert md.startswith("# Title\n\n**Provenance.** Commit `" + commit) and "avx512_bf16" in md and "bf16 (1 runs)" in md
-    assert "| `copy` | 30 |" in md and md.rstrip().endswith("body")
+    assert "| `copy` | 30 |" in md and "0.01 h wall" in md and md.rstrip().endswith("body")
     assert f"<code>{commit}</code>" in (out / "report.html").read_text()
     assert (out / "dvc.lock").read_text() == (project / "dvc.lock").read_text() and (out / "figures" / "f.png").is_file()
     assert json.loads((out / "provenance.json").read_text())["commit"] == commit
@@ -104,14 +120,3 @@ def test_publish_refuses_a_dirty_tree_and_a_stale_stage_and_writes_nothing(proje
     with pytest.raises(PublishError, match="stages not up to date at .*: copy"):
         publish(project, out, None, CPUINFO)
     assert not out.exists()
-
-
-def test_stamp_log_prefixes_lines_the_way_stage_times_reads_them():
-    import io
-
-    from copolicy.stamp_log import stamp
-
-    out = io.StringIO()
-    stamp(["Running stage 'copy':\n", "END rc 0\n"], out)
-    times = stage_times(out.getvalue().splitlines())
-    assert [(t.stage, t.how) for t in times] == [("copy", "ran")] and times[0].seconds is not None

@@ -1,0 +1,192 @@
+"""Reproduce the pipeline with several stages at once where they fit the cores (`make repro`).
+
+`python -m copolicy.repro [--root .] [--cores N] [--dry] [TARGET ...]`
+
+`dvc repro` runs one stage at a time. A training stage at `train.threads: 1` keeps one core busy,
+and two such runs side by side train more samples an hour than one after the other at two threads
+(E-051: GMP 1.65x; E-054 measures the default profile). This runner hands every stage to DVC
+itself, as `dvc --wait-for-lock repro --single-item STAGE`, so checking a stage, restoring it from
+the run cache, running it and recording it in `dvc.lock` and the cache are exactly `dvc repro`'s
+(DVC releases its repository lock while a stage's command runs and locks each stage's outputs on
+their own). What this adds is the order: a stage starts once every stage it depends on has
+finished, and only while enough cores are free — a `copolicy train` stage needs `train.threads`
+cores, every other stage (collection and evaluation run worker processes) all of them. Same params,
+same outputs as `dvc repro`: concurrency changes when a stage runs, never what it computes.
+
+Every line it prints is time-stamped (`2026-12-20T01:02:03Z ...`); a stage's own output is prefixed
+with `[STAGE]`, and each stage ends with one `Stage 'NAME' finished: ran in S s` (or `restored from
+the run cache`, `up to date`, `failed (rc N) after S s`) line, which `copolicy.publish_report`
+reads the report's stage times from. A stage that fails stops the run: no new stage starts, the
+running ones finish, and the exit status is the failed stage's. Interrupted, a rerun resumes: the
+stages that finished are up to date (or restored from the run cache in a fresh clone).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shlex
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import TextIO
+
+OUTCOMES = (
+    (re.compile(r"Running stage '"), "ran"),
+    (re.compile(r"Stage '[^']+' is cached"), "restored from the run cache"),
+    (re.compile(r"Stage '[^']+' didn't change"), "up to date"),
+)
+
+
+@dataclass(frozen=True)
+class PlannedStage:
+    """One DVC stage in the run: its address, the stages it depends on, and the cores it keeps busy."""
+
+    name: str  # DVC stage name in the root dvc.yaml, e.g. `train@gmp-0`
+    upstream: frozenset[str]
+    cores: int
+
+
+def stage_cores(cmd: str, train_threads: int, total: int) -> int:
+    """Cores a stage's command keeps busy: `train.threads` for `copolicy train`, else all `total`."""
+    argv = shlex.split(cmd)
+    if argv[:2] == ["copolicy", "train"]:
+        return max(1, min(train_threads, total))
+    return total
+
+
+def plan(root: Path, targets: Sequence[str], cores_of: Callable[[str, str], int]) -> list[PlannedStage]:
+    """The stages `dvc repro TARGETS` would visit (every stage when none), upstream first in
+    `dvc.yaml`'s order; `cores_of(name, cmd)` gives each stage's cores."""
+    import networkx as nx
+    from dvc.repo import Repo
+
+    with Repo(str(root)) as repo:
+        graph = repo.index.graph  # edge stage -> a stage whose output it depends on
+        order = {stage: i for i, stage in enumerate(repo.index.stages)}
+        wanted = set(graph) if not targets else {s for t in targets for s in repo.stage.collect(f"{root / 'dvc.yaml'}:{t}")}
+        needed = wanted | {up for s in wanted for up in nx.descendants(graph, s)}
+        sub = graph.subgraph(needed).reverse(copy=True)  # edge upstream -> downstream
+        return [
+            PlannedStage(s.name, frozenset(u.name for u in graph.successors(s)), cores_of(s.name, s.cmd or ""))
+            for s in nx.lexicographical_topological_sort(sub, key=lambda s: order[s])
+        ]
+
+
+class StampedOutput:
+    """Writes whole lines, each prefixed with its UTC time, from several threads at once."""
+
+    def __init__(self, out: TextIO) -> None:
+        self._out = out
+        self._lock = threading.Lock()
+
+    def line(self, text: str) -> None:
+        with self._lock:
+            self._out.write(f"{datetime.now(UTC).strftime('%Y-%m-%dT%H:%M:%SZ')} {text.rstrip(chr(10))}\n")
+            self._out.flush()
+
+
+@dataclass
+class _Running:
+    stage: PlannedStage
+    process: subprocess.Popen
+    reader: threading.Thread
+    started: float
+    outcome: list[str]  # what DVC said it did, filled by the reader
+
+
+def _read(process: subprocess.Popen, name: str, out: StampedOutput, outcome: list[str]) -> None:
+    for text in process.stdout:
+        out.line(f"[{name}] {text}")
+        if not outcome:
+            outcome.extend(how for pattern, how in OUTCOMES if pattern.search(text))
+
+
+def run_plan(stages: list[PlannedStage], cores: int, command: Callable[[str], list[str]], out: StampedOutput, cwd: Path) -> int:
+    """Run `command(stage name)` in `cwd` for every stage, each once its upstream stages finished and its
+    cores are free (at most `cores` in use); 0 when all succeeded, else the first failure's status."""
+    pending = list(stages)
+    running: list[_Running] = []
+    finished: set[str] = set()
+    failure = 0
+    try:
+        while pending or running:
+            free = cores - sum(r.stage.cores for r in running)
+            if not failure:
+                for stage in [s for s in pending if s.upstream <= finished]:
+                    if stage.cores <= free or not running:
+                        pending.remove(stage)
+                        running.append(_start(stage, command(stage.name), cwd, out, f"{len(stages) - len(pending)}/{len(stages)}"))
+                        free -= stage.cores
+            elif not running:
+                break
+            time.sleep(0.2)
+            for r in [r for r in running if r.process.poll() is not None]:
+                running.remove(r)
+                r.reader.join()
+                rc, seconds = r.process.returncode, time.monotonic() - r.started
+                if rc == 0:
+                    finished.add(r.stage.name)
+                    how = r.outcome[0] if r.outcome else "ran"
+                    out.line(f"Stage '{r.stage.name}' finished: " + (f"ran in {seconds:.1f} s" if how == "ran" else how))
+                else:
+                    out.line(f"Stage '{r.stage.name}' finished: failed (rc {rc}) after {seconds:.1f} s")
+                    failure = failure or rc
+    finally:
+        for r in running:  # interrupted: stop what still runs, as Ctrl-C stops `dvc repro`
+            r.process.terminate()
+            r.process.wait()
+    if failure and pending:
+        out.line(f"not started after the failure: {', '.join(s.name for s in pending)}")
+    return failure
+
+
+def _start(stage: PlannedStage, argv: list[str], cwd: Path, out: StampedOutput, position: str) -> _Running:
+    out.line(f"Stage '{stage.name}' started ({position}, {stage.cores} core{'s' if stage.cores > 1 else ''})")
+    process = subprocess.Popen(argv, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1)
+    outcome: list[str] = []
+    reader = threading.Thread(target=_read, args=(process, stage.name, out, outcome), daemon=True)
+    reader.start()
+    return _Running(stage, process, reader, time.monotonic(), outcome)
+
+
+def dvc_command(name: str) -> list[str]:
+    """The command that checks, restores or runs one stage, waiting for DVC's lock while another
+    stage's DVC holds it."""
+    return [sys.executable, "-m", "dvc", "--wait-for-lock", "repro", "--single-item", name]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m copolicy.repro", description=__doc__.split("\n\n")[0])
+    parser.add_argument("targets", nargs="*", help="DVC stages to reproduce with everything upstream of them (default: all)")
+    parser.add_argument("--cores", type=int, default=os.cpu_count() or 1, help="cores to keep busy (default: this machine's)")
+    parser.add_argument("--root", type=Path, default=Path("."), help="the project checkout (default: .)")
+    parser.add_argument("--dry", action="store_true", help="print the plan and exit")
+    args = parser.parse_args(argv)
+    if args.cores < 1:
+        parser.error(f"--cores {args.cores}: expected at least 1")
+    from copolicy.params import load_params
+
+    root = args.root.resolve()
+    threads = load_params(root / "params.yaml").train.threads
+    stages = plan(root, args.targets, lambda name, cmd: stage_cores(cmd, threads, args.cores))
+    out = StampedOutput(sys.stdout)
+    if args.dry:
+        for s in stages:
+            out.line(f"{s.name}: {s.cores} core(s), after {', '.join(sorted(s.upstream)) or 'nothing'}")
+        return 0
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True).stdout.strip()
+    out.line(f"START commit {commit or 'unversioned'}")
+    rc = run_plan(stages, args.cores, dvc_command, out, root)
+    out.line(f"END rc {rc}")
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

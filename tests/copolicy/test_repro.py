@@ -1,0 +1,95 @@
+"""`copolicy.repro` runs DVC's own stages side by side where their cores allow, in the pipeline's order."""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from copolicy.publish_report import stage_times
+from copolicy.repro import StampedOutput, dvc_command, plan, run_plan, stage_cores
+
+WORK = """import sys, time
+name, inputs = sys.argv[1], sys.argv[2:]
+if name == "fail":
+    sys.exit(3)
+begun = time.time()
+time.sleep(2.0)
+text = "".join(open(i).read() for i in inputs)
+open(name + ".txt", "w").write(f"{begun} {time.time()}\\n" + text)
+"""
+
+
+def _project(tmp_path: Path, first: str) -> Path:
+    """A git + DVC project: stages `first` and `a2` (independent), then `b` reading both outputs."""
+    repo = tmp_path / "p"
+    repo.mkdir()
+    (repo / "work.py").write_text(WORK)
+    py = sys.executable
+    (repo / "dvc.yaml").write_text(
+        "stages:\n"
+        f"  {first}:\n    cmd: {py} work.py {first}\n    deps: [work.py]\n    outs: [{first}.txt]\n"
+        f"  a2:\n    cmd: {py} work.py a2\n    deps: [work.py]\n    outs: [a2.txt]\n"
+        f"  b:\n    cmd: {py} work.py b {first}.txt a2.txt\n    deps: [{first}.txt, a2.txt]\n    outs: [b.txt]\n"
+    )
+    for argv in (["git", "init", "-q"], [py, "-m", "dvc", "init", "-q"]):
+        subprocess.run(argv, cwd=repo, check=True, capture_output=True)
+    return repo
+
+
+def _one_core_for_a(name: str, cmd: str) -> int:
+    return 2 if name == "b" else 1
+
+
+def _run(repo: Path) -> tuple[int, list[str]]:
+    text = io.StringIO()
+    rc = run_plan(plan(repo, [], _one_core_for_a), 2, dvc_command, StampedOutput(text), repo)
+    return rc, text.getvalue().splitlines()
+
+
+def test_stage_cores_gives_a_training_stage_its_threads_and_any_other_stage_every_core():
+    assert stage_cores("copolicy train --params params.yaml --policy gmp --seed 0", 1, 2) == 1
+    assert stage_cores("copolicy train --policy gmp", 8, 2) == 2
+    assert stage_cores("copolicy evaluate --row gmp --out runs/eval/gmp", 1, 2) == 2
+
+
+def test_plan_orders_upstream_first_and_names_each_stages_upstream(tmp_path):
+    stages = plan(_project(tmp_path, "a1"), [], _one_core_for_a)
+    assert [(s.name, sorted(s.upstream), s.cores) for s in stages] == [("a1", [], 1), ("a2", [], 1), ("b", ["a1", "a2"], 2)]
+    assert [s.name for s in plan(tmp_path / "p", ["a2"], _one_core_for_a)] == ["a2"]
+
+
+def test_one_core_stages_run_side_by_side_and_dvc_records_every_stage(tmp_path):
+    repo = _project(tmp_path, "a1")
+    rc, log = _run(repo)
+    assert rc == 0, "\n".join(log)
+    a1, a2, b = ([float(x) for x in (repo / f"{n}.txt").read_text().split()[:2]] for n in ("a1", "a2", "b"))
+    assert a1[0] < a2[1] and a2[0] < a1[1], "the two one-core stages did not overlap"
+    assert b[0] >= max(a1[1], a2[1]), "b started before the stages it reads finished"
+    assert sorted((t.stage, t.how) for t in stage_times(log)) == [("a1", "ran"), ("a2", "ran"), ("b", "ran")]
+    status = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], cwd=repo, capture_output=True, text=True, check=True)
+    assert json.loads(status.stdout) == {}
+    assert "b" in (repo / "dvc.lock").read_text() and "a1" in (repo / "dvc.lock").read_text()
+    rc, again = _run(repo)  # a rerun resumes: nothing runs twice
+    assert rc == 0 and [t.how for t in stage_times(again)] == ["up to date"] * 3
+
+
+def test_a_failed_stage_stops_the_run_before_its_dependants(tmp_path):
+    rc, log = _run(_project(tmp_path, "fail"))
+    assert rc != 0
+    times = {t.stage: t.how for t in stage_times(log)}
+    assert times["fail"] == "failed" and times["a2"] == "ran" and "b" not in times
+    assert log[-1].endswith("not started after the failure: b")
+
+
+@pytest.mark.parametrize("cores", [0])
+def test_main_rejects_fewer_than_one_core(cores, capsys):
+    from copolicy.repro import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--cores", str(cores), "--dry"])
+    assert exc.value.code == 2 and "expected at least 1" in capsys.readouterr().err
