@@ -13,10 +13,13 @@ left to right) that the benchmarks and measured stage times write:
      "trial_s": {"expert": 1.2, "gmp": 1.3, ...},                   # one closed-loop trial, one process
      "run_s": {"anchors": 300, "cocreate": 900, ...}}               # stages costed as a whole
 
-Stages run one at a time (DVC's `repro`); trials spread over `evaluate.workers` processes.
-Prints one row per stage (seconds, or `?` where a unit cost is missing), the sum per stage
-group and the total. Run:
-`.venv/bin/python benchmarks/cost_model.py --units benchmarks/costs/<cpu>.json [--profile default] [--variant fp32/foreach]`.
+Trials spread over `evaluate.workers` processes. Prints one row per stage (seconds, or `?` where
+a unit cost is missing), the sum per stage group, the stage-summed total (`dvc repro`, one stage at
+a time) and the wall time of `make repro` on `--cores` cores: `copolicy.repro`'s own order replayed
+with these stage times (a training stage on `train.threads` cores, every other stage on all of
+them). Training on one core beside another run is its own unit cost (a `--variant` such as
+`bf16/foreach/1 thread, side by side`). Run:
+`.venv/bin/python benchmarks/cost_model.py --units benchmarks/costs/<cpu>.json [--profile default] [--variant fp32/foreach] [--cores 2]`.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from copolicy.params import ProjectParams, load_params
+from copolicy.repro import PlannedStage, plan, stage_cores, startable
 from copolicy.stage_deps import Stage, dvc_stages
 from evaluation.scenarios import load_suite
 from training.registry import policy_spec
@@ -140,6 +144,21 @@ def estimate(work: list[Work], units: dict, variant: str) -> list[tuple[Work, fl
     return rows
 
 
+def repro_wall_seconds(stages: list[PlannedStage], seconds: dict[str, float], cores: int) -> float:
+    """Wall time of `copolicy.repro` on `cores` cores when stage X takes `seconds[X]` (0 when absent)."""
+    pending, running, finished, now = list(stages), [], set(), 0.0  # running: (end time, stage)
+    while pending or running:
+        for stage in startable(pending, finished, sum(s.cores for _, s in running), cores):
+            pending.remove(stage)
+            running.append((now + seconds.get(stage.name, 0.0), stage))
+        if not running:
+            raise ValueError(f"stages that can never start: {', '.join(s.name for s in pending)}")
+        now, done = min(running, key=lambda item: item[0])
+        running.remove((now, done))
+        finished.add(done.name)
+    return now
+
+
 def _clock(seconds: float) -> str:
     minutes = math.ceil(seconds / 60)
     return f"{minutes // 60} h {minutes % 60:02d} min"
@@ -151,6 +170,7 @@ def main() -> None:
     parser.add_argument("--profile", default=None, help="default: the params file's active profile")
     parser.add_argument("--units", type=Path, nargs="+", required=True, help="unit-cost JSON files, merged left to right")
     parser.add_argument("--variant", default="fp32/foreach", help="the train_step.py column to cost training with")
+    parser.add_argument("--cores", type=int, default=2, help="cores of the machine `make repro` runs on")
     args = parser.parse_args()
     params = load_params(args.params, args.profile)
     units: dict = {}
@@ -173,7 +193,14 @@ def main() -> None:
     print("\n| stage group | time |\n|---|---|")
     for group, seconds in groups.items():
         print(f"| {group} | {_clock(seconds)} |")
-    print(f"\ntotal (stages with a unit cost): {_clock(sum(groups.values()))}")
+    print(f"\ntotal (stages with a unit cost), one stage at a time: {_clock(sum(groups.values()))}")
+    by_stage: dict[str, float] = {}
+    for item, seconds in rows:
+        by_stage[item.stage] = by_stage.get(item.stage, 0.0) + (seconds or 0.0)
+    stages = plan(args.params.resolve().parent, [], lambda name, cmd: stage_cores(cmd, params.train.threads, args.cores))
+    print(
+        f"wall of `make repro` on {args.cores} cores (train.threads {params.train.threads}): {_clock(repro_wall_seconds(stages, by_stage, args.cores))}"
+    )
     if missing:
         print(f"not costed (no unit cost): {', '.join(sorted(set(missing)))}")
 

@@ -37,6 +37,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import TextIO
 
+from copolicy.stage_deps import private_repo
+
 OUTCOMES = (
     (re.compile(r"Running stage '"), "ran"),
     (re.compile(r"Stage '[^']+' is cached"), "restored from the run cache"),
@@ -65,18 +67,29 @@ def plan(root: Path, targets: Sequence[str], cores_of: Callable[[str, str], int]
     """The stages `dvc repro TARGETS` would visit (every stage when none), upstream first in
     `dvc.yaml`'s order; `cores_of(name, cmd)` gives each stage's cores."""
     import networkx as nx
-    from dvc.repo import Repo
 
-    with Repo(str(root)) as repo:
+    with private_repo(root) as repo:
         graph = repo.index.graph  # edge stage -> a stage whose output it depends on
         order = {stage: i for i, stage in enumerate(repo.index.stages)}
-        wanted = set(graph) if not targets else {s for t in targets for s in repo.stage.collect(f"{root / 'dvc.yaml'}:{t}")}
+        wanted = set(graph) if not targets else {s for t in targets for s in repo.stage.collect(f"{repo.root_dir}/dvc.yaml:{t}")}
         needed = wanted | {up for s in wanted for up in nx.descendants(graph, s)}
         sub = graph.subgraph(needed).reverse(copy=True)  # edge upstream -> downstream
         return [
             PlannedStage(s.name, frozenset(u.name for u in graph.successors(s)), cores_of(s.name, s.cmd or ""))
             for s in nx.lexicographical_topological_sort(sub, key=lambda s: order[s])
         ]
+
+
+def startable(pending: Sequence[PlannedStage], finished: set[str], busy: int, cores: int) -> list[PlannedStage]:
+    """The pending stages to start now, in their order: every upstream stage finished and the cores
+    free (`busy` of `cores` in use); a stage wider than the machine starts alone."""
+    chosen: list[PlannedStage] = []
+    free = cores - busy
+    for stage in pending:
+        if stage.upstream <= finished and (stage.cores <= free or (busy == 0 and not chosen)):
+            chosen.append(stage)
+            free -= stage.cores
+    return chosen
 
 
 class StampedOutput:
@@ -117,13 +130,10 @@ def run_plan(stages: list[PlannedStage], cores: int, command: Callable[[str], li
     failure = 0
     try:
         while pending or running:
-            free = cores - sum(r.stage.cores for r in running)
             if not failure:
-                for stage in [s for s in pending if s.upstream <= finished]:
-                    if stage.cores <= free or not running:
-                        pending.remove(stage)
-                        running.append(_start(stage, command(stage.name), cwd, out, f"{len(stages) - len(pending)}/{len(stages)}"))
-                        free -= stage.cores
+                for stage in startable(pending, finished, sum(r.stage.cores for r in running), cores):
+                    pending.remove(stage)
+                    running.append(_start(stage, command(stage.name), cwd, out, f"{len(stages) - len(pending)}/{len(stages)}"))
             elif not running:
                 break
             time.sleep(0.2)

@@ -22,9 +22,14 @@ import shlex
 import shutil
 import sys
 from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path, PurePosixPath
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from dvc.repo import Repo
 
 ROOT = Path(__file__).resolve().parents[1]
 PROJECT_PACKAGES = ("copolicy", "pipeline", "training", "evaluation")
@@ -153,11 +158,11 @@ class Stage:
     outs: tuple[str, ...]
 
 
-def dvc_stages(root: Path = ROOT) -> list[Stage]:
-    """The stages of `root/dvc.yaml`, templates resolved by DVC itself.
-
-    DVC reads `dvc.yaml` and `params.yaml` from a private copy: loading the project itself would also
-    read `dvc.lock`, which a `dvc repro` running beside this reader rewrites in place."""
+@contextmanager
+def private_repo(root: Path = ROOT) -> Iterator[Repo]:
+    """A DVC `Repo` over a private copy of `root`'s `dvc.yaml` and `params.yaml`: its stages and
+    graph, templates resolved by DVC itself. Loading the project itself would also read `dvc.lock`,
+    which a `dvc repro` running beside this reader rewrites in place."""
     import tempfile
 
     from dvc.repo import Repo
@@ -169,16 +174,22 @@ def dvc_stages(root: Path = ROOT) -> list[Stage]:
         (Path(scratch) / ".dvc").mkdir()
         (Path(scratch) / ".dvc" / "config").write_text("[core]\n    no_scm = true\n")  # what `dvc init --no-scm` writes, without its banner
         with Repo(scratch) as repo:
-            return [
-                Stage(
-                    stage.name,
-                    stage.name.split("@")[0],
-                    stage.cmd,
-                    tuple(d.def_path for d in stage.deps),
-                    tuple(o.def_path for o in stage.outs),
-                )
-                for stage in repo.index.stages
-            ]
+            yield repo
+
+
+def dvc_stages(root: Path = ROOT) -> list[Stage]:
+    """The stages of `root/dvc.yaml`, templates resolved by DVC itself."""
+    with private_repo(root) as repo:
+        return [
+            Stage(
+                stage.name,
+                stage.name.split("@")[0],
+                stage.cmd,
+                tuple(d.def_path for d in stage.deps),
+                tuple(o.def_path for o in stage.outs),
+            )
+            for stage in repo.index.stages
+        ]
 
 
 def missing_deps(stages: list[Stage], root: Path = ROOT) -> list[str]:

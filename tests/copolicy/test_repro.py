@@ -11,16 +11,23 @@ from pathlib import Path
 import pytest
 
 from copolicy.publish_report import stage_times
-from copolicy.repro import StampedOutput, dvc_command, plan, run_plan, stage_cores
+from copolicy.repro import PlannedStage, StampedOutput, dvc_command, plan, run_plan, stage_cores, startable
 
-WORK = """import sys, time
+WORK = """import pathlib, sys, time
 name, inputs = sys.argv[1], sys.argv[2:]
 if name == "fail":
+    pathlib.Path("fail.started").touch()
     sys.exit(3)
 begun = time.time()
-time.sleep(2.0)
+together = "alone"
+if name != "b":  # the two independent stages wait (up to 60 s) to see each other running
+    pathlib.Path(name + ".started").touch()
+    others = [p for p in ("a1", "a2", "fail") if p != name]
+    while time.time() < begun + 60 and not any(pathlib.Path(o + ".started").exists() for o in others):
+        time.sleep(0.05)
+    together = "together" if any(pathlib.Path(o + ".started").exists() for o in others) else "alone"
 text = "".join(open(i).read() for i in inputs)
-open(name + ".txt", "w").write(f"{begun} {time.time()}\\n" + text)
+open(name + ".txt", "w").write(f"{begun} {time.time()} {together}\\n" + text)
 """
 
 
@@ -57,6 +64,17 @@ def test_stage_cores_gives_a_training_stage_its_threads_and_any_other_stage_ever
     assert stage_cores("copolicy evaluate --row gmp --out runs/eval/gmp", 1, 2) == 2
 
 
+def test_startable_fills_free_cores_in_order_and_waits_for_upstream_stages():
+    train = [PlannedStage(f"train@{i}", frozenset({"build"}), 1) for i in range(3)]
+    evaluate = PlannedStage("evaluate", frozenset({"train@0"}), 2)
+    assert startable([*train, evaluate], set(), 0, 2) == []  # nothing before `build`
+    assert startable([*train, evaluate], {"build"}, 0, 2) == train[:2]
+    assert startable([train[2], evaluate], {"build", "train@0"}, 1, 2) == [train[2]]  # evaluate needs both cores
+    assert startable([evaluate], {"build", "train@0"}, 1, 2) == []
+    assert startable([evaluate], {"build", "train@0"}, 0, 2) == [evaluate]
+    assert startable([PlannedStage("wide", frozenset(), 8)], set(), 0, 2) == [PlannedStage("wide", frozenset(), 8)]
+
+
 def test_plan_orders_upstream_first_and_names_each_stages_upstream(tmp_path):
     stages = plan(_project(tmp_path, "a1"), [], _one_core_for_a)
     assert [(s.name, sorted(s.upstream), s.cores) for s in stages] == [("a1", [], 1), ("a2", [], 1), ("b", ["a1", "a2"], 2)]
@@ -67,9 +85,9 @@ def test_one_core_stages_run_side_by_side_and_dvc_records_every_stage(tmp_path):
     repo = _project(tmp_path, "a1")
     rc, log = _run(repo)
     assert rc == 0, "\n".join(log)
-    a1, a2, b = ([float(x) for x in (repo / f"{n}.txt").read_text().split()[:2]] for n in ("a1", "a2", "b"))
-    assert a1[0] < a2[1] and a2[0] < a1[1], "the two one-core stages did not overlap"
-    assert b[0] >= max(a1[1], a2[1]), "b started before the stages it reads finished"
+    a1, a2, b = ((repo / f"{n}.txt").read_text().split()[:3] for n in ("a1", "a2", "b"))
+    assert a1[2] == a2[2] == "together", "the two one-core stages did not run at the same time"
+    assert float(b[0]) >= max(float(a1[1]), float(a2[1])), "b started before the stages it reads finished"
     assert sorted((t.stage, t.how) for t in stage_times(log)) == [("a1", "ran"), ("a2", "ran"), ("b", "ran")]
     status = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], cwd=repo, capture_output=True, text=True, check=True)
     assert json.loads(status.stdout) == {}
