@@ -46,11 +46,14 @@ def stage_times(log_lines: list[str]) -> list[StageTime]:
     `<ISO-8601 UTC> <text>`), which ends every stage with a `Stage 'NAME' finished: ...` line.
     A log may hold several runs (a run resumed after an interruption appends its own START ... END):
     a stage that started in a run that ended before it finished is "interrupted", and a later run's
-    entry for the same stage replaces an earlier one."""
+    entry for the same stage replaces an earlier one, except that a stage an earlier run ran stays
+    "ran" when the resumed run finds it up to date."""
     times: dict[str, StageTime] = {}
     started: set[str] = set()
 
     def record(time: StageTime) -> None:
+        if time.how in ("up to date", "restored from the run cache") and times.get(time.stage, time).how == "ran":
+            return  # a resumed run finds up to date what an earlier run of this log ran
         times.pop(time.stage, None)
         times[time.stage] = time
 

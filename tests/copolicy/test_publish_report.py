@@ -34,7 +34,8 @@ def test_stage_times_follow_the_log_across_an_interrupted_and_a_resumed_run():
     ]
     times = {t.stage: t for t in stage_times(log)}
     assert times["train@gmp-1"].how == "ran" and times["train@gmp-1"].seconds == 300.0  # the resumed run's, not the cut-off one
-    assert times["train@gmp-0"].how == "up to date" and times["collect@0"].seconds is None
+    assert times["train@gmp-0"].how == "ran" and times["train@gmp-0"].seconds == 364.0  # ran before the interruption
+    assert times["collect@0"].how == "up to date" and times["collect@0"].seconds is None
     first_run_only = stage_times(log[:8])
     assert [(t.stage, t.how, t.seconds) for t in first_run_only] == [
         ("collect@0", "restored from the run cache", None),
