@@ -1,7 +1,7 @@
 """`copolicy train`: one policy, one seed, on the LeRobot dataset.
 
 AdamW with linear warm-up and cosine decay, optional EMA of the weights, validation loss on the
-val split, tqdm progress, resumable checkpoints (policy safetensors + JSON config, processors,
+val split, tqdm progress, a resumable checkpoint (the newest only; policy safetensors + JSON config, processors,
 and LeRobot's training state: optimizer and RNG as safetensors), `metrics.json` and a
 `curve.csv` DVC can plot. Batches are drawn from a generator seeded by (seed, step), so a run
 resumed from a checkpoint continues exactly as an uninterrupted one would; on CPU the result
@@ -274,6 +274,9 @@ def _save_checkpoint(out: Path, step: int, policy, pre, post, optimizer, schedul
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)
     atomic_write_json(out / CHECKPOINTS / LAST, {"step": step, "dir": final.name})
+    for older in (out / CHECKPOINTS).glob("step_*"):  # resuming needs the newest only (E-054: ten kept were 1.3 GB a BC-ResNet run)
+        if older != final:
+            shutil.rmtree(older)
 
 
 def _resume(out: Path, policy, optimizer, scheduler, ema: WeightAverage | None) -> tuple[int, list[dict]]:

@@ -6,7 +6,7 @@ import json
 import pytest
 import torch
 
-from tests.helpers import fit
+from tests.helpers import fit, train_killed_after_checkpoint
 from training.policies.gp2e import GP2EConfig, GP2EPolicy
 from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
@@ -98,16 +98,17 @@ def test_gp2e_schedule_pretrains_on_chunks_then_finetunes_on_keyframes():
     assert GP2EConfig(device="cpu", pretrain_fraction=0.0).training_stages(10)[0].name == "finetune"
 
 
-def test_gp2e_two_stage_training_freezes_the_stem_in_finetuning(built_dataset, tmp_path):
+def test_gp2e_two_stage_training_freezes_the_stem_in_finetuning(built_dataset, tmp_path, monkeypatch):
     from safetensors.torch import load_file
 
     root, _ = built_dataset
     config = TrainConfig(
         policy="gp2e", steps=4, batch_size=2, val_every=2, checkpoint_every=2, warmup_steps=1, threads=1, overrides=GP2E_SMALL
     )
-    metrics = train(root, tmp_path / "g", config, progress=False)
-    assert metrics["stages"] == ["pretrain", "finetune"] and set(metrics["train_samples"]) == {"chunk", "keyframe"}
+    train_killed_after_checkpoint(monkeypatch, 2, root, tmp_path / "g", config, progress=False)  # stopped at the end of pre-training
     after_pretrain = load_file(str(tmp_path / "g" / "checkpoints" / "step_0000002" / "pretrained_model" / "model.safetensors"))
+    metrics = train(root, tmp_path / "g", config, progress=False)  # resumed into fine-tuning
+    assert metrics["stages"] == ["pretrain", "finetune"] and set(metrics["train_samples"]) == {"chunk", "keyframe"}
     final = load_file(str(tmp_path / "g" / "model" / "model.safetensors"))
     stem = [k for k in final if k.startswith("stem.")]
     assert stem and all(torch.equal(after_pretrain[k], final[k]) for k in stem)  # frozen in stage 2

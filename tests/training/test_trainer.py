@@ -44,6 +44,7 @@ def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, 
     metrics = json.loads((tmp_path / "a" / "metrics.json").read_text())
     assert metrics["train_samples"] == {"keyframe": len(json.loads((root / "meta" / "splits.json").read_text())["episodes"]["train"])}
     assert (tmp_path / "a" / "checkpoints" / "step_0000006" / "training_state" / "optimizer_state.safetensors").exists()
+    assert sorted(p.name for p in (tmp_path / "c" / "checkpoints").iterdir()) == ["last.json", "step_0000006"]  # the newest only
 
 
 def test_train_percent_trains_on_nested_first_shares_of_the_train_split(built_dataset, tmp_path):
