@@ -7,7 +7,7 @@ training steps, trials over workers) it is a unit cost that already holds everyt
 file stands alone (do not merge it with a benchmark's). A policy trained or evaluated by several
 stages gets the mean. Training stages are costed under `--variant`, which names how they ran
 (`bf16/foreach/1 thread, side by side`: two one-thread runs sharing two cores). Run:
-`.venv/bin/python benchmarks/stage_costs.py --log ~/.cache/copolicy/logs/repro-<commit>.log
+`.venv/bin/python -m benchmarks.stage_costs --log ~/.cache/copolicy/logs/repro-<commit>.log
 --cpu "AMD EPYC, 2 cores, AVX512-BF16" --measured "2026-12-20 (E-054)" --variant "bf16/foreach/1 thread, side by side"
 --out benchmarks/costs/<name>.json`.
 """
