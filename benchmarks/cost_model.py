@@ -33,7 +33,7 @@ from pathlib import Path
 
 from copolicy.params import ProjectParams, load_params
 from copolicy.repro import PlannedStage, plan, stage_cores, startable
-from copolicy.stage_deps import Stage, dvc_stages
+from copolicy.stage_deps import ROOT, Stage, dvc_stages
 from evaluation.scenarios import load_suite
 from training.registry import policy_spec
 
@@ -181,6 +181,7 @@ def main() -> None:
     print(f"profile {params.profile}; unit costs: {units.get('cpu', '?')} ({units.get('measured', '?')}); training as {args.variant}")
     print("| stage | work | time |\n|---|---|---|")
     groups: dict[str, float] = {}
+    by_stage: dict[str, float] = {}
     missing = []
     for item, seconds in rows:
         cell = "?" if seconds is None else f"{seconds / 60:.1f} min"
@@ -190,14 +191,12 @@ def main() -> None:
         else:
             group = item.stage.split("@")[0]
             groups[group] = groups.get(group, 0.0) + seconds
+            by_stage[item.stage] = by_stage.get(item.stage, 0.0) + seconds
     print("\n| stage group | time |\n|---|---|")
     for group, seconds in groups.items():
         print(f"| {group} | {_clock(seconds)} |")
     print(f"\ntotal (stages with a unit cost), one stage at a time: {_clock(sum(groups.values()))}")
-    by_stage: dict[str, float] = {}
-    for item, seconds in rows:
-        by_stage[item.stage] = by_stage.get(item.stage, 0.0) + (seconds or 0.0)
-    stages = plan(args.params.resolve().parent, [], lambda name, cmd: stage_cores(cmd, params.train.threads, args.cores))
+    stages = plan(ROOT, [], lambda name, cmd: stage_cores(cmd, params.train.threads, args.cores))
     print(
         f"wall of `make repro` on {args.cores} cores (train.threads {params.train.threads}): {_clock(repro_wall_seconds(stages, by_stage, args.cores))}"
     )

@@ -18,10 +18,11 @@ import subprocess
 import sys
 import tempfile
 from dataclasses import asdict, dataclass
-from datetime import datetime
+from datetime import UTC, datetime
 from pathlib import Path
 
 from copolicy.params import load_params
+from copolicy.repro import STAMP_FORMAT
 
 STAGE_STARTED = re.compile(r"^(\S+) Stage '([^']+)' started")
 STAGE_FINISHED = re.compile(r"^(\S+) Stage '([^']+)' finished: (?:ran in ([0-9.]+) s|(restored from the run cache|up to date)|failed)")
@@ -95,7 +96,7 @@ def run_wall_seconds(log_lines: list[str]) -> float:
 
 
 def _utc(stamp: str) -> datetime:
-    return datetime.fromisoformat(stamp.replace("Z", "+00:00"))
+    return datetime.strptime(stamp, STAMP_FORMAT).replace(tzinfo=UTC)
 
 
 def cpu_description(cpuinfo: str) -> str:

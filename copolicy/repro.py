@@ -39,6 +39,7 @@ from typing import TextIO
 
 from copolicy.stage_deps import private_repo
 
+STAMP_FORMAT = "%Y-%m-%dT%H:%M:%SZ"  # UTC; every line of the log starts with one (copolicy.publish_report reads them)
 OUTCOMES = (
     (re.compile(r"Running stage '"), "ran"),
     (re.compile(r"Stage '[^']+' is cached"), "restored from the run cache"),
@@ -101,7 +102,7 @@ class StampedOutput:
 
     def line(self, text: str) -> None:
         with self._lock:
-            self._out.write(f"{datetime.now(UTC).strftime('%Y-%m-%dT%H:%M:%SZ')} {text.rstrip(chr(10))}\n")
+            self._out.write(f"{datetime.now(UTC).strftime(STAMP_FORMAT)} {text.rstrip(chr(10))}\n")
             self._out.flush()
 
 
