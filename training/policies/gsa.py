@@ -161,7 +161,12 @@ class GuidedAttention(nn.Module):
     def forward(self, q: Tensor, k: Tensor, v: Tensor) -> Tensor:
         b, n, d = q.shape
         split = lambda t: t.view(b, -1, self.heads, self.d_k).transpose(1, 2)  # noqa: E731
-        scores = split(q) @ split(k).transpose(-1, -2) / self.d_k**0.5 + self.bias[:, self.index]
+        # The queries (N x d_k) are scaled instead of the scores (N x N), and the bias is added in place
+        # where the dtypes agree (fp32; under bf16 autocast the sum is promoted to fp32, as before):
+        # two passes fewer over the (B, heads, N, N) scores, forward and backward (E-055).
+        scores = (split(q) * self.d_k**-0.5) @ split(k).transpose(-1, -2)
+        bias = self.bias[:, self.index]
+        scores = scores.add_(bias) if scores.dtype == bias.dtype else scores + bias
         out = torch.softmax(scores, -1) @ split(v)
         return self.out(out.transpose(1, 2).reshape(b, n, d))
 
