@@ -27,23 +27,21 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
-from evaluation.cocreate.perform import NOTE_LEAD_S, _shift, human_events, synthesize_clip
+from evaluation.cocreate.perform import NOTE_LEAD_S, _shift, human_events, note_scenario, scene_notes, synthesize_clip
 from evaluation.config import RolloutConfig
 from evaluation.rollout import run_trial
-from evaluation.scenarios import Scenario
 from pipeline.music.instrument import Instrument
 from pipeline.music.transcribe import transcribe
 from pipeline.planner.request import PlanRequest
 from pipeline.planner.variation import respond
 from pipeline.sim.config import WorldConfig
-from pipeline.sim.constraints import estimate_constraints
 from pipeline.sim.contacts import ContactEvent
 from pipeline.sim.scene import Scene
 from pipeline.teleop.config import TeleopConfig
-from pipeline.teleop.demo import tempo_limit_bpm
 
 COMMIT_RULES = ("anticipate", "end")
 WARM_UP_INDEX = 9999  # the scenario index (noise stream) of the warm-up call
@@ -112,50 +110,10 @@ def synthesize_seed(
 ) -> tuple[np.ndarray, float, list[ContactEvent]]:
     """(audio, seed end s, events) of the human playing `notes` (durations `beats`) from beat 0."""
     onsets = config.lead_in_s + np.concatenate([[0.0], np.cumsum(beats)[:-1]]) * config.beat_s
-    events = human_events(notes, list(onsets), world_config.rack.notes)
+    events = human_events(notes, list(onsets), scene_notes(world_config, scene))
     end_s = config.lead_in_s + float(np.sum(beats)) * config.beat_s
     audio = synthesize_clip(events, world_config, scene, end_s, rng)
     return audio, end_s, events
-
-
-def _scenario(
-    k: int,
-    seed: int,
-    world_config: WorldConfig,
-    teleop: TeleopConfig,
-    scene: Scene,
-    reachable: dict,
-    pitch: str,
-    hand: str | None,
-    velocity: float,
-    lead_s: float,
-    tempo: float,
-) -> Scenario:
-    rack = world_config.rack.notes
-    target = rack.index(pitch)
-    hand = hand or ("left" if target >= len(rack) / 2 else "right")
-    other = "right" if hand == "left" else "left"
-    if not reachable[hand][target] and reachable[other][target]:  # the robot's own kinematics: the arm that can reach the tube
-        hand = other
-    constraints = estimate_constraints(
-        len(rack), reachable, scene.occluded, scene.vibrating_tubes, hand, tempo_limit_bpm(teleop, world_config.physics.control_hz)
-    )
-    return Scenario(
-        "live",
-        "note",
-        k,
-        int(np.random.SeedSequence([seed, k]).generate_state(1)[0]),
-        rack,
-        scene,
-        (),
-        target,
-        hand,
-        velocity,
-        lead_s,
-        tempo,
-        constraints,
-        "",
-    )
 
 
 def run_live(
@@ -176,8 +134,9 @@ def run_live(
     """Run one interaction. `seed_audio` (n,) at `seed_rate` Hz holds the human's seed on the grid
     of `config` (beat 0 at `lead_in_s`), ending at `seed_end_s`. Times in the timeline are seconds
     on the interaction's clock (0 = the first sample of the seed audio)."""
-    rack = world_config.rack.notes
+    rack = scene_notes(world_config, scene)
     instrument = Instrument.nominal(rack)
+    scenario = partial(note_scenario, world_config, teleop, scene, reachable, suite="live", seed=seed, tempo_bpm=config.tempo_bpm)
     lead_min, lead_max = teleop.demo_contact_s
     target_s = config.next_beat_after(seed_end_s)
     # Sound check (before the human plays, as a loaded policy is warmed up): one strike of a playable
@@ -193,7 +152,7 @@ def run_live(
     warm, warm_audio, _ = run_trial(
         world_config,
         teleop,
-        _scenario(WARM_UP_INDEX, seed, world_config, teleop, scene, reachable, rack[check], None, 0.5, NOTE_LEAD_S, config.tempo_bpm),
+        scenario(index=WARM_UP_INDEX, pitch=rack[check], hand=None, velocity=0.5, lead_s=NOTE_LEAD_S),
         controller,
         rollout,
     )
@@ -256,7 +215,7 @@ def run_live(
         row, _, events = run_trial(
             world_config,
             teleop,
-            _scenario(k, seed, world_config, teleop, scene, reachable, note.pitch, note.hand, note.velocity, lead_s, config.tempo_bpm),
+            scenario(index=k, pitch=note.pitch, hand=note.hand, velocity=note.velocity, lead_s=lead_s),
             controller,
             rollout,
         )

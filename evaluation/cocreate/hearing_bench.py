@@ -26,7 +26,7 @@ import numpy as np
 from evaluation.cocreate.controls import ControlNote, clean_strikes
 from evaluation.cocreate.hearing import Note, heard_by_context, heard_not_struck, hearing_table
 from evaluation.cocreate.listeners import Brief
-from evaluation.cocreate.perform import human_events, synthesize_clip
+from evaluation.cocreate.perform import human_events, scene_notes, synthesize_clip
 from pipeline.music.plan import NotePlan
 from pipeline.sim.config import WorldConfig
 
@@ -47,7 +47,7 @@ class KnownClip:
 
 def performed_plan(planned, brief: Brief, world: WorldConfig, rng: np.random.Generator, name: str) -> KnownClip:
     """`planned` (a `study.PlannedSession`, its listeners' `brief`) performed with a drawn lag per note (see the module doc)."""
-    rack = world.rack.notes
+    rack = scene_notes(world, planned.scene)
     response = NotePlan.from_dict(planned.response)
     notes = [ControlNote(response.onset_s(n) + float(rng.uniform(*LAG_S)), n.pitch, n.velocity) for n in response.notes]
     human = human_events(planned.human_notes, list(planned.human_onsets_s), rack)

@@ -1,8 +1,9 @@
 """A planned response performed note by note by a controller, and what a listener hears.
 
 Each response note is one closed-loop trial (`evaluation.rollout.run_trial`) in the session's
-scene: from the home pose, target = the note's tube, hand = the plan's hand, dynamic = the
-note's velocity, planned contact `NOTE_LEAD_S` after the trial's pre-action frame. The trial's
+scene (`note_scenario`, shared with the live loop): from the home pose, target = the note's tube
+on the scene's own rack, hand = the plan's hand unless only the other arm reaches the tube,
+dynamic = the note's velocity, planned contact `NOTE_LEAD_S` after the trial's pre-action frame. The trial's
 contact events are shifted so that the planned contact lands on the note's time in the
 performance; a late, missing, wrong or muted strike therefore stays late, missing, wrong or
 muted in the heard audio. The human part (the seed; in concerto sessions the seed repeated under
@@ -25,13 +26,56 @@ from pipeline.sim.config import WorldConfig
 from pipeline.sim.constraints import estimate_constraints
 from pipeline.sim.contacts import ContactEvent
 from pipeline.sim.mjcf import ARMS
-from pipeline.sim.scene import Scene, tube_frequencies_hz
+from pipeline.sim.scene import Scene, scene_rack, tube_frequencies_hz
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.config import TeleopConfig
 from pipeline.teleop.demo import tempo_limit_bpm
 from pipeline.teleop.operator import ScriptedOperator, home_pose
 
 NOTE_LEAD_S = 0.75  # planned contact time within each note's trial (inside the demonstrations' 0.65-0.9 s)
+
+
+def scene_notes(world_config: WorldConfig, scene: Scene) -> tuple[str, ...]:
+    """The notes of the rack `scene` is played on, in tube-slot order: its drawn layout's, else `world.rack`'s."""
+    return scene_rack(world_config.rack, scene).notes
+
+
+def note_scenario(
+    world_config: WorldConfig,
+    teleop: TeleopConfig,
+    scene: Scene,
+    reachable: dict[str, list[bool]],
+    *,
+    suite: str,
+    index: int,
+    seed: int,
+    pitch: str,
+    hand: str | None,
+    velocity: float,
+    lead_s: float,
+    tempo_bpm: float,
+) -> Scenario:
+    """One planned note as a closed-loop trial in `scene` (the co-creation study's and the live loop's one builder).
+
+    The target is the tube that sounds `pitch` on the scene's own rack (`scene_notes`); the arm is
+    the plan's `hand`, else the one on the tube's half of the rack, and the other arm where only that
+    one reaches the tube (`reachable`: the robot's own kinematics, per arm and tube slot). `lead_s`:
+    planned contact time (s) after the trial's pre-action frame; `velocity` in 0..1; `index` and
+    `seed` give the trial its own noise stream.
+    """
+    rack = scene_notes(world_config, scene)
+    if pitch not in rack:
+        raise ValueError(f"note {pitch!r} is not on the scene's rack {list(rack)}")
+    target = rack.index(pitch)
+    hand = hand or ("left" if target >= len(rack) / 2 else "right")
+    other = "right" if hand == "left" else "left"
+    if not reachable[hand][target] and reachable[other][target]:
+        hand = other
+    constraints = estimate_constraints(
+        len(rack), reachable, scene.occluded, scene.vibrating_tubes, hand, tempo_limit_bpm(teleop, world_config.physics.control_hz)
+    )
+    trial_seed = int(np.random.SeedSequence([seed, index]).generate_state(1)[0])
+    return Scenario(suite, "note", index, trial_seed, rack, scene, (), target, hand, velocity, lead_s, tempo_bpm, constraints, "")
 
 
 def reachability(world_config: WorldConfig, scene: Scene, teleop: TeleopConfig) -> dict[str, list[bool]]:
@@ -80,30 +124,23 @@ def perform(
 ) -> tuple[np.ndarray, list[dict]]:
     """(clip audio (n,) float32, one row per response note). `response.lead_in_s` places beat 0.
     A row's `sounded` lists every tube its trial set sounding (time in the clip s, note)."""
-    rack = world_config.rack.notes
+    rack = scene_notes(world_config, scene)
     events = list(human)
     rows = []
     for k, note in enumerate(response.notes):
-        target = rack.index(note.pitch)
-        hand = note.hand or ("left" if target >= len(rack) / 2 else "right")
-        constraints = estimate_constraints(
-            len(rack), reachable, scene.occluded, scene.vibrating_tubes, hand, tempo_limit_bpm(teleop, world_config.physics.control_hz)
-        )
-        scenario = Scenario(
-            "cocreate",
-            "note",
-            k,
-            int(np.random.SeedSequence([seed, k]).generate_state(1)[0]),
-            rack,
+        scenario = note_scenario(
+            world_config,
+            teleop,
             scene,
-            (),
-            target,
-            hand,
-            note.velocity,
-            NOTE_LEAD_S,
-            response.tempo_bpm,
-            constraints,
-            "",
+            reachable,
+            suite="cocreate",
+            index=k,
+            seed=seed,
+            pitch=note.pitch,
+            hand=note.hand,
+            velocity=note.velocity,
+            lead_s=NOTE_LEAD_S,
+            tempo_bpm=response.tempo_bpm,
         )
         row, _, note_events = run_trial(world_config, teleop, scenario, controller, rollout)
         planned_s = response.onset_s(note)
@@ -113,7 +150,7 @@ def perform(
             {
                 "note": k,
                 "pitch": note.pitch,
-                "hand": hand,
+                "hand": scenario.hand,
                 "planned_s": planned_s,
                 "success": row["success"],
                 "reason": row["reason"],

@@ -28,7 +28,7 @@ import numpy as np
 from evaluation.cocreate.controls import CONTROL_PREFIX, clean_strikes, control_notes
 from evaluation.cocreate.features import features
 from evaluation.cocreate.listeners import AXES_BY_KIND, HEARINGS, Brief, make_panel, robot_part
-from evaluation.cocreate.perform import human_events, perform, reachability, synthesize_clip
+from evaluation.cocreate.perform import human_events, perform, reachability, scene_notes, synthesize_clip
 from evaluation.cocreate.sessions import Session, SessionSet, load_sessions
 from evaluation.cocreate.validity import validity_summary
 from evaluation.config import CONTROLS, CocreateConfig, RolloutConfig
@@ -126,12 +126,12 @@ def plan_sessions(
     from pipeline.planner.request import PlanRequest
     from pipeline.planner.variation import _beats_per_bar, respond
 
-    notes = world.rack.notes
     out = []
     parsers = {p: _parser(p, bank_dir, anchors_config) for p in planners}
     recognizer = None
     for i, session in enumerate(sessions.sessions):
         scene = session_scene(world, sessions, i, session)
+        notes = scene_notes(world, scene)
         reach = reachability(world, scene, teleop)
         unreachable = tuple(n for k, n in enumerate(notes) if not (reach["left"][k] or reach["right"][k]))
         instruction, speech = session.instruction, None
@@ -214,7 +214,7 @@ def _perform_policy(job: _Job) -> int:
         if stem.with_suffix(".json").exists():
             continue
         response = NotePlan.from_dict(planned.response)
-        human = human_events(planned.human_notes, list(planned.human_onsets_s), job.world.rack.notes)
+        human = human_events(planned.human_notes, list(planned.human_onsets_s), scene_notes(job.world, planned.scene))
         seed = int(np.random.SeedSequence([planned.index, len(planned.planner)]).generate_state(1)[0])
         torch.manual_seed(seed % 2**31)
         audio, rows = perform(controller, job.world, job.teleop, planned.scene, response, human, planned.reachable, seed, job.rollout)
@@ -264,7 +264,7 @@ def render_seeds(planned: list[PlannedSession], world: WorldConfig, out: Path) -
             continue
         beat_s = 60.0 / (p.session.tempo_bpm or SEED_TEMPO_BPM)
         onsets = SEED_LEAD_S + beat_s * np.concatenate([[0.0], np.cumsum(p.session.seed_beats)[:-1]])
-        events = human_events(p.session.seed_notes, [float(t) for t in onsets], world.rack.notes)
+        events = human_events(p.session.seed_notes, [float(t) for t in onsets], scene_notes(world, p.scene))
         audio = synthesize_clip(events, world, p.scene, SEED_LEAD_S, np.random.default_rng([p.index, 77]))
         _write_clip(stem, audio, world.physics.audio_rate_hz, {"session": p.session.id, "seed_notes": list(p.session.seed_notes)})
 
@@ -274,8 +274,8 @@ def render_controls(planned: list[PlannedSession], controls: tuple[str, ...], wo
     and the session's human part, one synthesis, written like a performed clip (kept if present)."""
     from pipeline.music.plan import NotePlan
 
-    rack = world.rack.notes
     for p in planned:
+        rack = scene_notes(world, p.scene)
         response = NotePlan.from_dict(p.response)
         human = human_events(p.human_notes, list(p.human_onsets_s), rack)
         for name in controls:
@@ -311,7 +311,7 @@ def brief_of(planned: PlannedSession, world: WorldConfig) -> Brief:
         planned.response_start_s,
         planned.human_notes,
         planned.human_onsets_s,
-        world.rack.notes,
+        scene_notes(world, planned.scene),
         tuple(float(f) for f in tube_frequencies_hz(world.rack, planned.scene)),
     )
 
