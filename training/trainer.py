@@ -22,6 +22,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import torch
+from lerobot.optim.optimizers import AdamWConfig
 from tqdm import tqdm
 
 from pipeline.atomic import atomic_open, atomic_write_json
@@ -41,6 +42,9 @@ TRAINING_ONLY_KEYS = (AUX_POSE_KEY, AUX_CAMERA_KEY)
 ACTION_BATCH_KEY = "action"
 
 
+LR_FLOOR = 0.05  # the cosine decay's end, a share of the peak learning rate
+
+
 def _lr_lambda(warmup: int, total: int, stages: tuple[TrainingStage, ...]):
     """Linear warm-up, cosine decay to 5 % of the peak, times the current stage's lr_scale."""
 
@@ -49,7 +53,7 @@ def _lr_lambda(warmup: int, total: int, stages: tuple[TrainingStage, ...]):
         if step < warmup:
             return scale * (step + 1) / warmup
         progress = (step - warmup) / max(1, total - warmup)
-        return scale * (0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(1.0, progress))))
+        return scale * (LR_FLOOR + (1.0 - LR_FLOOR) * 0.5 * (1.0 + math.cos(math.pi * min(1.0, progress))))
 
     return f
 
@@ -242,12 +246,36 @@ _ADAMW_FLAGS = {
 
 
 def make_optimizer(policy, policy_config, impl: str) -> torch.optim.AdamW:
-    """AdamW over `policy`'s weights at the policy's lr and weight decay. `impl` (`train.adamw_impl`)
-    picks torch's kernel path for the same update: on a CPU torch defaults to "loop" (sqrt, div and
-    add per weight tensor), "foreach" runs each op once over all tensors, "fused" one kernel (E-051)."""
+    """AdamW over `policy`'s weights as the policy config's optimizer preset says (lr, betas, eps,
+    weight decay: `TrainerPresetsMixin.get_optimizer_preset`). `impl` (`train.adamw_impl`) picks
+    torch's kernel path for the same update: on a CPU torch defaults to "loop" (sqrt, div and add
+    per weight tensor), "foreach" runs each op once over all tensors, "fused" one kernel (E-051)."""
+    preset = optimizer_preset(policy_config)
     return torch.optim.AdamW(
-        policy.parameters(), lr=policy_config.optimizer_lr, weight_decay=policy_config.optimizer_weight_decay, **_ADAMW_FLAGS[impl]
+        policy.parameters(), lr=preset.lr, betas=preset.betas, eps=preset.eps, weight_decay=preset.weight_decay, **_ADAMW_FLAGS[impl]
     )
+
+
+def optimizer_preset(policy_config) -> AdamWConfig:
+    """The policy config's optimizer preset; the trainer runs AdamW only."""
+    preset = policy_config.get_optimizer_preset()
+    if not isinstance(preset, AdamWConfig):
+        raise TypeError(f"{type(policy_config).__name__}.get_optimizer_preset(): the trainer runs AdamW, got {type(preset).__name__}")
+    return preset
+
+
+def schedule_record(config: TrainConfig, policy_config, stages: tuple[TrainingStage, ...]) -> dict:
+    """What the optimizer and learning-rate schedule of a run were (saved in `RUN_INFO`)."""
+    return {
+        "optimizer": {"name": "adamw", **asdict(optimizer_preset(policy_config)), "impl": config.adamw_impl},
+        "lr_schedule": {
+            "name": "linear warm-up, cosine decay to 5 % of the peak, times the stage's lr_scale",
+            "warmup_steps": config.warmup_steps,
+            "steps": config.steps,
+            "floor": LR_FLOOR,
+            "stage_lr_scales": {s.name: s.lr_scale for s in stages},
+        },
+    }
 
 
 def set_adamw_impl(optimizer: torch.optim.AdamW, impl: str) -> None:
@@ -346,6 +374,7 @@ def train(
         val_samples = None
     perception_samples = _perception_samples(policy, perception, config)
     optimizer = make_optimizer(policy, policy_config, config.adamw_impl)
+    clip_norm = optimizer_preset(policy_config).grad_clip_norm
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps, stages))
     schedule = ema_schedule(config.ema_decay, policy_config)
     ema = WeightAverage(policy.parameters(), schedule) if schedule.enabled else None
@@ -368,7 +397,7 @@ def train(
         loss = step_loss(policy, memory_layout(batch, channels_last), memory_layout(perception, channels_last), config)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        torch.nn.utils.clip_grad_norm_(policy.parameters(), 10.0)
+        torch.nn.utils.clip_grad_norm_(policy.parameters(), clip_norm)
         optimizer.step()
         scheduler.step()
         step += 1
@@ -404,6 +433,7 @@ def train(
             "steps": config.steps,
             "overrides": dict(config.overrides),
             "stages": [asdict(s) for s in stages],
+            **schedule_record(config, policy_config, stages),
         },
     )
     vals = [r["val_loss"] for r in curve if "val_loss" in r]

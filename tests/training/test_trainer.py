@@ -7,7 +7,8 @@ import torch
 from safetensors.torch import load_file
 
 from tests.helpers import train_killed_after_checkpoint
-from training.trainer import TrainConfig, train
+from training.policies.segment_config import TrainingStage
+from training.trainer import RUN_INFO, TrainConfig, _lr_lambda, train
 
 SMALL = {
     "action_space": "joints",
@@ -45,6 +46,17 @@ def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, 
     assert metrics["train_samples"] == {"keyframe": len(json.loads((root / "meta" / "splits.json").read_text())["episodes"]["train"])}
     assert (tmp_path / "a" / "checkpoints" / "step_0000006" / "training_state" / "optimizer_state.safetensors").exists()
     assert sorted(p.name for p in (tmp_path / "c" / "checkpoints").iterdir()) == ["last.json", "step_0000006"]  # the newest only
+    # the saved model says which optimizer and schedule ran, and the curve's learning rates are that schedule
+    info = json.loads((tmp_path / "a" / "model" / RUN_INFO).read_text())
+    peak = info["optimizer"]["lr"]
+    assert (
+        info["optimizer"]["name"] == "adamw"
+        and info["optimizer"]["grad_clip_norm"] == 10.0
+        and info["optimizer"]["impl"] == config.adamw_impl
+    )
+    assert {k: info["lr_schedule"][k] for k in ("warmup_steps", "steps", "floor")} == {"warmup_steps": 2, "steps": 6, "floor": 0.05}
+    expected = _lr_lambda(2, 6, tuple(TrainingStage(**s) for s in info["stages"]))
+    assert [float(r["lr"]) for r in rows] == pytest.approx([peak * expected(step) for step in range(1, 7)], rel=1e-9)
 
 
 def test_train_percent_trains_on_nested_first_shares_of_the_train_split(built_dataset, tmp_path):

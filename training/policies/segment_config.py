@@ -1,14 +1,13 @@
 """Config members every copolicy segment policy shares (used beside LeRobot's PreTrainedConfig):
-one observation step, an action segment of `horizon` steps, AdamW and warm-up + cosine presets,
-and the training-stage schedule (one stage unless a recipe says otherwise).
-The dataclass supplies horizon, mode, optimizer_lr, optimizer_weight_decay, warmup_steps, decay_steps."""
+one observation step, an action segment of `horizon` steps, the optimizer the trainer runs, and the
+training-stage schedule (one stage unless a recipe says otherwise).
+The dataclass supplies horizon, mode, optimizer_lr, optimizer_weight_decay."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from lerobot.optim.optimizers import AdamWConfig
-from lerobot.optim.schedulers import CosineDecayWithWarmupSchedulerConfig
 
 
 @dataclass(frozen=True)
@@ -34,7 +33,25 @@ def check_mode(policy: str, mode: str) -> None:
         raise ValueError(f"{policy}.mode: expected one of {MODES}, got {mode!r}")
 
 
-class SegmentConfigMixin:
+class TrainerPresetsMixin:
+    """The optimizer and schedule presets of every copolicy policy config, as `training.trainer` runs them.
+
+    The trainer builds AdamW from `get_optimizer_preset()` (lr, betas, eps, weight decay, gradient
+    clipping; the config supplies `optimizer_lr` and `optimizer_weight_decay`). The learning-rate
+    schedule is the training recipe's, the same for every method (`train.warmup_steps` of linear
+    warm-up, cosine decay to 5 % of the peak at `train.steps`, times each training stage's
+    `lr_scale`), recorded in every saved model's `copolicy_policy.json`; a config carries none, so
+    it claims no schedule that did not run. List this mixin before a LeRobot config class so that
+    its presets win."""
+
+    def get_optimizer_preset(self) -> AdamWConfig:
+        return AdamWConfig(lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay)
+
+    def get_scheduler_preset(self) -> None:
+        return None
+
+
+class SegmentConfigMixin(TrainerPresetsMixin):
     """`action_space` "joints": the segment tau (horizon, 12) rad; "strike": the task-space strike
     (1, 8) (`pipeline.teleop.strike.StrikeTarget`), rendered to joints by the robot's own IK at
     execution, so it needs horizon = n_action_steps = 1, and mode "keyframe" (one call on the
@@ -74,14 +91,3 @@ class SegmentConfigMixin:
 
     def training_stages(self, total_steps: int) -> tuple[TrainingStage, ...]:
         return (TrainingStage("train", 0, self.mode),)
-
-    def get_optimizer_preset(self) -> AdamWConfig:
-        return AdamWConfig(lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay)
-
-    def get_scheduler_preset(self) -> CosineDecayWithWarmupSchedulerConfig:
-        return CosineDecayWithWarmupSchedulerConfig(
-            num_warmup_steps=self.warmup_steps,
-            num_decay_steps=self.decay_steps,
-            peak_lr=self.optimizer_lr,
-            decay_lr=self.optimizer_lr * 0.05,
-        )

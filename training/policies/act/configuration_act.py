@@ -9,12 +9,14 @@ from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
 from lerobot.policies.act.configuration_act import ACTConfig
 
+from training.policies.segment_config import TrainerPresetsMixin
+
 BACKBONE_NORMS = ("group", "frozen_batch")
 
 
 @PreTrainedConfig.register_subclass("copolicy_act")
 @dataclass
-class CopolicyACTConfig(ACTConfig):
+class CopolicyACTConfig(TrainerPresetsMixin, ACTConfig):
     """ACT predicting the task-space strike (8,) as a chunk of one (`chunk_size` = 1).
 
     `backbone_norm` "group": every `FrozenBatchNorm2d` of the ResNet backbone becomes a trainable

@@ -9,12 +9,12 @@ from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
 from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
 
-from training.policies.segment_config import ACTION_SPACES
+from training.policies.segment_config import ACTION_SPACES, TrainerPresetsMixin
 
 
 @PreTrainedConfig.register_subclass("copolicy_diffusion")
 @dataclass
-class CopolicyDiffusionConfig(DiffusionConfig):
+class CopolicyDiffusionConfig(TrainerPresetsMixin, DiffusionConfig):
     """`action_space` "strike": the task-space strike (8,) that every copolicy policy predicts,
     tiled over the U-Net's `horizon` (LeRobot requires horizon % 2**len(down_dims) == 0) and read
     back as the mean over that axis; "joints": LeRobot's own dense segment (horizon, 12).

@@ -44,8 +44,6 @@ class GP2EConfig(SegmentConfigMixin, PreTrainedConfig):
     finetune_freeze_stem: bool = True
     optimizer_lr: float = 3e-4
     optimizer_weight_decay: float = 1e-4
-    warmup_steps: int = 100
-    decay_steps: int = 5000
 
     def __post_init__(self) -> None:
         super().__post_init__()
