@@ -18,8 +18,9 @@ import shutil
 import sys
 import time
 from contextlib import contextmanager
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import torch
 from lerobot.optim.optimizers import AdamWConfig
@@ -338,23 +339,33 @@ def _perception_samples(policy, perception: Path | str | None, config: TrainConf
     return PerceptionSamples(perception, policy.image_key)
 
 
-def train(
-    dataset: Path | str,
-    out: Path | str,
-    config: TrainConfig,
-    progress: bool = True,
-    perception: Path | str | None = None,
-    force: bool = False,
-) -> dict:
-    """Train and write `out/model/` (final weights, EMA if enabled), `metrics.json`, `curve.csv`.
-    `perception`: a perception set directory, used when `config.perception_batch` > 0."""
-    torch.set_num_threads(config.threads)
-    out = own_output(out, "train", inputs=[dataset, perception], force=force)  # resumes its own run; never writes into another folder
+@dataclass
+class TrainingRun:
+    """Everything one training run works with, built once (`build_run`) and used by the loop and the save."""
+
+    policy: Any
+    pre: Any  # LeRobot preprocessor pipeline
+    post: Any  # LeRobot postprocessor pipeline
+    policy_config: Any
+    mode: str
+    stages: tuple[TrainingStage, ...]
+    channels_last: bool
+    train_samples: dict[str, SegmentSamples]  # per training mode
+    val_samples: SegmentSamples | None
+    perception_samples: PerceptionSamples | None
+    optimizer: torch.optim.AdamW
+    scheduler: torch.optim.lr_scheduler.LambdaLR
+    clip_norm: float
+    ema: WeightAverage | None
+    ema_schedule: Any
+
+
+def build_run(dataset: Path, perception: Path | str | None, config: TrainConfig) -> TrainingRun:
+    """The policy, its data (train samples per mode, val samples, perception set), AdamW, the schedule and the EMA."""
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
     policy, pre, post, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=Path(dataset)))
-    channels_last = policy_spec(config.policy).channels_last
-    mode, stages = training_mode(policy_config, config), training_stages(policy_config, config)
+    stages = training_stages(policy_config, config)
     obs_indices = policy_config.observation_delta_indices
     key = action_key(policy_config)
     privileged = getattr(policy_config, "privileged_pose", False)
@@ -374,99 +385,159 @@ def train(
         val_samples = None
     perception_samples = _perception_samples(policy, perception, config)
     optimizer = make_optimizer(policy, policy_config, config.adamw_impl)
-    clip_norm = optimizer_preset(policy_config).grad_clip_norm
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, _lr_lambda(config.warmup_steps, config.steps, stages))
     schedule = ema_schedule(config.ema_decay, policy_config)
-    ema = WeightAverage(policy.parameters(), schedule) if schedule.enabled else None
-    step, curve = _resume(out, policy, optimizer, scheduler, ema)
-    set_adamw_impl(optimizer, config.adamw_impl)  # a resumed optimizer state carries the path it was saved with
-    if channels_last:
-        _set_layout(policy, optimizer, torch.channels_last)
-    start, samples_seen = time.perf_counter(), 0
+    return TrainingRun(
+        policy,
+        pre,
+        post,
+        policy_config,
+        training_mode(policy_config, config),
+        stages,
+        policy_spec(config.policy).channels_last,
+        train_samples,
+        val_samples,
+        perception_samples,
+        optimizer,
+        scheduler,
+        optimizer_preset(policy_config).grad_clip_norm,
+        WeightAverage(policy.parameters(), schedule) if schedule.enabled else None,
+        schedule,
+    )
+
+
+def train_step(run: TrainingRun, config: TrainConfig, step: int, stage: TrainingStage) -> float:
+    """One optimiser step at `step` on `stage`'s samples (+ the perception batch): the loss, clipped
+    gradients, AdamW, the schedule and the EMA. Returns the step's training loss."""
+    samples = run.train_samples[stage.mode]
+    batch = augment(preprocess(run.pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
+    perception = perception_batch(run.perception_samples, config, step)
+    loss = step_loss(run.policy, memory_layout(batch, run.channels_last), memory_layout(perception, run.channels_last), config)
+    run.optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(run.policy.parameters(), run.clip_norm)
+    run.optimizer.step()
+    run.scheduler.step()
+    if run.ema is not None:
+        run.ema.update(step + 1)
+    return loss.item()
+
+
+def train_loop(run: TrainingRun, out: Path, config: TrainConfig, step: int, curve: list[dict], progress: bool) -> int:
+    """Steps from `step` (0, or a resumed checkpoint's) to `config.steps`, appending a curve row
+    each step (val loss every `val_every`), a checkpoint every `checkpoint_every` and at the end.
+    Returns the samples trained on."""
     bar = tqdm(total=config.steps, initial=step, desc=f"train {config.policy} seed {config.seed}", unit="step", disable=not progress)
-    policy.train()
-    stage = None
+    run.policy.train()
+    stage, samples_seen = None, 0
     while step < config.steps:
-        if stage != stage_at(stages, step):
-            stage = stage_at(stages, step)
-            _apply_freezing(policy, stage)
+        if stage != stage_at(run.stages, step):
+            stage = stage_at(run.stages, step)
+            _apply_freezing(run.policy, stage)
             bar.set_description(f"train {config.policy} seed {config.seed} [{stage.name}: {stage.mode}]")
-        samples = train_samples[stage.mode]
-        batch = augment(preprocess(pre, samples.batch(_batch_positions(len(samples), config.batch_size, config.seed, step))), config, step)
-        perception = perception_batch(perception_samples, config, step)
-        loss = step_loss(policy, memory_layout(batch, channels_last), memory_layout(perception, channels_last), config)
-        optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(policy.parameters(), clip_norm)
-        optimizer.step()
-        scheduler.step()
+        row = {"step": step + 1, "train_loss": train_step(run, config, step, stage), "lr": run.scheduler.get_last_lr()[0]}
         step += 1
-        if ema is not None:
-            ema.update(step)
         samples_seen += config.batch_size
-        row = {"step": step, "train_loss": loss.item(), "lr": scheduler.get_last_lr()[0]}
-        if val_samples is not None and (step % config.val_every == 0 or step == config.steps):
-            row["val_loss"] = validation_loss(policy, pre, val_samples, config)
+        if run.val_samples is not None and (step % config.val_every == 0 or step == config.steps):
+            row["val_loss"] = validation_loss(run.policy, run.pre, run.val_samples, config)
         curve.append(row)
         bar.set_postfix(loss=f"{row['train_loss']:.3f}")
         bar.update()
         if step % config.checkpoint_every == 0 or step == config.steps:
-            with standard_layout(policy, optimizer, channels_last):
-                _save_checkpoint(out, step, policy, pre, post, optimizer, scheduler, ema, curve)
+            with standard_layout(run.policy, run.optimizer, run.channels_last):
+                _save_checkpoint(out, step, run.policy, run.pre, run.post, run.optimizer, run.scheduler, run.ema, curve)
     bar.close()
-    seconds = time.perf_counter() - start
-    if ema is not None:
-        ema.copy_to_parameters()
-    if channels_last:
-        _set_layout(policy, optimizer, torch.contiguous_format)
+    return samples_seen
+
+
+def save_model(run: TrainingRun, out: Path, config: TrainConfig) -> None:
+    """`out/model/`: the final weights (the EMA's where enabled), the processors and `RUN_INFO`."""
+    if run.ema is not None:
+        run.ema.copy_to_parameters()
+    if run.channels_last:
+        _set_layout(run.policy, run.optimizer, torch.contiguous_format)
     model_dir = out / "model"
     shutil.rmtree(model_dir, ignore_errors=True)
-    policy.save_pretrained(model_dir)
-    pre.save_pretrained(model_dir)
-    post.save_pretrained(model_dir)
+    run.policy.save_pretrained(model_dir)
+    run.pre.save_pretrained(model_dir)
+    run.post.save_pretrained(model_dir)
     atomic_write_json(
         model_dir / RUN_INFO,
         {
             "policy": config.policy,
-            "mode": mode,
+            "mode": run.mode,
             "seed": config.seed,
             "steps": config.steps,
             "overrides": dict(config.overrides),
-            "stages": [asdict(s) for s in stages],
-            **schedule_record(config, policy_config, stages),
+            "stages": [asdict(s) for s in run.stages],
+            **schedule_record(config, run.policy_config, run.stages),
         },
     )
+
+
+def run_metrics(run: TrainingRun, config: TrainConfig, curve: list[dict], seconds: float, samples_seen: int) -> dict:
+    """`metrics.json`: losses, data sizes, throughput (samples/s over this process's steps), threads, precision, EMA."""
     vals = [r["val_loss"] for r in curve if "val_loss" in r]
-    metrics = {
+    schedule = run.ema_schedule
+    return {
         "policy": config.policy,
         "seed": config.seed,
         "steps": config.steps,
         "batch_size": config.batch_size,
-        "mode": mode,
-        "stages": [s.name for s in stages],
+        "mode": run.mode,
+        "stages": [s.name for s in run.stages],
         "final_train_loss": curve[-1]["train_loss"],
         "final_val_loss": vals[-1] if vals else None,
         "best_val_loss": min(vals) if vals else None,
-        "parameters": sum(p.numel() for p in policy.parameters()),
-        "train_samples": {m: len(v) for m, v in train_samples.items()},
-        "perception_scenes": len(perception_samples) if perception_samples is not None else 0,
-        "val_samples": len(val_samples) if val_samples is not None else 0,
+        "parameters": sum(p.numel() for p in run.policy.parameters()),
+        "train_samples": {m: len(v) for m, v in run.train_samples.items()},
+        "perception_scenes": len(run.perception_samples) if run.perception_samples is not None else 0,
+        "val_samples": len(run.val_samples) if run.val_samples is not None else 0,
         "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None,
         "wall_s": seconds,
         "threads": config.threads,
         "device": config.device,
-        "channels_last": channels_last,
+        "channels_last": run.channels_last,
         "precision": resolved_precision(config),
         "precision_requested": config.precision,
         "ema": {"decay": schedule.decay, "power": schedule.power, "inv_gamma": schedule.inv_gamma, "max_decay": schedule.max_decay}
-        if ema is not None
+        if run.ema is not None
         else None,
     }
-    atomic_write_json(out / "metrics.json", metrics)
+
+
+def _write_curve(out: Path, curve: list[dict]) -> None:
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=["step", "train_loss", "val_loss", "lr"])
     writer.writeheader()
     writer.writerows(curve)
     with atomic_open(out / "curve.csv", "w") as handle:
         handle.write(buffer.getvalue())
+
+
+def train(
+    dataset: Path | str,
+    out: Path | str,
+    config: TrainConfig,
+    progress: bool = True,
+    perception: Path | str | None = None,
+    force: bool = False,
+) -> dict:
+    """Train and write `out/model/` (final weights, EMA if enabled), `metrics.json`, `curve.csv`;
+    resumes from `out`'s newest checkpoint. `perception`: a perception set directory, used when
+    `config.perception_batch` > 0. Returns the metrics."""
+    torch.set_num_threads(config.threads)
+    out = own_output(out, "train", inputs=[dataset, perception], force=force)  # resumes its own run; never writes into another folder
+    run = build_run(Path(dataset), perception, config)
+    step, curve = _resume(out, run.policy, run.optimizer, run.scheduler, run.ema)
+    set_adamw_impl(run.optimizer, config.adamw_impl)  # a resumed optimizer state carries the path it was saved with
+    if run.channels_last:
+        _set_layout(run.policy, run.optimizer, torch.channels_last)
+    start = time.perf_counter()
+    samples_seen = train_loop(run, out, config, step, curve, progress)
+    seconds = time.perf_counter() - start
+    save_model(run, out, config)
+    metrics = run_metrics(run, config, curve, seconds, samples_seen)
+    atomic_write_json(out / "metrics.json", metrics)
+    _write_curve(out, curve)
     return metrics

@@ -244,12 +244,14 @@ def test_auto_precision_uses_bf16_only_where_the_cpu_computes_it_natively(monkey
 
 
 def test_every_adamw_path_makes_the_same_update_and_a_resumed_state_keeps_the_chosen_path():
-    from types import SimpleNamespace
-
     from training.config import ADAMW_IMPLS
+    from training.policies.segment_config import TrainerPresetsMixin
     from training.trainer import make_optimizer, set_adamw_impl
 
-    hyper = SimpleNamespace(optimizer_lr=1e-3, optimizer_weight_decay=1e-2)
+    class Hyper(TrainerPresetsMixin):  # a policy config's optimizer fields, nothing else
+        optimizer_lr, optimizer_weight_decay = 1e-3, 1e-2
+
+    hyper = Hyper()
     inputs = torch.randn(32, 6, generator=torch.Generator().manual_seed(0))
     weights = {}
     for impl in ADAMW_IMPLS:

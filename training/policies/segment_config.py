@@ -1,12 +1,17 @@
 """Config members every copolicy segment policy shares (used beside LeRobot's PreTrainedConfig):
 one observation step, an action segment of `horizon` steps, the optimizer the trainer runs, and the
 training-stage schedule (one stage unless a recipe says otherwise).
-The dataclass supplies horizon, mode, optimizer_lr, optimizer_weight_decay."""
+`SegmentPolicyConfig` declares the fields and checks GMP, BC and GP2E share; LeRobot-based configs
+(Diffusion Policy, ACT) take the mixins, their dataclass supplying horizon, mode, optimizer_lr and
+optimizer_weight_decay."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import ClassVar
 
+from lerobot.configs.policies import PreTrainedConfig
+from lerobot.configs.types import NormalizationMode
 from lerobot.optim.optimizers import AdamWConfig
 
 
@@ -91,3 +96,52 @@ class SegmentConfigMixin(TrainerPresetsMixin):
 
     def training_stages(self, total_steps: int) -> tuple[TrainingStage, ...]:
         return (TrainingStage("train", 0, self.mode),)
+
+
+def _segment_normalization() -> dict[str, NormalizationMode]:
+    """Frames in [0, 1] as they are; state, note plan + c and the action standardised."""
+    return {
+        "VISUAL": NormalizationMode.IDENTITY,
+        "STATE": NormalizationMode.MEAN_STD,
+        "ENV": NormalizationMode.MEAN_STD,
+        "ACTION": NormalizationMode.MEAN_STD,
+    }
+
+
+@dataclass
+class SegmentPolicyConfig(SegmentConfigMixin, PreTrainedConfig):
+    """The fields and checks every copolicy one-frame segment policy (GMP, BC, GP2E) shares.
+
+    One frame (`image_size` x `image_size` px once resized) + joint state + note plan and c in; a
+    segment of `horizon` steps out, `n_action_steps` of them executed per call; `mode` and
+    `action_space` as `SegmentConfigMixin` says; `aux_*_weight` > 0 adds a training-only read-out
+    loss (`training.policies.read_outs`). A subclass sets `policy_name`, which prefixes its errors."""
+
+    policy_name: ClassVar[str] = "segment"
+
+    n_obs_steps: int = 1
+    horizon: int = 32  # H, control steps
+    n_action_steps: int = 32  # actions executed per policy call
+    mode: str = "keyframe"
+    action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
+    aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
+    aux_camera_weight: float = 0.0  # > 0: training-only loss on the recorded camera jitter read out from the image feature
+    normalization_mapping: dict[str, NormalizationMode] = field(default_factory=_segment_normalization)
+    image_size: int = 128  # px; frames are resized to image_size x image_size
+    optimizer_lr: float = 3e-4
+    optimizer_weight_decay: float = 1e-4
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_mode(self.policy_name, self.mode)
+        self.validate_action_space(self.policy_name)
+        if not 1 <= self.n_action_steps <= self.horizon:
+            raise ValueError(f"{self.policy_name}.n_action_steps must be in [1, horizon={self.horizon}], got {self.n_action_steps}")
+
+    def validate_features(self) -> None:
+        if len(self.image_features) != 1:
+            raise ValueError(f"{self.policy_name} needs exactly one image input, got {list(self.image_features)}")
+        if self.env_state_feature is None:
+            raise ValueError(f"{self.policy_name} needs observation.environment_state (note plan + constraints)")
+        if self.action_feature is None:
+            raise ValueError(f"{self.policy_name} needs an action output feature")

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import ClassVar
 
 from lerobot.configs.policies import PreTrainedConfig
-from lerobot.configs.types import NormalizationMode
 
 from training.policies.gsa import GSAConfig
-from training.policies.segment_config import MODES, SegmentConfigMixin
+from training.policies.segment_config import SegmentPolicyConfig
 
 HEADS = ("mdn", "mse")
 INFERENCE = ("mode", "mean")
@@ -16,7 +16,7 @@ INFERENCE = ("mode", "mean")
 
 @PreTrainedConfig.register_subclass("gmp")
 @dataclass
-class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
+class GMPConfig(SegmentPolicyConfig):
     """Inputs: one egocentric frame, `observation.environment_state` (note plan + constraints) and
     `observation.state`; output: the action segment tau (horizon, action_dim) in one call.
 
@@ -26,24 +26,9 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     re-called on each new frame.
     """
 
-    n_obs_steps: int = 1
-    horizon: int = 32  # H
-    n_action_steps: int = 32  # actions executed per policy call
-    mode: str = "keyframe"
-    action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
-    aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
-    aux_camera_weight: float = 0.0  # > 0: training-only loss on the recorded camera jitter read out from the image feature
+    policy_name: ClassVar[str] = "gmp"
     privileged_pose: bool = False  # ladder reference: perceive the recorded rack pose instead of the frame (not a policy)
-    normalization_mapping: dict[str, NormalizationMode] = field(
-        default_factory=lambda: {
-            "VISUAL": NormalizationMode.IDENTITY,
-            "STATE": NormalizationMode.MEAN_STD,
-            "ENV": NormalizationMode.MEAN_STD,
-            "ACTION": NormalizationMode.MEAN_STD,
-        }
-    )
     # GSA encoder (sizes for a CPU; larger for the paper profile)
-    image_size: int = 128
     swin_dim: int = 32
     dense_growth: int = 12
     model_dim: int = 64
@@ -62,20 +47,14 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
     lowrank_rank: int = 0
     mean_weight: float = 10.0  # lambda in L = L_MDN + lambda·||sum pi mu - tau||^2 (E-043: 10 chosen over 1 and 100 on validation)
     inference: str = "mode"
-    # optimisation presets (used by lerobot-train; copolicy train reads them too)
-    optimizer_lr: float = 3e-4
-    optimizer_weight_decay: float = 1e-4
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self.validate_action_space("gmp")
-        for name, value, allowed in (("mode", self.mode, MODES), ("head", self.head, HEADS), ("inference", self.inference, INFERENCE)):
+        for name, value, allowed in (("head", self.head, HEADS), ("inference", self.inference, INFERENCE)):
             if value not in allowed:
                 raise ValueError(f"gmp.{name}: expected one of {allowed}, got {value!r}")
         if self.n_obs_steps != 1:
             raise ValueError(f"gmp.n_obs_steps: GMP reads one frame, got {self.n_obs_steps}")
-        if not 1 <= self.n_action_steps <= self.horizon:
-            raise ValueError(f"gmp.n_action_steps must be in [1, horizon={self.horizon}], got {self.n_action_steps}")
         if self.num_components < 1:
             raise ValueError(f"gmp.num_components must be >= 1, got {self.num_components}")
         self.gsa_config()  # validates the encoder sizes
@@ -92,11 +71,3 @@ class GMPConfig(SegmentConfigMixin, PreTrainedConfig):
             use_gsa=self.use_gsa,
             pool=self.pool,
         )
-
-    def validate_features(self) -> None:
-        if len(self.image_features) != 1:
-            raise ValueError(f"gmp needs exactly one image input, got {list(self.image_features)}")
-        if self.env_state_feature is None:
-            raise ValueError("gmp needs observation.environment_state (note plan + constraints)")
-        if self.action_feature is None:
-            raise ValueError("gmp needs an action output feature")
