@@ -113,8 +113,8 @@ class PolicyController:
 
     @torch.no_grad()
     def image_feature(self, observation: Observation) -> torch.Tensor:
-        """The policy's image feature h (1, D) of the observation's frame (`policy._encode`)."""
-        return self.policy._encode(self._batch(observation))
+        """The policy's image feature h (1, D) of the observation's frame (`policy.image_feature`)."""
+        return self.policy.image_feature(self._batch(observation))
 
     @torch.no_grad()
     def read_outs(self, observation: Observation) -> dict[str, np.ndarray]:

@@ -7,7 +7,7 @@ trial — the frame the one-call policy acts on — with two read-outs:
 
 - the policy's own: the tube nearest (horizontally) to its predicted strike's touch point, and
   the touch error (mm) from the target tube's surface (`evaluation.openloop.touch_error_m`);
-- a linear probe on the frozen image feature h (B, D) (`policy._encode`): ridge regressions, one
+- a linear probe on the frozen image feature h (B, D) (`policy.image_feature`): ridge regressions, one
   per tube slot, from h to that slot's tube axis position (x, y) in the robot frame (m), fitted on
   frames of scenes drawn from the *training* layout family (`world.layouts`, switched on here even
   where collection had it off) on a stream of its own (`PROBE_STREAM`), never a suite's scenes;
@@ -205,7 +205,7 @@ def diagnose_perception(
         "policy": controller.name,
         "seed": controller.seed,
         "probe": {
-            "feature": "image feature h (policy._encode), frozen",
+            "feature": "image feature h (policy.image_feature), frozen",
             "feature_dim": int(features.shape[1]),
             "fit_scenes": config.fit_scenes,
             "fit_layouts": dataclasses.asdict(dataclasses.replace(world.layouts, enabled=True)),

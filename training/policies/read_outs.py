@@ -6,7 +6,7 @@ A read-out is a linear map from a policy's image feature h (B, D) to a recorded 
 Their weighted MSE is added to the policy's loss on demonstration batches and is the whole loss on
 perception-set batches (scenes without demonstrations). They supervise the image encoder only;
 no policy acts on them, and at inference the policy sees its inputs alone. A policy using the
-mixin provides `image_key` and `_encode(batch) -> h` (B, D).
+mixin provides `image_key` and `image_feature(batch) -> h` (B, D).
 """
 
 from __future__ import annotations
@@ -63,6 +63,6 @@ class ReadOutMixin:
                 f"{self.name}: a perception batch needs an auxiliary read-out (aux_pose_weight or aux_camera_weight > 0) "
                 "and its target in the batch"
             )
-        h = self._encode(batch)
+        h = self.image_feature(batch)
         with full_precision(h):
             return self.read_out_loss(h.float(), batch, "perception_")

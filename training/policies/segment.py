@@ -61,14 +61,14 @@ class SegmentPolicyMixin(ReadOutMixin):
         cond = torch.cat([self._last(p) for p in parts], -1)
         return self.fuse(torch.cat([h, self.cond(cond)], -1))
 
-    def _encode(self, batch: dict[str, Tensor]) -> Tensor:
+    def image_feature(self, batch: dict[str, Tensor]) -> Tensor:
         """The visual feature h (B, encoder_dim) of the batch's frame."""
         return self.encoder(self._frame(batch))
 
     def _latent_and_feature(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
         """(z, h): the fused latent (B, fusion_dim) the head reads and the image feature
         (B, encoder_dim) the read-outs see, both fp32 (the encoder may run under autocast)."""
-        h = self._encode(batch)
+        h = self.image_feature(batch)
         with full_precision(h):
             h = h.float()
             return self._fused(batch, h), h

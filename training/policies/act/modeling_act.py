@@ -75,7 +75,7 @@ class CopolicyACTPolicy(ReadOutMixin, ACTPolicy):
             aux_loss, aux_info = self.read_out_loss(h.float(), batch)
         return loss + aux_loss, {**info, **aux_info}
 
-    def _encode(self, batch: dict[str, Tensor]) -> Tensor:
+    def image_feature(self, batch: dict[str, Tensor]) -> Tensor:
         """The pooled layer-4 feature (B, 512) of the batch's frame (B, 3, H, W) in [0, 1]."""
         out = self.model.backbone(self._normalised(batch[self.image_key]))["feature_map"].mean(dim=(2, 3))
         self._captured.clear()

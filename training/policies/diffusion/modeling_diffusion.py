@@ -74,7 +74,7 @@ class SegmentDiffusionPolicy(ReadOutMixin, DiffusionPolicy):
             aux_loss, info = self.read_out_loss(h.float(), batch)
         return loss + aux_loss, {"diffusion_loss": loss.item(), **info}
 
-    def _encode(self, batch: dict[str, Tensor]) -> Tensor:
+    def image_feature(self, batch: dict[str, Tensor]) -> Tensor:
         """The image feature (B, 2 x keypoints) of the batch's frame (B, [1,] 3, H, W) in [0, 1]."""
         frame = batch[self.image_key]
         frame = frame[:, -1] if frame.ndim == 5 else frame

@@ -41,12 +41,14 @@ class GMPPolicy(SegmentPolicyMixin, PreTrainedPolicy):
         else:
             self.head = MSEHead(config.fusion_dim, out_dim)
 
-    def _encode(self, batch: dict[str, Tensor]) -> Tensor:
+    def image_feature(self, batch: dict[str, Tensor]) -> Tensor:
+        """h (B, encoder out_dim): the GSA encoding of the batch's frame, or for the privileged
+        reference the encoding of the recorded rack pose."""
         if self.config.privileged_pose:
             if AUX_POSE_KEY not in batch:
                 raise KeyError(f"gmp with privileged_pose needs {AUX_POSE_KEY!r} (the scene's rack pose) in the batch")
             return self.encoder(batch[AUX_POSE_KEY])
-        return super()._encode(batch)
+        return super().image_feature(batch)
 
     def distribution(self, batch):
         """The predicted mixture as a torch.distributions object (mdn head only), for analysis and sampling."""

@@ -67,5 +67,6 @@ class GP2EPolicy(SegmentPolicyMixin, PreTrainedPolicy):
     def _resized(self, image: Tensor) -> Tensor:
         return nn.functional.interpolate(image, size=(self.config.image_size,) * 2, mode="bilinear", align_corners=False)
 
-    def _encode(self, batch: dict[str, Tensor]) -> Tensor:
+    def image_feature(self, batch: dict[str, Tensor]) -> Tensor:
+        """The stem's feature map of the batch's frame, flattened (B, C x h x w): the grid the read-outs see."""
         return self.stem(self._resized(self._frame(batch))).flatten(1)
