@@ -116,31 +116,29 @@ def synthesize_seed(
     return audio, end_s, events
 
 
-def run_live(
-    controller,
-    parser,
-    instruction: str,
-    seed_audio: np.ndarray,
-    seed_rate: int,
-    seed_end_s: float,
-    world_config: WorldConfig,
-    teleop: TeleopConfig,
-    scene: Scene,
-    reachable: dict[str, list[bool]],
-    config: LiveConfig = LiveConfig(),
-    seed: int = 0,
-    rollout: RolloutConfig = RolloutConfig(),
-) -> LiveResult:
-    """Run one interaction. `seed_audio` (n,) at `seed_rate` Hz holds the human's seed on the grid
-    of `config` (beat 0 at `lead_in_s`), ending at `seed_end_s`. Times in the timeline are seconds
-    on the interaction's clock (0 = the first sample of the seed audio)."""
-    rack = scene_notes(world_config, scene)
-    instrument = Instrument.nominal(rack)
-    scenario = partial(note_scenario, world_config, teleop, scene, reachable, suite="live", seed=seed, tempo_bpm=config.tempo_bpm)
-    lead_min, lead_max = teleop.demo_contact_s
-    target_s = config.next_beat_after(seed_end_s)
-    # Sound check (before the human plays, as a loaded policy is warmed up): one strike of a playable
-    # tube; its call latency and the lag of the mallet's touch sensor behind the planned contact.
+@dataclass(frozen=True)
+class SoundCheck:
+    """What the robot measured before the human played: its policy call latency, the lag of the
+    mallet's touch sensor behind a planned contact, and the compute margin it keeps after the commit (s)."""
+
+    call_estimate_s: float
+    lag_s: float
+    margin_s: float
+
+
+@dataclass(frozen=True)
+class Commit:
+    """What the robot had heard when it committed: the transcribed notes, the commit time on the
+    interaction's clock (s) and the transcription's wall time (s)."""
+
+    heard: list
+    commit_s: float
+    transcribe_s: float
+    planned_s: float  # the commit time the rule asked for
+
+
+def _playable_tube(rack: tuple[str, ...], scene: Scene, reachable: dict[str, list[bool]]) -> int:
+    """The middle one of the tubes an arm reaches that are neither occluded nor vibrating."""
     playable = [
         i
         for i in range(len(rack))
@@ -148,7 +146,15 @@ def run_live(
     ]
     if not playable:
         raise ValueError("live: no tube of the scene is playable (every one is occluded, vibrating or out of reach)")
-    check = playable[len(playable) // 2]
+    return playable[len(playable) // 2]
+
+
+def sound_check(controller, parser, scenario, rack, instrument, world_config, teleop, scene, reachable, config, rollout) -> SoundCheck:
+    """Before the human plays, as a loaded policy is warmed up: one strike of a playable tube (its
+    call latency and the touch sensor's lag), the planner's models loaded, then one warm
+    transcription + plan timed for the commit margin (`config.commit_margin_s` when given)."""
+    lead_min = teleop.demo_contact_s[0]
+    check = _playable_tube(rack, scene, reachable)
     warm, warm_audio, _ = run_trial(
         world_config,
         teleop,
@@ -156,7 +162,6 @@ def run_live(
         controller,
         rollout,
     )
-    call_estimate_s = float(warm["first_call_latency_s"])
     lag_s = float(np.clip(warm["strike_time_s"] - NOTE_LEAD_S, 0.0, lead_min / 2)) if warm["strike_time_s"] >= 0 else 0.0
     warm_request = PlanRequest("play a short answer", (rack[0], rack[-1]), (1.0, 1.0), rack)
     parser.parse(warm_request)  # loads the planner's models before the human plays
@@ -164,18 +169,27 @@ def run_live(
     transcribe(warm_audio, world_config.physics.audio_rate_hz, config.tempo_bpm, instrument)
     respond(parser.parse(warm_request).plan, warm_request.seed_notes, warm_request.seed_durations_beats)
     margin_s = config.commit_margin_s if config.commit_margin_s is not None else 1.5 * (time.perf_counter() - start) + 0.02
-    want_commit = seed_end_s if config.commit == "end" else min(seed_end_s, target_s - lag_s - lead_min - margin_s - call_estimate_s)
+    return SoundCheck(float(warm["first_call_latency_s"]), lag_s, margin_s)
+
+
+def listen_until_commit(
+    seed_audio: np.ndarray, seed_rate: int, seed_end_s: float, target_s: float, check: SoundCheck, lead_min_s: float, instrument, config
+) -> Commit:
+    """The stream: chunk k has arrived at k * chunk_s. `end` commits on the first chunk at or after
+    the seed's end; `anticipate` on the last one that has arrived by its deadline (`target_s` less
+    the lag, the shortest lead, the margin and the call). If no seed note has been heard yet (a slow
+    machine measured a margin that asks for a commit before the first note), it keeps listening."""
+    if config.commit == "end":
+        want_commit = seed_end_s
+    else:
+        want_commit = min(seed_end_s, target_s - check.lag_s - lead_min_s - check.margin_s - check.call_estimate_s)
     chunk_samples = config.chunk_s * seed_rate
     chunks = int(np.ceil(len(seed_audio) / chunk_samples))
-    # The stream: chunk k has arrived at k * chunk_s. `end` commits on the first chunk at or after
-    # the seed's end; `anticipate` on the last one that has arrived by its deadline.
     position = want_commit * seed_rate / chunk_samples
     first_chunk = int(np.ceil(position - 1e-6)) if config.commit == "end" else int(np.floor(position + 1e-6))
-    heard, arrived = [], 0
+    heard, arrived, transcribe_s = [], 0, 0.0
     for k in range(min(max(first_chunk, 1), chunks), chunks + 1):
         arrived = min(len(seed_audio), int(round(k * chunk_samples)))
-        # Commit; if no seed note has been heard yet (a slow machine measured a margin that asks for
-        # a commit before the first note), keep listening: the commit comes later than planned.
         start = time.perf_counter()
         heard = transcribe(seed_audio[:arrived], seed_rate, config.tempo_bpm, instrument)
         transcribe_s = time.perf_counter() - start
@@ -184,6 +198,11 @@ def run_live(
     commit_s = arrived / seed_rate
     if not heard:
         raise ValueError(f"live: no seed notes heard in the {commit_s:.2f} s of the seed audio")
+    return Commit(heard, commit_s, transcribe_s, want_commit)
+
+
+def plan_response(parser, instruction: str, heard: list, rack: tuple[str, ...], scene: Scene, reachable, tempo_bpm: float):
+    """(the parsed plan, the response N^r, the heard seed notes, the planning wall time s) from what was heard."""
     start = time.perf_counter()
     seed_notes = tuple(n.note for n in heard)
     durations = tuple(max(n.duration_beats, 0.25) for n in heard)
@@ -197,21 +216,28 @@ def run_live(
             tuple(rack[i] for i in scene.occluded),
             tuple(rack[i] for i in scene.vibrating_tubes),
             unreachable,
-            config.tempo_bpm,
+            tempo_bpm,
         )
     )
     response = respond(parsed.plan, seed_notes, durations).plan
-    plan_s = time.perf_counter() - start
-    ready_s = commit_s + transcribe_s + plan_s
+    return parsed, response, seed_notes, time.perf_counter() - start
+
+
+def perform_response(
+    controller, scenario, response, rack, first_s: float, ready_s: float, check: SoundCheck, teleop, world_config, config, rollout
+):
+    """Each response note as one closed-loop trial placed on the timeline: the first note's lead
+    stretched to what is left before its beat, calls issued the sound check's latency ahead of their
+    motion, one call at a time. Returns (one row per note, the robot's contacts, its struck notes)."""
+    lead_min, lead_max = teleop.demo_contact_s
     first_beats = min(n.onset_beats for n in response.notes)
-    first_s = config.beat_at_or_after(max(target_s, ready_s + call_estimate_s + lead_min + lag_s))
     rows, robot_events, robot_notes = [], [], []
     calls_free_s = ready_s  # policy calls run one at a time, from the end of planning
     for k, note in enumerate(sorted(response.notes, key=lambda n: n.onset_beats)):
         planned_s = first_s + (note.onset_beats - first_beats) * config.beat_s
-        lead_s = float(np.clip(planned_s - lag_s - ready_s - call_estimate_s, lead_min, lead_max)) if k == 0 else NOTE_LEAD_S
-        command_s = planned_s - lag_s - lead_s  # the motion's start, aimed so that the strike, lag included, sounds at planned_s
-        call_s = max(command_s - call_estimate_s, calls_free_s)  # issued the sound check's latency ahead
+        lead_s = float(np.clip(planned_s - check.lag_s - ready_s - check.call_estimate_s, lead_min, lead_max)) if k == 0 else NOTE_LEAD_S
+        command_s = planned_s - check.lag_s - lead_s  # the motion's start, aimed so that the strike, lag included, sounds at planned_s
+        call_s = max(command_s - check.call_estimate_s, calls_free_s)  # issued the sound check's latency ahead
         row, _, events = run_trial(
             world_config,
             teleop,
@@ -242,6 +268,40 @@ def run_live(
                 "struck": rack[row["first_tube"]] if row["first_tube"] >= 0 else None,
             }
         )
+    return rows, robot_events, robot_notes
+
+
+def run_live(
+    controller,
+    parser,
+    instruction: str,
+    seed_audio: np.ndarray,
+    seed_rate: int,
+    seed_end_s: float,
+    world_config: WorldConfig,
+    teleop: TeleopConfig,
+    scene: Scene,
+    reachable: dict[str, list[bool]],
+    config: LiveConfig = LiveConfig(),
+    seed: int = 0,
+    rollout: RolloutConfig = RolloutConfig(),
+) -> LiveResult:
+    """Run one interaction. `seed_audio` (n,) at `seed_rate` Hz holds the human's seed on the grid
+    of `config` (beat 0 at `lead_in_s`), ending at `seed_end_s`. Times in the timeline are seconds
+    on the interaction's clock (0 = the first sample of the seed audio)."""
+    rack = scene_notes(world_config, scene)
+    instrument = Instrument.nominal(rack)
+    scenario = partial(note_scenario, world_config, teleop, scene, reachable, suite="live", seed=seed, tempo_bpm=config.tempo_bpm)
+    lead_min = teleop.demo_contact_s[0]
+    target_s = config.next_beat_after(seed_end_s)
+    check = sound_check(controller, parser, scenario, rack, instrument, world_config, teleop, scene, reachable, config, rollout)
+    commit = listen_until_commit(seed_audio, seed_rate, seed_end_s, target_s, check, lead_min, instrument, config)
+    parsed, response, seed_notes, plan_s = plan_response(parser, instruction, commit.heard, rack, scene, reachable, config.tempo_bpm)
+    ready_s = commit.commit_s + commit.transcribe_s + plan_s
+    first_s = config.beat_at_or_after(max(target_s, ready_s + check.call_estimate_s + lead_min + check.lag_s))
+    rows, robot_events, robot_notes = perform_response(
+        controller, scenario, response, rack, first_s, ready_s, check, teleop, world_config, config, rollout
+    )
     robot = synthesize_clip(robot_events, world_config, scene, seed_end_s, np.random.default_rng([seed, 98]))
     rate = world_config.physics.audio_rate_hz
     human = _resample(seed_audio, seed_rate, rate)
@@ -258,16 +318,16 @@ def run_live(
         "chunk_s": config.chunk_s,
         "seed_end_s": seed_end_s,
         "target_beat_s": target_s,
-        "commit_s": commit_s,
-        "commit_planned_s": want_commit,
+        "commit_s": commit.commit_s,
+        "commit_planned_s": commit.planned_s,
         "seed_notes_heard_at_commit": list(seed_notes),
         "seed_notes_heard_in_all": [n.note for n in whole_seed],
-        "seed_notes_missed_by_commit": max(0, len(whole_seed) - len(heard)),
-        "transcribe_ms": transcribe_s * 1e3,
+        "seed_notes_missed_by_commit": max(0, len(whole_seed) - len(commit.heard)),
+        "transcribe_ms": commit.transcribe_s * 1e3,
         "plan_ms": plan_s * 1e3,
-        "policy_call_estimate_ms": call_estimate_s * 1e3,
-        "sound_check_lag_s": lag_s,
-        "commit_margin_s": margin_s,
+        "policy_call_estimate_ms": check.call_estimate_s * 1e3,
+        "sound_check_lag_s": check.lag_s,
+        "commit_margin_s": check.margin_s,
         "ready_s": ready_s,
         "first_planned_s": first_s,
         "first_onset_s": first_contact,
