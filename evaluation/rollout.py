@@ -64,6 +64,47 @@ def scenario_world(world: WorldConfig, scenario: Scenario) -> WorldConfig:
     return dataclasses.replace(world, rack=dataclasses.replace(world.rack, notes=scenario.notes))
 
 
+def _closed_loop(
+    world, controller: Controller, scenario: Scenario, tracker, home: np.ndarray, horizon: int, ticks: int, dt: float
+) -> list[float]:
+    """Drive `world` for `ticks` control ticks of `dt` s: while a segment's queue is empty (and within
+    `horizon` ticks), the controller is called on the current frame, joint state and env state; the
+    queue's next joint targets (12,) rad are commanded each tick, the last one held after `horizon`.
+    Returns each call's wall time (s)."""
+    latencies: list[float] = []
+    tracker.record()
+    queue: list[np.ndarray] = []
+    last = home
+    for tick in range(ticks):
+        if tick < horizon and not queue:
+            env = environment_state(scenario.target_tube, scenario.velocity, scenario.onset_s, scenario.constraints, np.array([tick * dt]))[
+                0
+            ]
+            observation = Observation(world.render(), world.joint_positions(), env)
+            start = time.perf_counter()
+            segment = np.asarray(controller.act(observation), dtype=np.float64)
+            latencies.append(time.perf_counter() - start)
+            if segment.ndim != 2 or segment.shape[1] != 12 or len(segment) == 0:
+                raise ValueError(f"{controller.name}: act() must return (T, 12) joint targets, got shape {segment.shape}")
+            steps = horizon - tick if controller.mode == "keyframe" else min(controller.n_action_steps, horizon - tick)
+            queue = [segment[min(k, len(segment) - 1)] for k in range(steps)]
+        if tick < horizon:
+            last = queue.pop(0)
+        world.step(last)
+        tracker.record()
+    return latencies
+
+
+def _realised_mode(events: list, tracker, rack_rotation: np.ndarray, dt: float):
+    """(the first strike event or None, the strike mode it realised: `classify_mode` of its travel
+    yaw, contact fraction and approach speed; "no_contact" without a strike)."""
+    first = min((e for e in events if e.kind == "strike"), key=lambda e: e.t_start_s, default=None)
+    if first is None:
+        return None, "no_contact"
+    yaw = travel_yaw_deg(tracker.travel(first.arm, first.t_start_s, dt), rack_rotation)
+    return first, classify_mode(yaw, first.contact_fraction, first.approach_speed_mps)
+
+
 def run_trial(
     world_config: WorldConfig,
     teleop: TeleopConfig,
@@ -76,31 +117,11 @@ def run_trial(
     seconds. `renderer`: one GL context shared by the trials of a process (the same pixels)."""
     wc = scenario_world(world_config, scenario)
     H, dt = teleop.horizon_steps, 1.0 / wc.physics.control_hz
-    latencies: list[float] = []
     with ChimeWorld(wc, scenario.scene, scenario.distractors, renderer=renderer) as world:
         world.reset(home_pose(teleop))
         controller.begin(world, scenario)
         tracker = _Tracker(world, scenario.hand)
-        tracker.record()
-        queue: list[np.ndarray] = []
-        last = home_pose(teleop)
-        for tick in range(H + config.tail_ticks):
-            if tick < H and not queue:
-                env = environment_state(
-                    scenario.target_tube, scenario.velocity, scenario.onset_s, scenario.constraints, np.array([tick * dt])
-                )[0]
-                observation = Observation(world.render(), world.joint_positions(), env)
-                start = time.perf_counter()
-                segment = np.asarray(controller.act(observation), dtype=np.float64)
-                latencies.append(time.perf_counter() - start)
-                if segment.ndim != 2 or segment.shape[1] != 12 or len(segment) == 0:
-                    raise ValueError(f"{controller.name}: act() must return (T, 12) joint targets, got shape {segment.shape}")
-                steps = H - tick if controller.mode == "keyframe" else min(controller.n_action_steps, H - tick)
-                queue = [segment[min(k, len(segment) - 1)] for k in range(steps)]
-            if tick < H:
-                last = queue.pop(0)
-            world.step(last)
-            tracker.record()
+        latencies = _closed_loop(world, controller, scenario, tracker, home_pose(teleop), H, H + config.tail_ticks, dt)
         events = world.events()
         freqs = world.tube_frequencies_hz.copy()
         rack_rotation = world.rack_rotation()
@@ -113,11 +134,7 @@ def run_trial(
     played = [n for n in heard if n.onset_s >= config.listen_after_s]
     detected = played[0].frequency_hz if played else None
     acc_t = tuning_accuracy(detected, float(freqs[scenario.target_tube]), tuple(float(f) for f in freqs))
-    first = min((e for e in events if e.kind == "strike"), key=lambda e: e.t_start_s, default=None)
-    mode = "no_contact"
-    if first is not None:
-        yaw = travel_yaw_deg(tracker.travel(first.arm, first.t_start_s, dt), rack_rotation)
-        mode = classify_mode(yaw, first.contact_fraction, first.approach_speed_mps)
+    first, mode = _realised_mode(events, tracker, rack_rotation, dt)
     row = {
         **scenario.to_row(),
         "controller": controller.name,
