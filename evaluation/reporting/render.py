@@ -237,11 +237,9 @@ def hearing_sections(c: dict, labels: dict) -> list[Section]:
     return out
 
 
-def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
-    co_rows = cocreation_table(data)
-    if not co_rows:
-        return []
-    labels = data.cocreate.get("policy_labels", {})
+def _cocreation_scores_section(data: RunData, co_rows: list[dict], labels: dict, figure_dir: Path) -> Section:
+    """The policy x planner table of proxy scores (the paper's co-creation table) with its three figures."""
+    c = data.cocreate
     table = Table(
         ["Policy", "Planner", "Int.", "Nov.", "Coh.", "Semantic AVG", "Comp.", "Nov.", "Coh.", "Concerto AVG"],
         [
@@ -256,38 +254,40 @@ def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
     )
     for key in ("pi0.5", "gr00t"):
         table.rows.append([key.replace("pi0.5", "π0.5").replace("gr00t", "GR00T"), "both", NOT_RUN[key], "", "", "", "", "", "", ""])
-    c = data.cocreate
-    sections = [
-        Section(
-            "Co-creation performance — computational raters (proxy)",
-            [
-                PROXY_NOTE,
-                f"Sessions: {', '.join(c['sessions'])}; policy checkpoints of training seed {{{c['checkpoint_seed']}}}; panel seed {c['panel_seed']}; "
-                f"{c['raters']} raters, every rater rates every clip, blinded and randomised, no rating discarded. Cells: mean [bootstrap 95% CI] (n ratings). "
-                f"Rating sources in the tables: {', '.join(c['sources'])}. Krippendorff's alpha per axis: "
-                + ", ".join(f"{k} {v:.2f}" for k, v in sorted(c["agreement_alpha"].items()))
-                + ".",
-                "Planners: `anchored` retrieves semantic anchors before planning (the paper's F-Qwen role); `unanchored` maps the instruction "
-                "to a style by embedding similarity alone (the off-the-shelf Qwen-vl role). Neither is a Qwen model here: the VLM path "
-                "(`copolicy plan --planner transformers|openai`) needs weights that are not available offline.",
-            ],
-            table,
-            [
-                (
-                    "Policy × planner AVG scores — computational raters (proxy): look for the row of the anchored planner to be the warmer one",
-                    figures.cocreation_heatmaps(co_rows, labels, figure_dir / "cocreation_heatmaps.png"),
-                ),
-                (
-                    "Planner-side gain (anchored − unanchored) — computational raters (proxy): bars above zero mean anchoring helped that policy",
-                    figures.planner_gain(co_rows, labels, figure_dir / "planner_gain.png"),
-                ),
-                (
-                    "Per-axis radar, anchored planner — computational raters (proxy): a policy that strikes cleanly should sit near the scripted expert",
-                    figures.axis_radar(co_rows, labels, figure_dir / "axis_radar.png"),
-                ),
-            ],
-        )
-    ]
+    return Section(
+        "Co-creation performance — computational raters (proxy)",
+        [
+            PROXY_NOTE,
+            f"Sessions: {', '.join(c['sessions'])}; policy checkpoints of training seed {{{c['checkpoint_seed']}}}; panel seed {c['panel_seed']}; "
+            f"{c['raters']} raters, every rater rates every clip, blinded and randomised, no rating discarded. Cells: mean [bootstrap 95% CI] (n ratings). "
+            f"Rating sources in the tables: {', '.join(c['sources'])}. Krippendorff's alpha per axis: "
+            + ", ".join(f"{k} {v:.2f}" for k, v in sorted(c["agreement_alpha"].items()))
+            + ".",
+            "Planners: `anchored` retrieves semantic anchors before planning (the paper's F-Qwen role); `unanchored` maps the instruction "
+            "to a style by embedding similarity alone (the off-the-shelf Qwen-vl role). Neither is a Qwen model here: the VLM path "
+            "(`copolicy plan --planner transformers|openai`) needs weights that are not available offline.",
+        ],
+        table,
+        [
+            (
+                "Policy × planner AVG scores — computational raters (proxy): look for the row of the anchored planner to be the warmer one",
+                figures.cocreation_heatmaps(co_rows, labels, figure_dir / "cocreation_heatmaps.png"),
+            ),
+            (
+                "Planner-side gain (anchored − unanchored) — computational raters (proxy): bars above zero mean anchoring helped that policy",
+                figures.planner_gain(co_rows, labels, figure_dir / "planner_gain.png"),
+            ),
+            (
+                "Per-axis radar, anchored planner — computational raters (proxy): a policy that strikes cleanly should sit near the scripted expert",
+                figures.axis_radar(co_rows, labels, figure_dir / "axis_radar.png"),
+            ),
+        ],
+    )
+
+
+def _validity_sections(c: dict) -> list[Section]:
+    """The validity controls' scores and the panel's checks (none when the study rendered no controls)."""
+    sections: list[Section] = []
     validity = c.get("validity") or {}
     if validity.get("cells"):
         cell = {(v["control"], v["group"]): v for v in validity["cells"]}
@@ -328,6 +328,12 @@ def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
                 ),
             )
         )
+    return sections
+
+
+def _consistency_sections(c: dict, labels: dict) -> list[Section]:
+    """The expert-consistency check per policy (none when the study did not run it)."""
+    sections: list[Section] = []
     if c.get("consistency"):
         sections.append(
             Section(
@@ -351,25 +357,41 @@ def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
                 ),
             )
         )
-    sections += hearing_sections(c, labels)
+    return sections
+
+
+def _clean_strikes_section(c: dict, labels: dict) -> Section:
+    """Per policy x planner, the response notes struck cleanly out of those planned."""
     exec_rows: dict = {}
     for e in (e for e in c["executions"] if not e["policy"].startswith("control:")):
         a, b = exec_rows.get((e["policy"], e["planner"]), (0, 0))
         exec_rows[(e["policy"], e["planner"])] = (a + e["struck_ok"], b + e["notes"])
-    sections.append(
-        Section(
-            "Co-creation: notes struck cleanly",
-            ["Per policy × planner, the response notes whose strike met every Acc_a criterion (what reached the listeners)."],
-            Table(
-                ["Policy", "Planner", "clean strikes / planned notes"],
-                [
-                    [labels.get(p, p), PLANNER_LABELS.get(q, q), f"{a} / {b} ({100 * a / max(b, 1):.0f}%)"]
-                    for (p, q), (a, b) in exec_rows.items()
-                ],
-            ),
-        )
+    return Section(
+        "Co-creation: notes struck cleanly",
+        ["Per policy × planner, the response notes whose strike met every Acc_a criterion (what reached the listeners)."],
+        Table(
+            ["Policy", "Planner", "clean strikes / planned notes"],
+            [
+                [labels.get(p, p), PLANNER_LABELS.get(q, q), f"{a} / {b} ({100 * a / max(b, 1):.0f}%)"]
+                for (p, q), (a, b) in exec_rows.items()
+            ],
+        ),
     )
-    return sections
+
+
+def cocreation_sections(data: RunData, figure_dir: Path) -> list[Section]:
+    """The report's co-creation sections: scores, listener validity, expert consistency, hearing, clean strikes."""
+    co_rows = cocreation_table(data)
+    if not co_rows:
+        return []
+    labels, c = data.cocreate.get("policy_labels", {}), data.cocreate
+    return [
+        _cocreation_scores_section(data, co_rows, labels, figure_dir),
+        *_validity_sections(c),
+        *_consistency_sections(c, labels),
+        *hearing_sections(c, labels),
+        _clean_strikes_section(c, labels),
+    ]
 
 
 def error_sections(data: RunData, figure_dir: Path, n_boot: int) -> list[Section]:

@@ -175,6 +175,10 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     from evaluation.reporting.render import cocreation_sections
 
     sections = {s.title: s for s in cocreation_sections(RunData(cocreate=summary), tmp_path / "figures")}
+    titles = list(sections)
+    assert titles[0] == "Co-creation performance — computational raters (proxy)" and titles[-1] == "Co-creation: notes struck cleanly"
+    assert titles.index("Listener validity: the checks") < titles.index("Listener validity: what the panel hears of a clean performance")
+    assert len(sections["Co-creation performance — computational raters (proxy)"].figures) == 3
     heard = sections["Listener validity: what the panel hears of a clean performance"].table.rows
     assert [row[0] for row in heard] == [summary["policy_labels"].get(h["performer"], h["performer"]) for h in summary["hearing"]] + [
         "known strikes"
