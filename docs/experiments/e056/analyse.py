@@ -1,0 +1,39 @@
+"""E-056: per-seed Acc_a of each (recipe, policy) on validation-300 and the paired difference B - A per policy.
+
+Run from the repository root after run.sh: `.venv/bin/python docs/experiments/e056/analyse.py [out.json]`."""
+
+import json
+import sys
+from pathlib import Path
+
+from evaluation.seed_stats import method_summary, paired_difference, seed_scene
+
+root = Path("runs/e056/eval")
+rows = {}
+for path in sorted(root.glob("*/*/*/trials/*.json")):
+    recipe, policy, seed = path.parts[-5], path.parts[-4], int(path.parts[-3])
+    trial = json.loads(path.read_text())
+    rows.setdefault((recipe, policy), []).append({**trial, "seed": seed})
+out = {}
+for (recipe, policy), r in sorted(rows.items()):
+    data = seed_scene(r)
+    per_seed = {str(s): round(float(data.acc_a[i].mean()), 4) for i, s in enumerate(data.seeds)}
+    summary = method_summary(data)
+    out[f"{recipe}/{policy}"] = {"n_scenes": len(data.scenes), "per_seed_acc_a": per_seed, "acc_a": summary["acc_a"], "acc": summary["acc"]}
+    print(recipe, policy, "n", len(data.scenes), "per seed Acc_a", per_seed, "Acc_a", summary["acc_a"])
+for policy in sorted({p for _, p in rows}):
+    if ("A", policy) in rows and ("B", policy) in rows:
+        for metric in ("acc_a", "acc"):
+            pick = (lambda r: {**r, "acc_t": 1.0}) if metric == "acc_a" else (lambda r: r)  # Acc_a alone: Acc_t held at 1
+            b, a = ([pick(r) for r in rows[(x, policy)]] for x in ("B", "A"))
+            d = paired_difference(seed_scene(b), seed_scene(a))
+            out[f"B-A/{policy}/{metric}"] = d
+            print(
+                "B - A",
+                policy,
+                metric,
+                {k: d[k] for k in ("mean", "ci95", "n_scenes", "seeds_a", "seeds_b")},
+                "resolves at",
+                d["resolves_at"],
+            )
+Path(sys.argv[1] if len(sys.argv) > 1 else "runs/e056/result.json").write_text(json.dumps(out, indent=1, default=float))
