@@ -46,7 +46,7 @@ default-report: setup
 smoke: setup
 	cp params.yaml .params.yaml.saved
 	sed -i 's/^profile: .*/profile: smoke/' params.yaml
-	$(RUN) $(BIN)/dvc repro; status=$$?; mv .params.yaml.saved params.yaml; exit $$status
+	$(RUN) $(BIN)/python -m copolicy.warm_start -- $(BIN)/dvc repro; status=$$?; mv .params.yaml.saved params.yaml; exit $$status
 
 test: setup
 	$(RUN) $(BIN)/python -m pytest -q $(PYTEST_ARGS)
