@@ -57,16 +57,12 @@ def _seed_notes(text: str) -> tuple[tuple[str, ...], tuple[float, ...]]:
 
 def run(args: argparse.Namespace) -> int:
     import numpy as np
-    import soundfile as sf
     import torch
 
     from copolicy.params import params_from_args
     from evaluation.cocreate.perform import reachability
-    from evaluation.evaluate import ControllerSpec
-    from evaluation.live import LiveConfig, run_live, synthesize_seed, write_midi
+    from evaluation.live import LiveConfig, run_live
     from pipeline.anchors.bank import AnchorBank
-    from pipeline.atomic import atomic_open, atomic_write_json
-    from pipeline.music.transcribe import load_audio
     from pipeline.outputs import own_output
     from pipeline.planner.parsers import AnchoredParser, UnanchoredParser
     from pipeline.sim.scene import sample_scene
@@ -81,29 +77,9 @@ def run(args: argparse.Namespace) -> int:
     scene = sample_scene(
         world.rack, world.randomization, world.sound.detune_cents_max, np.random.default_rng(np.random.SeedSequence([args.scene_seed, 7]))
     )
-    speech = None
-    instruction = args.instruction
-    if args.speech is not None:
-        from pipeline.speech.recognize import transcribe_file
-
-        speech = transcribe_file(args.speech)
-        instruction = speech.text
-    if args.seed_notes:
-        notes, beats = _seed_notes(args.seed_notes)
-        rate = world.physics.audio_rate_hz
-        audio, seed_end_s, _ = synthesize_seed(notes, beats, world, scene, config, np.random.default_rng([args.scene_seed, 11]))
-    else:
-        audio, rate = load_audio(args.seed_audio)
-        seed_end_s = config.lead_in_s + args.seed_beats * config.beat_s if args.seed_beats else len(audio) / rate
-        if seed_end_s > len(audio) / rate + 1e-9:
-            raise ValueError(
-                f"--seed-beats {args.seed_beats}: the seed would end at {seed_end_s:.2f} s, after the file's {len(audio) / rate:.2f} s"
-            )
-    if args.policy != "expert" and args.checkpoint is None:
-        raise ValueError(f"--policy {args.policy} needs --checkpoint (a trained run)")
-    spec = ControllerSpec("expert") if args.policy == "expert" else ControllerSpec("policy", str(args.checkpoint), args.policy)
-    spec.validate()
-    controller = spec.build(teleop)
+    instruction, speech = _instruction(args)
+    audio, rate, seed_end_s = _seed_audio(args, world, scene, config)
+    controller = _controller(args, teleop)
     parser = AnchoredParser(AnchorBank.load(args.bank, params.anchors)) if args.planner == "anchored" else UnanchoredParser()
     result = run_live(
         controller,
@@ -126,10 +102,75 @@ def run(args: argparse.Namespace) -> int:
         "instruction": instruction,
         **({"instruction_speech": speech.to_dict()} if speech else {}),
     }
-    with atomic_open(args.out / "heard.wav", "wb") as handle:
+    _write_outputs(args.out, result, timeline, config)
+    _print_timeline(timeline)
+    latency = "no onset" if timeline["latency_s"] is None else f"{timeline['latency_s']:.3f} s"
+    print(
+        f"live: {args.policy}, {config.tempo_bpm:g} BPM, commit {config.commit} at {timeline['commit_s']:.2f} s (seed ends {seed_end_s:.2f} s); "
+        f"transcribe {timeline['transcribe_ms']:.0f} ms, plan {timeline['plan_ms']:.0f} ms; seed end -> first robot onset {latency} "
+        f"({'on' if timeline['on_next_beat'] else 'not on'} the next beat, {timeline['beats_after_target']} beat(s) after it); "
+        f"{timeline['notes_struck']}/{len(timeline['notes'])} notes struck; wrote {args.out}"
+    )
+    return 0
+
+
+def _instruction(args: argparse.Namespace):
+    """(the instruction text, the speech transcription it came from or None)."""
+    if args.speech is None:
+        return args.instruction, None
+    from pipeline.speech.recognize import transcribe_file
+
+    speech = transcribe_file(args.speech)
+    return speech.text, speech
+
+
+def _seed_audio(args: argparse.Namespace, world, scene, config):
+    """(the seed's audio (n,) float, its sample rate Hz, the time the seed ends s): `--seed-notes`
+    synthesised in the scene, or `--seed-audio` read (ending at `--seed-beats` or the file's end)."""
+    import numpy as np
+
+    from evaluation.live import synthesize_seed
+    from pipeline.music.transcribe import load_audio
+
+    if args.seed_notes:
+        notes, beats = _seed_notes(args.seed_notes)
+        audio, seed_end_s, _ = synthesize_seed(notes, beats, world, scene, config, np.random.default_rng([args.scene_seed, 11]))
+        return audio, world.physics.audio_rate_hz, seed_end_s
+    audio, rate = load_audio(args.seed_audio)
+    seed_end_s = config.lead_in_s + args.seed_beats * config.beat_s if args.seed_beats else len(audio) / rate
+    if seed_end_s > len(audio) / rate + 1e-9:
+        raise ValueError(
+            f"--seed-beats {args.seed_beats}: the seed would end at {seed_end_s:.2f} s, after the file's {len(audio) / rate:.2f} s"
+        )
+    return audio, rate, seed_end_s
+
+
+def _controller(args: argparse.Namespace, teleop):
+    """The scripted expert, or the checkpoint's policy (`--policy NAME --checkpoint RUN`)."""
+    from evaluation.evaluate import ControllerSpec
+
+    if args.policy != "expert" and args.checkpoint is None:
+        raise ValueError(f"--policy {args.policy} needs --checkpoint (a trained run)")
+    spec = ControllerSpec("expert") if args.policy == "expert" else ControllerSpec("policy", str(args.checkpoint), args.policy)
+    spec.validate()
+    return spec.build(teleop)
+
+
+def _write_outputs(out: Path, result, timeline: dict, config) -> None:
+    """`heard.wav` (what the microphone heard), `interaction.mid` (both parts), `timeline.json`; each atomically."""
+    import soundfile as sf
+
+    from evaluation.live import write_midi
+    from pipeline.atomic import atomic_open, atomic_write_json
+
+    with atomic_open(out / "heard.wav", "wb") as handle:
         sf.write(handle, result.audio, result.sample_rate, format="WAV")
-    write_midi(args.out / "interaction.mid", result.human_notes, result.robot_notes, config.tempo_bpm, config.beat_s)
-    atomic_write_json(args.out / "timeline.json", timeline)
+    write_midi(out / "interaction.mid", result.human_notes, result.robot_notes, config.tempo_bpm, config.beat_s)
+    atomic_write_json(out / "timeline.json", timeline)
+
+
+def _print_timeline(timeline: dict) -> None:
+    """One line per planned note: when it was planned, called, commanded, started and heard (s), and its outcome."""
     print(
         f"{'note':>4s} {'pitch':>5s} {'planned s':>9s} {'call s':>7s} {'call ms':>7s} {'command s':>9s} {'start s':>7s} {'contact s':>9s} {'error ms':>8s}  outcome"
     )
@@ -140,11 +181,3 @@ def run(args: argparse.Namespace) -> int:
             f"{r['note']:4d} {r['pitch']:>5s} {r['planned_s']:9.3f} {r['call_s']:7.3f} {r['call_latency_s'] * 1e3:7.1f} {r['command_s']:9.3f} {r['start_s']:7.3f} "
             f"{contact:>9s} {error:>8s}  {r['reason']}"
         )
-    latency = "no onset" if timeline["latency_s"] is None else f"{timeline['latency_s']:.3f} s"
-    print(
-        f"live: {args.policy}, {config.tempo_bpm:g} BPM, commit {config.commit} at {timeline['commit_s']:.2f} s (seed ends {seed_end_s:.2f} s); "
-        f"transcribe {timeline['transcribe_ms']:.0f} ms, plan {timeline['plan_ms']:.0f} ms; seed end -> first robot onset {latency} "
-        f"({'on' if timeline['on_next_beat'] else 'not on'} the next beat, {timeline['beats_after_target']} beat(s) after it); "
-        f"{timeline['notes_struck']}/{len(timeline['notes'])} notes struck; wrote {args.out}"
-    )
-    return 0

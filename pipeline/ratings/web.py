@@ -266,57 +266,47 @@ def _slider(axis: str) -> str:
     )
 
 
-def create_app(study: Path | str):
-    """The Flask app of the rating page for `study`."""
-    from flask import Flask, Response, abort, jsonify, make_response, redirect, request, send_file, url_for
+class RatingPages:
+    """The page's HTML responses for one study: every one no-store and unframeable."""
 
-    site = RatingSite(study)
-    app = Flask("copolicy.ratings")
+    def __init__(self, site: RatingSite) -> None:
+        self.site = site
 
-    def page(body: str, status: int = 200):
+    def page(self, body: str, status: int = 200):
+        from flask import make_response
+
         response = make_response(PAGE.format(body=body), status)
         response.headers.update({"Content-Type": "text/html; charset=utf-8", "Cache-Control": "no-store", "X-Frame-Options": "DENY"})
         return response
 
-    @app.errorhandler(StudyFileError)
-    def damaged(exc: StudyFileError):
-        print(f"ratings serve: {exc}", file=sys.stderr, flush=True)  # the organiser's console names the file
-        return page(
-            f'<p class="error" id="error">the study cannot be served right now: {_esc(Path(str(exc).split(":")[0]).name)} is damaged</p>',
-            503,
-        )
+    def damaged(self, exc: StudyFileError):
+        """503 naming the damaged file (the organiser's console gets the whole message)."""
+        print(f"ratings serve: {exc}", file=sys.stderr, flush=True)
+        name = _esc(Path(str(exc).split(":")[0]).name)
+        return self.page(f'<p class="error" id="error">the study cannot be served right now: {name} is damaged</p>', 503)
 
-    def current() -> tuple[str | None, dict | None, str | None]:
-        sid = request.cookies.get(COOKIE)
-        session = site.sessions.get(sid)
-        if session is None or session["rater"] not in site.order:
-            return None, None, None
-        return session["rater"], session, sid
-
-    def csrf_ok(session: dict) -> bool:
-        return hmac.compare_digest(session["csrf"].encode(), request.form.get("csrf", "").encode())
-
-    def welcome(message: str = "", status: int = 200):
+    def welcome(self, message: str = "", status: int = 200):
         error = f'<p class="error" id="error">{_esc(message)}</p>' if message else ""
-        return page(f"{error}<p id='welcome'>Open the personal link your study organiser sent you.</p>", status)
+        return self.page(f"{error}<p id='welcome'>Open the personal link your study organiser sent you.</p>", status)
 
-    def rating_form(rater: str, session: dict, message: str = "", saved: str = "", status: int = 200):
-        clip_id, done, total = site.next_clip(rater)
+    def rating_form(self, rater: str, session: dict, message: str = "", saved: str = "", status: int = 200):
+        """The rater's next clip with its sliders, or the thank-you page once every clip is rated."""
+        clip_id, done, total = self.site.next_clip(rater)
         notice = (f'<p class="error" id="error">{_esc(message)}</p>' if message else "") + (
             f'<p class="note" id="saved">{_esc(saved)}</p>' if saved else ""
         )
         csrf = f'<input type="hidden" name="csrf" value="{_esc(session["csrf"])}">'
         logout = f'<form method="post" action="/logout">{csrf}<button id="logout">Log out</button></form>'
         if clip_id is None:
-            return page(f'{notice}<p id="finished">Thank you: all {total} clips are rated.</p>{logout}', status)
-        clip = site.clips[clip_id]
+            return self.page(f'{notice}<p id="finished">Thank you: all {total} clips are rated.</p>{logout}', status)
+        clip = self.site.clips[clip_id]
         seed = (
             f'<p><label for="seed">The seed phrase (the same for every response to this session)</label></p>'
             f'<audio id="seed" controls preload="none" src="/seed/{_esc(clip_id)}"></audio>'
             if clip.get("seed_audio_path")
             else ""
         )
-        return page(
+        return self.page(
             f"""{notice}<p>Clip <span id="position">{done + 1}</span> of <span id="total">{total}</span></p>
 <progress id="progress" value="{done}" max="{total}"></progress>
 <p class="brief" id="brief">{_esc(clip["brief"])}</p>{seed}
@@ -329,112 +319,161 @@ def create_app(study: Path | str):
             status,
         )
 
+
+def _current(site: RatingSite) -> tuple[str | None, dict | None, str | None]:
+    """(rater, session, session id) of the request's cookie, or Nones when it opens no live session."""
+    from flask import request
+
+    sid = request.cookies.get(COOKIE)
+    session = site.sessions.get(sid)
+    if session is None or session["rater"] not in site.order:
+        return None, None, None
+    return session["rater"], session, sid
+
+
+def _csrf_ok(session: dict) -> bool:
+    from flask import request
+
+    return hmac.compare_digest(session["csrf"].encode(), request.form.get("csrf", "").encode())
+
+
+def _add_session_routes(app, site: RatingSite, pages: RatingPages) -> None:
+    """`/` (welcome or the rating page), `/r/<token>` (a rater's link opens a session), `/logout`."""
+    from flask import make_response, redirect, url_for
+
     @app.get("/")
     def index():
-        rater, _, _ = current()
-        return redirect(url_for("rate")) if rater else welcome()
+        rater, _, _ = _current(site)
+        return redirect(url_for("rate")) if rater else pages.welcome()
 
     @app.get("/r/<token>")
     def link(token: str):
         rater = site.rater_of_token(token)
         if rater is None:
-            return welcome("this link is not valid for this study", 403)
+            return pages.welcome("this link is not valid for this study", 403)
         response = redirect(url_for("rate"))
         response.set_cookie(COOKIE, site.sessions.create(rater), httponly=True, samesite="Strict", path="/")
         return response
 
     @app.post("/logout")
     def logout():
-        rater, session, sid = current()
-        if rater is None or not csrf_ok(session):
-            return welcome("not logged in", 403)
+        rater, session, sid = _current(site)
+        if rater is None or not _csrf_ok(session):
+            return pages.welcome("not logged in", 403)
         site.sessions.delete(sid)
-        response = make_response(welcome("logged out"))
+        response = make_response(pages.welcome("logged out"))
         response.delete_cookie(COOKIE, path="/")
         return response
 
+
+def _add_rating_routes(app, site: RatingSite, pages: RatingPages) -> None:
+    """`GET /rate` (the next clip), `POST /rate` (a rating, kept only as `RatingSite.submit` allows), `/api/progress`."""
+    from flask import jsonify, redirect, request, url_for
+
     @app.get("/rate")
     def rate():
-        rater, session, _ = current()
+        rater, session, _ = _current(site)
         if rater is None:
             return redirect(url_for("index"))
-        return rating_form(rater, session)
+        return pages.rating_form(rater, session)
 
     @app.post("/rate")
     def submit():
-        rater, session, _ = current()
+        rater, session, _ = _current(site)
         if rater is None:
-            return welcome("open your personal link first", 403)
-        if not csrf_ok(session):
-            return rating_form(rater, session, "not saved: the form's security token is missing or stale; reload the page", status=403)
+            return pages.welcome("open your personal link first", 403)
+        if not _csrf_ok(session):
+            return pages.rating_form(
+                rater, session, "not saved: the form's security token is missing or stale; reload the page", status=403
+            )
         try:
             site.submit(rater, session, request.form.get("clip_id", ""), dict(request.form))
         except RatingImportError as exc:
-            return rating_form(rater, session, f"not saved: {exc}", status=400)
-        return rating_form(rater, site.sessions.get(request.cookies.get(COOKIE)) or session, saved="saved")
-
-    def audio_response(path: Path):
-        response = send_file(path, conditional=False, etag=False, max_age=0)
-        response.headers.pop("Last-Modified", None)  # no validator that could order clips
-        response.headers["Cache-Control"] = "no-store"
-        return response
-
-    @app.get("/audio/<clip_id>")
-    def audio(clip_id: str):
-        rater, _, sid = current()
-        path = site.audio_path(rater, clip_id) if rater else None
-        if path is None:
-            abort(404)
-        size = path.stat().st_size
-        start, stop, status = 0, size, 200
-        if request.range is not None:
-            span = request.range.range_for_length(size)
-            if span is None:
-                response = make_response("", 416)
-                response.headers["Content-Range"] = f"bytes */{size}"
-                return response
-            (start, stop), status = span, 206
-
-        def body():
-            """The bytes as they go out; what went out is recorded when the response ends (a HEAD
-            sends none, a client that stops listening counts only what it got)."""
-            sent, first = start, None
-            try:
-                with open(path, "rb") as handle:
-                    handle.seek(start)
-                    while sent < stop:
-                        chunk = handle.read(min(AUDIO_CHUNK, stop - sent))
-                        if not chunk:
-                            break
-                        first = first if first is not None else time.time()
-                        yield chunk
-                        sent += len(chunk)
-            finally:
-                if sent > start:
-                    site.sessions.sent(sid, clip_id, start, sent, first)
-
-        response = Response(body(), status, mimetype="audio/wav", direct_passthrough=True)
-        response.headers.update({"Content-Length": str(stop - start), "Accept-Ranges": "bytes", "Cache-Control": "no-store"})
-        if status == 206:
-            response.headers["Content-Range"] = f"bytes {start}-{stop - 1}/{size}"
-        return response
-
-    @app.get("/seed/<clip_id>")
-    def seed(clip_id: str):
-        rater, _, _ = current()
-        path = site.audio_path(rater, clip_id, "seed_audio_path") if rater else None
-        if path is None:
-            abort(404)
-        return audio_response(path)
+            return pages.rating_form(rater, session, f"not saved: {exc}", status=400)
+        return pages.rating_form(rater, site.sessions.get(request.cookies.get(COOKIE)) or session, saved="saved")
 
     @app.get("/api/progress")
     def progress():
-        rater, _, _ = current()
+        rater, _, _ = _current(site)
         if rater is None:
             return jsonify({"error": "open your personal link first"}), 403
         clip_id, done, total = site.next_clip(rater)
         return jsonify({"done": done, "total": total, "next_clip": clip_id})
 
+
+def _add_audio_routes(app, site: RatingSite) -> None:
+    """`/audio/<clip_id>` (the current clip, byte ranges counted as they go out) and `/seed/<clip_id>`."""
+    from flask import abort, send_file
+
+    @app.get("/audio/<clip_id>")
+    def audio(clip_id: str):
+        rater, _, sid = _current(site)
+        path = site.audio_path(rater, clip_id) if rater else None
+        if path is None:
+            abort(404)
+        return _counted_audio(site, sid, clip_id, path)
+
+    @app.get("/seed/<clip_id>")
+    def seed(clip_id: str):
+        rater, _, _ = _current(site)
+        path = site.audio_path(rater, clip_id, "seed_audio_path") if rater else None
+        if path is None:
+            abort(404)
+        response = send_file(path, conditional=False, etag=False, max_age=0)
+        response.headers.pop("Last-Modified", None)  # no validator that could order clips
+        response.headers["Cache-Control"] = "no-store"
+        return response
+
+
+def _counted_audio(site: RatingSite, sid: str, clip_id: str, path: Path):
+    """The clip's bytes (the request's range, if any) with what went out recorded in the session
+    when the response ends: a HEAD sends none, a client that stops listening counts only what it got."""
+    from flask import Response, make_response, request
+
+    size = path.stat().st_size
+    start, stop, status = 0, size, 200
+    if request.range is not None:
+        span = request.range.range_for_length(size)
+        if span is None:
+            response = make_response("", 416)
+            response.headers["Content-Range"] = f"bytes */{size}"
+            return response
+        (start, stop), status = span, 206
+
+    def body():
+        sent, first = start, None
+        try:
+            with open(path, "rb") as handle:
+                handle.seek(start)
+                while sent < stop:
+                    chunk = handle.read(min(AUDIO_CHUNK, stop - sent))
+                    if not chunk:
+                        break
+                    first = first if first is not None else time.time()
+                    yield chunk
+                    sent += len(chunk)
+        finally:
+            if sent > start:
+                site.sessions.sent(sid, clip_id, start, sent, first)
+
+    response = Response(body(), status, mimetype="audio/wav", direct_passthrough=True)
+    response.headers.update({"Content-Length": str(stop - start), "Accept-Ranges": "bytes", "Cache-Control": "no-store"})
+    if status == 206:
+        response.headers["Content-Range"] = f"bytes {start}-{stop - 1}/{size}"
+    return response
+
+
+def create_app(study: Path | str):
+    """The Flask app of the rating page for `study`."""
+    from flask import Flask
+
+    site = RatingSite(study)
+    pages = RatingPages(site)
+    app = Flask("copolicy.ratings")
+    app.register_error_handler(StudyFileError, pages.damaged)
+    _add_session_routes(app, site, pages)
+    _add_rating_routes(app, site, pages)
+    _add_audio_routes(app, site)
     return app
 
 
