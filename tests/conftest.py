@@ -186,3 +186,9 @@ def ray_head():
                 os.environ.pop(key, None)
             else:
                 os.environ[key] = value
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests marked `heavy` first (in their collected order), then the rest: with `-n 2` the long
+    tests start while both workers are free, instead of one of them ending the run alone."""
+    items.sort(key=lambda item: item.get_closest_marker("heavy") is None)

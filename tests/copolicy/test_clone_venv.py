@@ -8,6 +8,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import pytest
+
 from tests.copolicy.project_copy import ROOT, copy_project
 
 
@@ -23,6 +25,7 @@ def _run(*cmd: str | Path, cwd: Path) -> str:
     return done.stdout.strip()
 
 
+@pytest.mark.heavy
 def test_each_clone_runs_its_own_code_on_the_shared_dependencies(tmp_path):
     shared = _shared_venv()
     assert (shared / ".complete").is_file(), f"{shared}: `make setup` builds it"

@@ -96,6 +96,7 @@ def test_a_replay_of_the_seed_is_no_new_material_even_half_heard_and_a_scatter_s
     assert gate["answer"] == 1.0 and gate["scatter"] == GATE_FLOOR and gate["echo"] == gate["half"] < 0.5
 
 
+@pytest.mark.heavy
 def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     world_config, teleop_config, small_bank, tiny_checkpoint, tmp_path
 ):

@@ -95,6 +95,7 @@ def _timing_free(row: dict) -> dict:
     return {k: v for k, v in row.items() if "latency" not in k}
 
 
+@pytest.mark.heavy
 def test_two_worker_processes_give_the_same_trials_as_one(world_config, teleop_config, ablation_scenarios, tmp_path):
     """Each worker slot JIT-compiles librosa's kernels into a numba cache of its own: two workers
     compiling into one fresh cache folder at once crashed (segfault) and left the run waiting (on a
@@ -150,6 +151,7 @@ def test_a_worker_that_dies_stops_the_run_with_a_message_and_the_rerun_resumes(w
     assert metrics["n"] == len(ablation_scenarios) and finished < len(ablation_scenarios)
 
 
+@pytest.mark.heavy
 def test_a_checkpoint_that_fails_to_load_in_a_worker_stops_the_run(
     world_config, teleop_config, ablation_scenarios, tiny_checkpoint, tmp_path
 ):

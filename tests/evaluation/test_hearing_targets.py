@@ -45,6 +45,7 @@ def default_session_clips():
     ]
 
 
+@pytest.mark.heavy
 def test_the_simulators_renders_of_the_default_sessions_are_heard_in_every_context(default_session_clips):
     row = hearing(default_session_clips, lambda a, sr, b: robot_part(a, sr, b, hearing=STRIKE_HEARING))
     assert all(row[c][1] > 0 for c in CONTEXTS), row  # every context occurs
@@ -96,6 +97,7 @@ def _independent_clip(rng: np.random.Generator) -> tuple[np.ndarray, Brief, Inst
     return audio, brief, measured, robot, human
 
 
+@pytest.mark.heavy
 def test_an_independent_synthesizers_clips_are_heard_in_every_context():
     rng = np.random.default_rng(2026)
     clips = []

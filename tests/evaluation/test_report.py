@@ -1,12 +1,15 @@
 import json
 import shutil
 
+import pytest
+
 from evaluation.config import EvaluateConfig, LadderConfig, ProbeConfig
 from evaluation.evaluate import ControllerSpec, evaluate
 from evaluation.ladder import PolicyRung, run_ladder
 from evaluation.perception_probe import diagnose_perception
 
 
+@pytest.mark.heavy
 def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
     world_config, teleop_config, ablation_scenarios, tiny_checkpoint, built_dataset, tmp_path, capsys
 ):

@@ -57,6 +57,7 @@ def test_checks_fail_when_the_order_breaks():
     assert "answer: off_beat > flail" in failed and "answer: flail <= 30" in failed
 
 
+@pytest.mark.heavy
 def test_the_panel_ranks_the_controls_on_the_default_and_held_out_sessions(world_config, teleop_config, small_bank, tmp_path):
     """The pipeline's configuration (params `cocreate.validity_sessions: [heldout]`): every check passes."""
     from evaluation.cocreate.study import run_cocreate

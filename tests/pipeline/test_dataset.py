@@ -136,6 +136,7 @@ def test_rebuild_replaces_the_dataset_atomically(collected, tmp_path):
     assert not list(tmp_path.glob(".ds.*"))
 
 
+@pytest.mark.heavy
 def test_lerobot_train_runs_diffusion_on_the_dataset(built_dataset, tmp_path):
     root, _ = built_dataset
     lerobot_train = os.path.join(os.path.dirname(sys.executable), "lerobot-train")

@@ -152,6 +152,7 @@ def test_a_bad_mode_is_rejected_for_any_policy(chunk_batch):
         build_policy(TrainConfig(policy="diffusion_joints", overrides={"mode": "refine"}), chunk_batch[0])
 
 
+@pytest.mark.heavy
 def test_diffusion_learns_four_real_samples(chunk_batch):
     """The denoiser's epsilon loss on four real samples falls, both along training and at fixed
     (seeded) noise and timesteps. (A full overfit takes thousands of steps; this is 150.)"""

@@ -188,6 +188,7 @@ def test_refine_needs_the_strike_action_space(built_dataset, tmp_path):
         )
 
 
+@pytest.mark.heavy
 def test_a_refine_policy_re_predicts_on_each_approach_frame_then_holds_its_last_strike(
     built_dataset, tmp_path, world_config, teleop_config, ablation_scenarios
 ):

@@ -87,6 +87,7 @@ def test_train_percent_trains_on_nested_first_shares_of_the_train_split(built_da
     assert metrics["train_samples"] == {"keyframe": 2}
 
 
+@pytest.mark.heavy
 def test_gmp_overfits_a_tiny_real_dataset(built_dataset, tmp_path):
     root, _ = built_dataset
     config = TrainConfig(
