@@ -81,16 +81,9 @@ class _Stub(http.server.BaseHTTPRequestHandler):
         pass
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--bank", type=Path, default=Path("datasets/anchors"))
-    parser.add_argument("--calls", type=int, default=20)
-    args = parser.parse_args()
-    torch.set_num_threads(1)
-    logging.getLogger("copolicy.planner").setLevel(logging.ERROR)  # the random model falls back on every call
-    bank = AnchorBank.load(args.bank)
-    anchored = AnchoredParser(bank)
-    request = EXAMPLES[0]
+def time_parsers(bank: AnchorBank, anchored: AnchoredParser, request, calls: int) -> None:
+    """Warm `parse` latency of each backend (the anchored and unanchored parsers, a tiny random
+    Qwen2-VL through transformers, an OpenAI-style endpoint on a local stub) and of `f_plan`."""
     server = http.server.HTTPServer(("127.0.0.1", 0), _Stub)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     with tempfile.TemporaryDirectory() as tmp:
@@ -103,33 +96,28 @@ def main() -> None:
             "openai (local stub server)": OpenAIParser(f"http://127.0.0.1:{server.server_port}/v1", "stub", fallback=anchored, bank=bank),
         }
         for name, backend in backends.items():
-            med, p90 = timed(lambda backend=backend: backend.parse(request), args.calls)
-            print(f"parse[{name}]: median {med:.1f} ms, p90 {p90:.1f} ms ({args.calls} warm calls, 1 thread)")
+            med, p90 = timed(lambda backend=backend: backend.parse(request), calls)
+            print(f"parse[{name}]: median {med:.1f} ms, p90 {p90:.1f} ms ({calls} warm calls, 1 thread)")
     plan = anchored.parse(request).plan
-    med, p90 = timed(lambda: respond(plan, request.seed_notes, request.seed_durations_beats), args.calls)
+    med, p90 = timed(lambda: respond(plan, request.seed_notes, request.seed_durations_beats), calls)
     print(f"f_plan: median {med:.1f} ms, p90 {p90:.1f} ms")
     server.shutdown()
+
+
+def time_cold_cli(bank_path: Path, request, runs: int = 3) -> None:
+    """`copolicy plan` in a fresh process, start-up included (s)."""
+    argv = [sys.executable, "-m", "copolicy.cli", "plan", "--instruction", request.instruction]
+    argv += ["--seed-notes", ",".join(request.seed_notes), "--bank", str(bank_path)]
     cold = []
-    for _ in range(3):
+    for _ in range(runs):
         start = time.perf_counter()
-        subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "copolicy.cli",
-                "plan",
-                "--instruction",
-                request.instruction,
-                "--seed-notes",
-                ",".join(request.seed_notes),
-                "--bank",
-                str(args.bank),
-            ],
-            check=True,
-            capture_output=True,
-        )
+        subprocess.run(argv, check=True, capture_output=True)
         cold.append(time.perf_counter() - start)
-    print(f"cold `copolicy plan` (fresh process): median {np.median(cold):.2f} s over 3 runs")
+    print(f"cold `copolicy plan` (fresh process): median {np.median(cold):.2f} s over {runs} runs")
+
+
+def time_service(anchored: AnchoredParser, request, calls: int) -> None:
+    """`POST /plan` round trips to `copolicy serve`'s plan service on a local port (ms)."""
     from pipeline.planner.service import PlanService, make_server
 
     service = make_server(PlanService(anchored, request.instrument), port=0)
@@ -150,9 +138,13 @@ def main() -> None:
         with urllib.request.urlopen(req, timeout=10) as reply:
             reply.read()
 
-    med, p90 = timed(post, args.calls)
-    print(f"serve: POST /plan median {med:.1f} ms, p90 {p90:.1f} ms ({args.calls} warm requests, HTTP round trip included)")
+    med, p90 = timed(post, calls)
+    print(f"serve: POST /plan median {med:.1f} ms, p90 {p90:.1f} ms ({calls} warm requests, HTTP round trip included)")
     service.shutdown()
+
+
+def print_examples(anchored: AnchoredParser) -> None:
+    """Each example request's parsed plan and the response `f_plan` makes of it."""
     for example in EXAMPLES:
         parsed = anchored.parse(example)
         response = respond(parsed.plan, example.seed_notes, example.seed_durations_beats)
@@ -163,6 +155,21 @@ def main() -> None:
             f"style {p.style}, {p.tempo_bpm:.0f} BPM {p.meter} {p.key}, role {p.robot_role}, {p.dynamics} -> {response.operation}: {notes} "
             f"(S_sem {response.scores['S_sem']:.2f} S_mus {response.scores['S_mus']:.2f} S_nov {response.scores['S_nov']:.2f} C_phy {response.scores['C_phy']:.2f})"
         )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--bank", type=Path, default=Path("datasets/anchors"))
+    parser.add_argument("--calls", type=int, default=20)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    logging.getLogger("copolicy.planner").setLevel(logging.ERROR)  # the random model falls back on every call
+    bank = AnchorBank.load(args.bank)
+    anchored = AnchoredParser(bank)
+    time_parsers(bank, anchored, EXAMPLES[0], args.calls)
+    time_cold_cli(args.bank, EXAMPLES[0])
+    time_service(anchored, EXAMPLES[0], args.calls)
+    print_examples(anchored)
 
 
 if __name__ == "__main__":
