@@ -1,6 +1,7 @@
-"""E-056: per-seed Acc_a of each (recipe, policy) on validation-300 and the paired difference B - A per policy.
+"""E-056 (and E-058): per-seed Acc_a of each (recipe, policy) on validation-300 and the paired difference B - A per policy.
 
-Run from the repository root after run.sh: `.venv/bin/python docs/experiments/e056/analyse.py [out.json]`."""
+Run from the repository root after run.sh: `.venv/bin/python docs/experiments/e056/analyse.py [out.json [EVAL_ROOT]]`
+(EVAL_ROOT: runs/e056/eval, holding <recipe>/<policy>/<seed>/trials/*.json)."""
 
 import json
 import sys
@@ -8,7 +9,7 @@ from pathlib import Path
 
 from evaluation.seed_stats import method_summary, paired_difference, seed_scene
 
-root = Path("runs/e056/eval")
+root = Path(sys.argv[2] if len(sys.argv) > 2 else "runs/e056/eval")
 rows = {}
 for path in sorted(root.glob("*/*/*/trials/*.json")):
     recipe, policy, seed = path.parts[-5], path.parts[-4], int(path.parts[-3])
