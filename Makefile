@@ -10,21 +10,32 @@ VENV_CACHE ?= $(or $(COPOLICY_VENV_CACHE),$(HOME)/.cache/copolicy)
 SHARED_VENV ?= $(VENV_CACHE)/venv-$(shell sha256sum requirements.lock | cut -c1-16)
 KEY := $(shell cat requirements.lock pyproject.toml | sha256sum | cut -c1-12)-$(shell echo $(CURDIR) | sha256sum | cut -c1-8)
 STAMP := $(VENV)/.installed-$(KEY)
+# librosa's numba kernels, compiled once per shared venv and copied into each clone's empty caches
+# (copolicy/numba_cache.py; tests/conftest.py seeds each xdist worker's from it too).
+NUMBA_WARM := $(SHARED_VENV)/numba-cache
 RUN := env PATH="$(CURDIR)/$(BIN):$$PATH" HF_HUB_OFFLINE=1 WANDB_MODE=disabled DVC_NO_ANALYTICS=1 \
-	MUJOCO_GL=$${MUJOCO_GL:-egl} NUMBA_CACHE_DIR="$(CURDIR)/.cache/numba" HF_HOME="$(CURDIR)/.cache/hf"
+	MUJOCO_GL=$${MUJOCO_GL:-egl} NUMBA_CACHE_DIR="$(CURDIR)/.cache/numba" HF_HOME="$(CURDIR)/.cache/hf" \
+	COPOLICY_NUMBA_WARM="$(NUMBA_WARM)"
 PYTEST_ARGS ?= -n 2 --dist loadgroup
 # DVC's cache (stage outputs and the run cache) lives outside the work tree, so that a fresh clone on
 # the same machine restores every finished stage instead of re-running it. Set in .dvc/config.local
 # (never committed); override with `make setup DVC_CACHE=/path`.
 DVC_CACHE ?= $(HOME)/.cache/copolicy/dvc-cache
 
-.PHONY: setup dvc-cache repro default-report smoke test test-slow lint format deps bench clean-venv
+.PHONY: setup dvc-cache numba-cache print-numba-warm repro default-report smoke test test-slow lint format deps bench clean-venv
 
-setup: $(STAMP) dvc-cache
+setup: $(STAMP) dvc-cache numba-cache
 
 dvc-cache:
 	mkdir -p "$(DVC_CACHE)"
 	$(BIN)/dvc cache dir --local "$(DVC_CACHE)"
+
+print-numba-warm:
+	@echo "$(NUMBA_WARM)"
+
+numba-cache: $(STAMP)
+	$(RUN) $(BIN)/python -m copolicy.numba_cache warm "$(NUMBA_WARM)"
+	$(RUN) $(BIN)/python -m copolicy.numba_cache seed --from "$(NUMBA_WARM)" .cache/numba .cache/numba/worker-0 .cache/numba/worker-1
 
 $(STAMP): requirements.lock pyproject.toml scripts/clone_venv.sh
 	scripts/clone_venv.sh $(PYTHON) "$(SHARED_VENV)" $(VENV)

@@ -8,6 +8,14 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ["NUMBA_CACHE_DIR"] = os.path.join(
     os.environ.get("NUMBA_CACHE_DIR", os.path.join(".cache", "numba")), os.environ.get("PYTEST_XDIST_WORKER", "main")
 )
+if os.environ.get("COPOLICY_NUMBA_WARM"):  # set by the Makefile: each cache starts as a copy of the warm one
+    from pathlib import Path
+
+    from copolicy.numba_cache import seed
+
+    _own = Path(os.environ["NUMBA_CACHE_DIR"])
+    for _target in (_own, _own / "worker-0", _own / "worker-1"):  # this worker's, and its evaluation worker slots'
+        seed(_target, Path(os.environ["COPOLICY_NUMBA_WARM"]))
 
 import pytest
 

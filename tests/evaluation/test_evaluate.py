@@ -96,14 +96,15 @@ def _timing_free(row: dict) -> dict:
 
 
 @pytest.mark.heavy
-def test_two_worker_processes_give_the_same_trials_as_one(world_config, teleop_config, ablation_scenarios, tmp_path):
+def test_two_worker_processes_give_the_same_trials_as_one(world_config, teleop_config, ablation_scenarios, tmp_path, monkeypatch):
     """Each worker slot JIT-compiles librosa's kernels into a numba cache of its own: two workers
-    compiling into one fresh cache folder at once crashed (segfault) and left the run waiting (on a
-    fresh clone the first pooled run compiles, so this test meets that case in CI)."""
+    compiling into one fresh cache folder at once crashed (segfault) and left the run waiting. The
+    slots' caches here are fresh (not seeded from the warm cache), so both workers compile at once."""
     from dataclasses import replace
 
     from evaluation.worker_pool import numba_cache_of_slot
 
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
     serial = evaluate(ControllerSpec("expert"), ablation_scenarios, world_config, teleop_config, tmp_path / "one", FAST, progress=False)
     pooled = evaluate(
         ControllerSpec("expert"),
