@@ -56,7 +56,7 @@ def warm(path: Path) -> bool:
     partial.mkdir(parents=True)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(partial))  # numba reads it when imported: a process of its own
     try:
-        subprocess.run([sys.executable, "-c", WARM_UP], check=True, env=env, cwd=Path(__file__).resolve().parents[1])
+        subprocess.run([sys.executable, "-c", WARM_UP], check=True, env=env)
     except subprocess.CalledProcessError:
         shutil.rmtree(partial, ignore_errors=True)
         raise
