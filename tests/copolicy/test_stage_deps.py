@@ -12,6 +12,8 @@ from copolicy import stage_deps
 from copolicy.stage_deps import DATA_READ_BY, ROOT, compress, covered, dvc_stages, files_read_by, import_closure, missing_deps
 from tests.copolicy.project_copy import copy_project, dvc
 
+pytestmark = pytest.mark.xdist_group("stage-deps")  # these tests share one worker: the module fixture reads every DVC stage once
+
 
 @pytest.fixture(scope="module")
 def stages():

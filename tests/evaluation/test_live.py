@@ -13,6 +13,9 @@ from evaluation.live import LiveConfig, SlowedController, run_live, synthesize_s
 from pipeline.planner.parsers import UnanchoredParser
 from pipeline.sim.scene import sample_scene
 
+# The tests of the two live interactions share one worker: the module fixture renders them once (~15 s)
+pytestmark = pytest.mark.xdist_group("live")
+
 
 def test_the_beat_grid():
     config = LiveConfig(tempo_bpm=120.0, lead_in_s=0.5)
