@@ -24,6 +24,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from pipeline.atomic import atomic_directory
+
 COMPLETE = ".copolicy-warm"  # written last into a finished warm cache; never copied into a seeded one
 WARM_UP = """
 import numpy as np
@@ -51,6 +53,8 @@ def warm(path: Path) -> bool:
     """Build the warm cache at `path` unless it is there already; True when it was built now."""
     if (path / COMPLETE).exists():
         return False
+    # Not `pipeline.atomic.atomic_directory`: the clones of a machine share this cache, and two may
+    # build it at once; each builds aside under a name of its own and the first to finish keeps it.
     partial = path.with_name(f"{path.name}.partial-{os.getpid()}")
     shutil.rmtree(partial, ignore_errors=True)
     partial.mkdir(parents=True)
@@ -74,16 +78,8 @@ def seed(target: Path, warm_cache: Path) -> bool:
     complete; True when it copied. A target that holds anything is left as it is."""
     if not (warm_cache / COMPLETE).exists() or (target.exists() and any(target.iterdir())):
         return False
-    partial = target.with_name(f"{target.name}.partial-{os.getpid()}")
-    shutil.rmtree(partial, ignore_errors=True)
-    shutil.copytree(warm_cache, partial, ignore=shutil.ignore_patterns(COMPLETE))
-    if target.exists():
-        target.rmdir()  # empty (checked above)
-    try:
-        partial.rename(target)
-    except OSError:  # filled by another process meanwhile
-        shutil.rmtree(partial, ignore_errors=True)
-        return False
+    with atomic_directory(target) as partial:  # each target has one writer: the process that will use it
+        shutil.copytree(warm_cache, partial, dirs_exist_ok=True, ignore=shutil.ignore_patterns(COMPLETE))
     return True
 
 
