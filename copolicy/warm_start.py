@@ -149,13 +149,15 @@ def _text_stream(fd: int, mode: str, unbuffered: bool) -> io.TextIOWrapper:
     return stream
 
 
-def _run_forked(request: Request, fds: list[int]) -> NoReturn:
-    """The fork: become the caller's `copolicy` process, run its console script as `__main__`, exit with its status."""
+def _run_forked(request: Request, fds: list[int], signal_mask: set) -> NoReturn:
+    """The fork: become the caller's `copolicy` process, run its console script as `__main__`, exit
+    with its status. `signal_mask`: the mask to restore once the default handlers are in place."""
     code = 1
     try:
         for sig in FORWARDED_SIGNALS:
             signal.signal(sig, signal.SIG_DFL)
         signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.pthread_sigmask(signal.SIG_SETMASK, signal_mask)  # a signal that came meanwhile is delivered now
         for target, fd in enumerate(fds):
             if fd != target:
                 os.dup2(fd, target)
@@ -260,6 +262,9 @@ class Server:
             return
         for stream in (sys.stdout, sys.stderr, self.log):
             stream.flush()
+        # held until the fork has its default handlers: a signal in between would reach the server's
+        # own handler in the fork (which only sets a flag) and be lost
+        blocked = signal.pthread_sigmask(signal.SIG_BLOCK, FORWARDED_SIGNALS)
         pid = os.fork()
         if pid == 0:
             self.selector.close()
@@ -267,7 +272,8 @@ class Server:
             for other in self.callers.values():
                 other.close()
             conn.close()
-            _run_forked(dataclasses.replace(request, env={**request.env, **self.set_by_imports}), fds)
+            _run_forked(dataclasses.replace(request, env={**request.env, **self.set_by_imports}), fds, blocked)
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
         for fd in fds:
             os.close(fd)
         print(f"warm start: pid {pid}: copolicy {' '.join(request.argv[1:])}", file=self.log, flush=True)
