@@ -8,6 +8,11 @@ stages:
     do:
       cmd: copolicy collect --params params.yaml --shard ${item} --out datasets/raw/shard-${item}
       deps:
+        - cocreation/__init__.py
+        - cocreation/anchors/__init__.py
+        - cocreation/anchors/config.py
+        - cocreation/anchors/styles.py
+        - cocreation/config.py
         - copolicy/__init__.py
         - copolicy/cli.py
         - copolicy/commands/__init__.py
@@ -16,18 +21,16 @@ stages:
         - copolicy/params.py
         - evaluation/__init__.py
         - evaluation/config.py
+        - infra/__init__.py
+        - infra/atomic.py
+        - infra/config_loading.py
+        - infra/outputs.py
         - pipeline/__init__.py
-        - pipeline/anchors/__init__.py
-        - pipeline/anchors/config.py
-        - pipeline/anchors/styles.py
-        - pipeline/atomic.py
-        - pipeline/config_loading.py
         - pipeline/dataset/__init__.py
         - pipeline/dataset/config.py
         - pipeline/music/__init__.py
         - pipeline/music/pitch.py
         - pipeline/music/plan.py
-        - pipeline/outputs.py
         - pipeline/record
         - pipeline/sim
         - pipeline/teleop
@@ -46,6 +49,11 @@ stages:
     cmd: copolicy build --params params.yaml --raw datasets/raw --out datasets/chime
     deps:
       - datasets/raw
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -54,17 +62,15 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/outputs.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset
       - pipeline/music/__init__.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
-      - pipeline/outputs.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -80,6 +86,11 @@ stages:
   perception:
     cmd: copolicy perception --params params.yaml --out datasets/perception --no-progress
     deps:
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -88,17 +99,15 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/outputs.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset
       - pipeline/music/__init__.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
-      - pipeline/outputs.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -119,6 +128,9 @@ stages:
   anchors:
     cmd: copolicy anchors build --params params.yaml --out datasets/anchors
     deps:
+      - cocreation/__init__.py
+      - cocreation/anchors
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -127,17 +139,17 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/onnx_runtime.py
+      - infra/outputs.py
       - pipeline/__init__.py
-      - pipeline/anchors
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/music/__init__.py
       - pipeline/music/pitch.py
       - pipeline/music/structured_plan.py
-      - pipeline/onnx_runtime.py
-      - pipeline/outputs.py
       - pipeline/sim/__init__.py
       - pipeline/sim/config.py
       - pipeline/teleop/__init__.py
@@ -157,10 +169,15 @@ stages:
     matrix:
       policy: ${train_matrix.replicated.policies}
       seed: ${train_matrix.replicated.seeds}
-    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --perception datasets/perception --out runs/train/${item.policy}/${item.seed} --no-progress
+    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --perception datasets/perception --out runs/train/${item.policy}/${item.seed} --timing runs/timing/train/${item.policy}/${item.seed}.json --no-progress
     deps:
       - datasets/chime
       - datasets/perception
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -169,12 +186,13 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/onnx_runtime.py
+      - infra/outputs.py
+      - infra/ray_cluster.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/dataset/layout.py
@@ -182,9 +200,6 @@ stages:
       - pipeline/music/__init__.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
-      - pipeline/onnx_runtime.py
-      - pipeline/outputs.py
-      - pipeline/ray_cluster.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -197,15 +212,23 @@ stages:
       - train
     outs:
       - runs/train/${item.policy}/${item.seed}
+    metrics:  # this run's wall time and samples/s: outside the run folder, which the stages downstream read
+      - runs/timing/train/${item.policy}/${item.seed}.json:
+          cache: false
 
   train_single:
     matrix:
       policy: ${train_matrix.single.policies}
       seed: ${train_matrix.single.seeds}
-    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --perception datasets/perception --out runs/train/${item.policy}/${item.seed} --no-progress
+    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${item.seed} --dataset datasets/chime --perception datasets/perception --out runs/train/${item.policy}/${item.seed} --timing runs/timing/train/${item.policy}/${item.seed}.json --no-progress
     deps:
       - datasets/chime
       - datasets/perception
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -214,12 +237,13 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/onnx_runtime.py
+      - infra/outputs.py
+      - infra/ray_cluster.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/dataset/layout.py
@@ -227,9 +251,6 @@ stages:
       - pipeline/music/__init__.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
-      - pipeline/onnx_runtime.py
-      - pipeline/outputs.py
-      - pipeline/ray_cluster.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -242,15 +263,23 @@ stages:
       - train
     outs:
       - runs/train/${item.policy}/${item.seed}
+    metrics:  # this run's wall time and samples/s: outside the run folder, which the stages downstream read
+      - runs/timing/train/${item.policy}/${item.seed}.json:
+          cache: false
 
   train_scaling:
     matrix:
       policy: ${data_scaling.policies}
       percent: ${data_scaling.train_percent}
-    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${data_scaling.seed} --train-percent ${item.percent} --dataset datasets/chime --perception datasets/perception --out runs/scaling/${item.policy}-${item.percent} --no-progress
+    cmd: copolicy train --params params.yaml --policy ${item.policy} --seed ${data_scaling.seed} --train-percent ${item.percent} --dataset datasets/chime --perception datasets/perception --out runs/scaling/${item.policy}-${item.percent} --timing runs/timing/scaling/${item.policy}-${item.percent}.json --no-progress
     deps:
       - datasets/chime
       - datasets/perception
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -259,12 +288,13 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/onnx_runtime.py
+      - infra/outputs.py
+      - infra/ray_cluster.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/dataset/layout.py
@@ -272,9 +302,6 @@ stages:
       - pipeline/music/__init__.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
-      - pipeline/onnx_runtime.py
-      - pipeline/outputs.py
-      - pipeline/ray_cluster.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -287,12 +314,20 @@ stages:
       - train
     outs:
       - runs/scaling/${item.policy}-${item.percent}
+    metrics:
+      - runs/timing/scaling/${item.policy}-${item.percent}.json:
+          cache: false
 
   scenarios:
     foreach: ${scenario_suites}
     do:
       cmd: copolicy scenarios --params params.yaml --suite ${item} --out runs/scenarios/${item}.json
       deps:
+        - cocreation/__init__.py
+        - cocreation/anchors/__init__.py
+        - cocreation/anchors/config.py
+        - cocreation/anchors/styles.py
+        - cocreation/config.py
         - copolicy/__init__.py
         - copolicy/cli.py
         - copolicy/commands/__init__.py
@@ -301,6 +336,7 @@ stages:
         - copolicy/params.py
         - evaluation/__init__.py
         - evaluation/config.py
+        - evaluation/controller_spec.py
         - evaluation/controllers.py
         - evaluation/errors.py
         - evaluation/evaluate.py
@@ -311,14 +347,15 @@ stages:
         - evaluation/scenarios.py
         - evaluation/strike_mode.py
         - evaluation/suites
+        - evaluation/trial_row.py
         - evaluation/trial_worker.py
         - evaluation/worker_pool.py
+        - infra/__init__.py
+        - infra/atomic.py
+        - infra/config_loading.py
+        - infra/outputs.py
+        - infra/ray_cluster.py
         - pipeline/__init__.py
-        - pipeline/anchors/__init__.py
-        - pipeline/anchors/config.py
-        - pipeline/anchors/styles.py
-        - pipeline/atomic.py
-        - pipeline/config_loading.py
         - pipeline/dataset/__init__.py
         - pipeline/dataset/config.py
         - pipeline/dataset/layout.py
@@ -329,8 +366,6 @@ stages:
         - pipeline/music/plan.py
         - pipeline/music/transcribe.py
         - pipeline/music/tuning.py
-        - pipeline/outputs.py
-        - pipeline/ray_cluster.py
         - pipeline/record/__init__.py
         - pipeline/record/mcap_io.py
         - pipeline/record/schemas.py
@@ -363,6 +398,11 @@ stages:
         - runs/scenarios/default.json
         - runs/scenarios/ablation.json
         - runs/scenarios/generalisation.json
+        - cocreation/__init__.py
+        - cocreation/anchors/__init__.py
+        - cocreation/anchors/config.py
+        - cocreation/anchors/styles.py
+        - cocreation/config.py
         - copolicy/__init__.py
         - copolicy/cli.py
         - copolicy/commands/__init__.py
@@ -371,6 +411,7 @@ stages:
         - copolicy/params.py
         - evaluation/__init__.py
         - evaluation/config.py
+        - evaluation/controller_spec.py
         - evaluation/controllers.py
         - evaluation/errors.py
         - evaluation/evaluate.py
@@ -381,14 +422,15 @@ stages:
         - evaluation/scenarios.py
         - evaluation/strike_mode.py
         - evaluation/suites
+        - evaluation/trial_row.py
         - evaluation/trial_worker.py
         - evaluation/worker_pool.py
+        - infra/__init__.py
+        - infra/atomic.py
+        - infra/config_loading.py
+        - infra/outputs.py
+        - infra/ray_cluster.py
         - pipeline/__init__.py
-        - pipeline/anchors/__init__.py
-        - pipeline/anchors/config.py
-        - pipeline/anchors/styles.py
-        - pipeline/atomic.py
-        - pipeline/config_loading.py
         - pipeline/dataset/__init__.py
         - pipeline/dataset/config.py
         - pipeline/dataset/layout.py
@@ -399,8 +441,6 @@ stages:
         - pipeline/music/plan.py
         - pipeline/music/transcribe.py
         - pipeline/music/tuning.py
-        - pipeline/outputs.py
-        - pipeline/ray_cluster.py
         - pipeline/record/__init__.py
         - pipeline/record/mcap_io.py
         - pipeline/record/schemas.py
@@ -433,6 +473,11 @@ stages:
     deps:
       - runs/scaling/${item.policy}-${item.percent}
       - runs/scenarios/${data_scaling.suite}.json
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -441,6 +486,7 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - evaluation/controller_spec.py
       - evaluation/controllers.py
       - evaluation/errors.py
       - evaluation/evaluate.py
@@ -451,14 +497,15 @@ stages:
       - evaluation/scenarios.py
       - evaluation/strike_mode.py
       - evaluation/suites
+      - evaluation/trial_row.py
       - evaluation/trial_worker.py
       - evaluation/worker_pool.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/outputs.py
+      - infra/ray_cluster.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/dataset/layout.py
@@ -469,8 +516,6 @@ stages:
       - pipeline/music/plan.py
       - pipeline/music/transcribe.py
       - pipeline/music/tuning.py
-      - pipeline/outputs.py
-      - pipeline/ray_cluster.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -500,6 +545,11 @@ stages:
       - runs/scenarios/default.json
       - runs/scenarios/ablation.json
       - runs/scenarios/generalisation.json
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -508,6 +558,7 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - evaluation/controller_spec.py
       - evaluation/controllers.py
       - evaluation/errors.py
       - evaluation/evaluate.py
@@ -518,14 +569,15 @@ stages:
       - evaluation/scenarios.py
       - evaluation/strike_mode.py
       - evaluation/suites
+      - evaluation/trial_row.py
       - evaluation/trial_worker.py
       - evaluation/worker_pool.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/outputs.py
+      - infra/ray_cluster.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/dataset/layout.py
@@ -536,8 +588,6 @@ stages:
       - pipeline/music/plan.py
       - pipeline/music/transcribe.py
       - pipeline/music/tuning.py
-      - pipeline/outputs.py
-      - pipeline/ray_cluster.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -570,6 +620,33 @@ stages:
       - runs/train/bc_resnet/0
       - runs/train/bc_tokens/0
       - runs/train/gp2e/0
+      - cocreation/__init__.py
+      - cocreation/anchors
+      - cocreation/claims.py
+      - cocreation/config.py
+      - cocreation/controls.py
+      - cocreation/features.py
+      - cocreation/hearing.py
+      - cocreation/hearing_bench.py
+      - cocreation/listeners.py
+      - cocreation/perform.py
+      - cocreation/planner/__init__.py
+      - cocreation/planner/parsers.py
+      - cocreation/planner/prompt.py
+      - cocreation/planner/request.py
+      - cocreation/planner/variation.py
+      - cocreation/ratings/__init__.py
+      - cocreation/ratings/aggregate.py
+      - cocreation/ratings/schemas.py
+      - cocreation/ratings/served_audio.py
+      - cocreation/ratings/study.py
+      - cocreation/session_sets
+      - cocreation/sessions.py
+      - cocreation/speech/__init__.py
+      - cocreation/speech/recognize.py
+      - cocreation/speech/vocabulary.py
+      - cocreation/study.py
+      - cocreation/validity.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -577,50 +654,32 @@ stages:
       - copolicy/options.py
       - copolicy/params.py
       - evaluation/__init__.py
-      - evaluation/cocreate
       - evaluation/config.py
+      - evaluation/controller_spec.py
       - evaluation/controllers.py
       - evaluation/errors.py
-      - evaluation/evaluate.py
-      - evaluation/metrics.py
       - evaluation/perturbed_expert.py
-      - evaluation/ray_trials.py
       - evaluation/rollout.py
       - evaluation/scenarios.py
-      - evaluation/sessions
       - evaluation/strike_mode.py
       - evaluation/suites
-      - evaluation/trial_worker.py
+      - evaluation/trial_row.py
       - evaluation/worker_pool.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/onnx_runtime.py
+      - infra/outputs.py
       - pipeline/__init__.py
-      - pipeline/anchors
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/dataset/layout.py
       - pipeline/dataset/perception.py
       - pipeline/music
-      - pipeline/onnx_runtime.py
-      - pipeline/outputs.py
-      - pipeline/planner/__init__.py
-      - pipeline/planner/parsers.py
-      - pipeline/planner/prompt.py
-      - pipeline/planner/request.py
-      - pipeline/planner/variation.py
-      - pipeline/ratings/__init__.py
-      - pipeline/ratings/aggregate.py
-      - pipeline/ratings/schemas.py
-      - pipeline/ratings/served_audio.py
-      - pipeline/ratings/study.py
-      - pipeline/ray_cluster.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
       - pipeline/sim
-      - pipeline/speech/__init__.py
-      - pipeline/speech/recognize.py
-      - pipeline/speech/vocabulary.py
       - pipeline/teleop
       - training/__init__.py
       - training/augment.py
@@ -647,6 +706,11 @@ stages:
     deps:
       - runs/train/gmp/0
       - runs/train/bc_resnet/0
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -655,6 +719,7 @@ stages:
       - copolicy/params.py
       - evaluation/__init__.py
       - evaluation/config.py
+      - evaluation/controller_spec.py
       - evaluation/controllers.py
       - evaluation/errors.py
       - evaluation/evaluate.py
@@ -666,14 +731,15 @@ stages:
       - evaluation/scenarios.py
       - evaluation/strike_mode.py
       - evaluation/suites
+      - evaluation/trial_row.py
       - evaluation/trial_worker.py
       - evaluation/worker_pool.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/outputs.py
+      - infra/ray_cluster.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/dataset/layout.py
@@ -684,8 +750,6 @@ stages:
       - pipeline/music/plan.py
       - pipeline/music/transcribe.py
       - pipeline/music/tuning.py
-      - pipeline/outputs.py
-      - pipeline/ray_cluster.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -717,6 +781,11 @@ stages:
       deps:
         - ${item}
         - runs/scenarios/generalisation.json
+        - cocreation/__init__.py
+        - cocreation/anchors/__init__.py
+        - cocreation/anchors/config.py
+        - cocreation/anchors/styles.py
+        - cocreation/config.py
         - copolicy/__init__.py
         - copolicy/cli.py
         - copolicy/commands/__init__.py
@@ -726,6 +795,7 @@ stages:
         - copolicy/params.py
         - evaluation/__init__.py
         - evaluation/config.py
+        - evaluation/controller_spec.py
         - evaluation/controllers.py
         - evaluation/errors.py
         - evaluation/evaluate.py
@@ -742,14 +812,15 @@ stages:
         - evaluation/seed_stats.py
         - evaluation/strike_mode.py
         - evaluation/suites
+        - evaluation/trial_row.py
         - evaluation/trial_worker.py
         - evaluation/worker_pool.py
+        - infra/__init__.py
+        - infra/atomic.py
+        - infra/config_loading.py
+        - infra/outputs.py
+        - infra/ray_cluster.py
         - pipeline/__init__.py
-        - pipeline/anchors/__init__.py
-        - pipeline/anchors/config.py
-        - pipeline/anchors/styles.py
-        - pipeline/atomic.py
-        - pipeline/config_loading.py
         - pipeline/dataset/__init__.py
         - pipeline/dataset/config.py
         - pipeline/dataset/layout.py
@@ -760,8 +831,6 @@ stages:
         - pipeline/music/plan.py
         - pipeline/music/transcribe.py
         - pipeline/music/tuning.py
-        - pipeline/outputs.py
-        - pipeline/ray_cluster.py
         - pipeline/record/__init__.py
         - pipeline/record/mcap_io.py
         - pipeline/record/schemas.py
@@ -785,15 +854,21 @@ stages:
         - runs/diagnose/perception/${key}
 
   report:
-    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --ladder runs/ladder --perception runs/diagnose/perception --scaling runs/eval_scaling --dataset datasets/chime --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
+    cmd: copolicy report --params params.yaml --eval runs/eval --cocreate runs/cocreate --train runs/train --timing runs/timing/train --ladder runs/ladder --perception runs/diagnose/perception --scaling runs/eval_scaling --dataset datasets/chime --out evaluation/reports --metrics evaluation/report_metrics.json --plots evaluation/report_plots
     deps:
       - runs/eval
       - runs/eval_scaling
       - datasets/chime/meta/splits.json
       - runs/cocreate
       - runs/train
+      - runs/timing/train
       - runs/ladder
       - runs/diagnose/perception
+      - cocreation/__init__.py
+      - cocreation/anchors/__init__.py
+      - cocreation/anchors/config.py
+      - cocreation/anchors/styles.py
+      - cocreation/config.py
       - copolicy/__init__.py
       - copolicy/cli.py
       - copolicy/commands/__init__.py
@@ -801,19 +876,17 @@ stages:
       - copolicy/options.py
       - copolicy/params.py
       - evaluation/__init__.py
-      - evaluation/cocreate/__init__.py
-      - evaluation/cocreate/hearing.py
       - evaluation/config.py
       - evaluation/errors.py
       - evaluation/metrics.py
       - evaluation/reporting
       - evaluation/seed_stats.py
+      - evaluation/trial_row.py
+      - infra/__init__.py
+      - infra/atomic.py
+      - infra/config_loading.py
+      - infra/outputs.py
       - pipeline/__init__.py
-      - pipeline/anchors/__init__.py
-      - pipeline/anchors/config.py
-      - pipeline/anchors/styles.py
-      - pipeline/atomic.py
-      - pipeline/config_loading.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
       - pipeline/dataset/layout.py
@@ -821,7 +894,6 @@ stages:
       - pipeline/music/__init__.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
-      - pipeline/outputs.py
       - pipeline/record/__init__.py
       - pipeline/record/mcap_io.py
       - pipeline/record/schemas.py
@@ -831,6 +903,7 @@ stages:
       - training/config.py
       - training/data.py
       - training/policies/__init__.py
+      - training/policies/contract.py
       - training/policies/segment_config.py
     params:
       - profile

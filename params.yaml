@@ -167,7 +167,7 @@ ladder:                     # copolicy diagnose ladder (DVC stage ladder): how p
     bc_resnet: runs/train/bc_resnet/0
 
 cocreate:                   # co-creation study (copolicy cocreate); DVC stage cocreate
-  sessions: default         # evaluation/sessions/default.yaml
+  sessions: default         # cocreation/session_sets/default.yaml
   policies: [gmp, diffusion, bc_resnet, bc_tokens, gp2e, expert]   # dvc.yaml lists their checkpoints as deps
   planners: [anchored, unanchored]
   checkpoints_dir: runs/train
@@ -178,5 +178,5 @@ cocreate:                   # co-creation study (copolicy cocreate); DVC stage c
   workers: 2
   max_sessions_per_kind: null
   bootstrap: 2000
-  controls: [planned_clean, off_beat, wrong_key, flail, monotone, echo, silence]   # validity controls (evaluation/cocreate/controls.py), rated blind with the policies
+  controls: [planned_clean, off_beat, wrong_key, flail, monotone, echo, silence]   # validity controls (cocreation/controls.py), rated blind with the policies
   validity_sessions: [heldout]   # their controls too (a calibration study rated by the same panel): the checks pool 16 sessions (docs/study.md, "Listener validity")

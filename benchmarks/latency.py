@@ -23,12 +23,12 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import numpy as np
 import torch
 
+from infra.onnx_runtime import cpu_session
 from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
-from pipeline.onnx_runtime import cpu_session
 from training.data import SegmentSamples
-from training.export import EXPORTABLE_HEADS, export_graph, run_session
+from training.export import export_graph, exportable, run_session
 from training.registry import POLICIES
-from training.trainer import TrainConfig, action_key, build_policy
+from training.trainer import TrainConfig, build_policy
 
 
 def latency(policy, pre, post, samples: SegmentSamples, calls: int) -> tuple[float, float]:
@@ -93,7 +93,7 @@ def main() -> None:
         if getattr(config, "privileged_pose", False):  # the ladder's reference reads the scene, not a frame: not a policy to time
             continue
         samples = SegmentSamples(
-            args.dataset, "val", config.horizon, "keyframe", config.observation_delta_indices, action_key=action_key(config)
+            args.dataset, "val", config.horizon, "keyframe", config.observation_delta_indices, action_key=config.action_key
         )
         torch.set_num_threads(2)
         rate = train_rate(policy, pre, samples, args.train_steps)
@@ -104,7 +104,7 @@ def main() -> None:
         print(
             f"{name:18s} latency median {med * 1e3:7.2f} ms  p90 {p90 * 1e3:7.2f} ms  Freq {1 / med:7.1f} Hz  {params:>10,} params  train {rate:6.1f} samples/s"
         )
-        if type(getattr(policy, "head", None)).__name__ in EXPORTABLE_HEADS:
+        if exportable(policy):
             with tempfile.TemporaryDirectory() as tmp:
                 policy.eval()
                 error, _ = export_graph(policy, f"{tmp}/{name}.onnx")

@@ -1,4 +1,4 @@
-"""The live loop's latency and timing: `evaluation.live.run_live` over the default co-creation
+"""The live loop's latency and timing: `cocreation.live.run_live` over the default co-creation
 sessions (their seeds synthesised on a 120 BPM grid, their instructions as text), for the
 scripted expert and each `--checkpoint NAME=RUN`, with both commit rules. `--slowed-expert MS`
 adds the expert with every call padded to MS milliseconds of wall time (repeatable): a timing
@@ -27,12 +27,12 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import numpy as np
 import torch
 
+from cocreation.live import COMMIT_RULES, LiveConfig, SlowedController, run_live, synthesize_seed
+from cocreation.perform import reachability
+from cocreation.planner.parsers import UnanchoredParser
+from cocreation.sessions import load_sessions
 from copolicy.params import load_params
-from evaluation.cocreate.perform import reachability
-from evaluation.cocreate.sessions import load_sessions
-from evaluation.evaluate import ControllerSpec
-from evaluation.live import COMMIT_RULES, LiveConfig, SlowedController, run_live, synthesize_seed
-from pipeline.planner.parsers import UnanchoredParser
+from evaluation.controller_spec import ControllerSpec
 from pipeline.sim.scene import sample_scene
 
 

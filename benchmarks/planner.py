@@ -29,11 +29,11 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import numpy as np
 import torch
 
-from pipeline.anchors.bank import AnchorBank
-from pipeline.planner.parsers import AnchoredParser, OpenAIParser, TransformersParser, UnanchoredParser
-from pipeline.planner.request import PlanRequest
-from pipeline.planner.tiny_qwen2vl import make_tiny_qwen2vl
-from pipeline.planner.variation import respond
+from cocreation.anchors.bank import AnchorBank
+from cocreation.planner.parsers import AnchoredParser, OpenAIParser, TransformersParser, UnanchoredParser
+from cocreation.planner.request import PlanRequest
+from cocreation.planner.tiny_qwen2vl import make_tiny_qwen2vl
+from cocreation.planner.variation import respond
 from pipeline.sim.config import DIATONIC7
 
 EXAMPLES = (
@@ -118,7 +118,7 @@ def time_cold_cli(bank_path: Path, request, runs: int = 3) -> None:
 
 def time_service(anchored: AnchoredParser, request, calls: int) -> None:
     """`POST /plan` round trips to `copolicy serve`'s plan service on a local port (ms)."""
-    from pipeline.planner.service import PlanService, make_server
+    from cocreation.planner.service import PlanService, make_server
 
     service = make_server(PlanService(anchored, request.instrument), port=0)
     threading.Thread(target=service.serve_forever, daemon=True).start()

@@ -1,6 +1,6 @@
 """Spoken instructions: how many survive offline recognition.
 
-Speaks every instruction of the built-in session files (evaluation/sessions/*.yaml, 32 texts)
+Speaks every instruction of the built-in session files (cocreation/session_sets/*.yaml, 32 texts)
 in four voices (espeak-ng and flite, two each), dry and in a simulated room (reverberation + pink noise at
 15 dB SNR), transcribes each with `SpeechRecognizer`, and prints per (voice, room): the share
 of utterances whose planned intent and style (unanchored planner, or anchored with --bank) equal
@@ -22,13 +22,13 @@ import time
 
 os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
+from cocreation.anchors.bank import AnchorBank
+from cocreation.planner.parsers import AnchoredParser, UnanchoredParser
+from cocreation.sessions import load_sessions
+from cocreation.speech.evaluate import as_dicts, evaluate_utterances, summarize
+from cocreation.speech.recognize import SpeechRecognizer
+from cocreation.speech.synthesize import VOICES
 from copolicy.params import load_params
-from evaluation.cocreate.sessions import load_sessions
-from pipeline.anchors.bank import AnchorBank
-from pipeline.planner.parsers import AnchoredParser, UnanchoredParser
-from pipeline.speech.evaluate import as_dicts, evaluate_utterances, summarize
-from pipeline.speech.recognize import SpeechRecognizer
-from pipeline.speech.synthesize import VOICES
 
 SELECTION_SETS = ("check", "check2")
 REPORTED_SETS = ("default", "heldout")

@@ -23,7 +23,7 @@ from benchmarks.cost_model import PER_ITEM_KEYS, Work, stage_work
 from copolicy.params import load_params
 from copolicy.publish_report import stage_times
 from copolicy.stage_deps import dvc_stages
-from pipeline.atomic import atomic_write_json
+from infra.atomic import atomic_write_json
 
 
 def unit_costs(work: list[Work], seconds: dict[str, float], variant: str) -> dict:

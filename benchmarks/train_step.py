@@ -27,26 +27,24 @@ os.environ.setdefault("HF_HUB_OFFLINE", "1")
 import torch
 
 from copolicy.params import load_params
-from pipeline.atomic import atomic_write_json
+from infra.atomic import atomic_write_json
 from training.config import ADAMW_IMPLS
 from training.data import SegmentSamples
 from training.trainer import (
     _batch_positions,
     _perception_samples,
-    action_key,
     augment,
     build_policy,
     make_optimizer,
     perception_batch,
     preprocess,
     step_loss,
-    training_stages,
 )
 
 
 def step_batches(config, policy, pre, policy_config, dataset: Path, perception: Path, steps: int) -> list[tuple[dict, dict | None]]:
     """`steps` (demonstration batch, perception batch or None), drawn, preprocessed and augmented by the trainer's own functions."""
-    mode = training_stages(policy_config, config)[0].mode
+    mode = policy_config.training_stages(config.steps)[0].mode
     views = _perception_samples(policy, perception, config)
     aux = views is not None or getattr(policy_config, "privileged_pose", False)
     samples = SegmentSamples(
@@ -55,7 +53,7 @@ def step_batches(config, policy, pre, policy_config, dataset: Path, perception: 
         policy_config.horizon,
         mode,
         policy_config.observation_delta_indices,
-        action_key=action_key(policy_config),
+        action_key=policy_config.action_key,
         aux_pose=aux,
     )
     return [

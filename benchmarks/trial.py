@@ -28,6 +28,7 @@ import torch
 from copolicy.params import load_params
 from evaluation.rollout import run_trial
 from evaluation.scenarios import expand, load_suite
+from evaluation.trial_row import TrialRow
 
 # (part, (file suffix, function name)) of the functions whose inclusive time is reported
 PARTS = (
@@ -53,7 +54,12 @@ def _inclusive(stats: pstats.Stats, suffix: str | None, name: str) -> float:
     return total
 
 
-def profile(world, teleop, scenarios, controller, rollout) -> tuple[list[dict], dict[str, float], float]:
+def _same_value(x, y) -> bool:
+    """Equal, NaN counting as equal to NaN (a missed strike's timing error)."""
+    return x == y or (x != x and y != y)
+
+
+def profile(world, teleop, scenarios, controller, rollout) -> tuple[list[TrialRow], dict[str, float], float]:
     profiler = cProfile.Profile()
     rows = []
     start = time.perf_counter()
@@ -68,7 +74,7 @@ def profile(world, teleop, scenarios, controller, rollout) -> tuple[list[dict], 
     return rows, parts, wall / len(scenarios)
 
 
-def timed_rows(world, teleop, scenarios, controller, rollout, shared: bool) -> tuple[list[dict], float]:
+def timed_rows(world, teleop, scenarios, controller, rollout, shared: bool) -> tuple[list[TrialRow], float]:
     """(rows, s/trial) without the profiler, each world with its own renderer or all sharing one."""
     from evaluation.rollout import scenario_world
     from pipeline.sim.render import SharedRenderer
@@ -107,7 +113,7 @@ def main() -> None:
         _, parts, per_trial = profile(p.world, p.teleop, scenarios, controller, rollout)
         rows, own_per_trial = timed_rows(p.world, p.teleop, scenarios, controller, rollout, shared=False)
         shared_rows, shared_per_trial = timed_rows(p.world, p.teleop, scenarios, controller, rollout, shared=True)
-        same = all(all(a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]) for k in COMPARED) for a, b in zip(rows, shared_rows))
+        same = all(all(_same_value(getattr(a, k), getattr(b, k)) for k in COMPARED) for a, b in zip(rows, shared_rows))
         accounted = sum(parts.values())
         print(f"\n{name}: {len(scenarios)} trials of suite {args.suite!r}, 1 thread, cProfile on")
         print(f"{'part':<26}{'s/trial':>10}{'share':>8}")

@@ -36,6 +36,7 @@ COMMAND_MODULES = tuple(
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The `copolicy` argument parser with every subcommand's module registered."""
     parser = argparse.ArgumentParser(
         prog="copolicy",
         description="Co-policy pipeline: simulated chime world, demonstrations, datasets, policies, evaluation.",
@@ -47,6 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run `copolicy ARGV`; returns the exit status (2 with a message naming the file or field for bad input)."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.handler(args) or 0)

@@ -24,7 +24,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from pipeline.atomic import atomic_directory
+from infra.atomic import atomic_directory
 
 COMPLETE = ".copolicy-warm"  # written last into a finished warm cache; never copied into a seeded one
 WARM_UP = """
@@ -53,7 +53,7 @@ def warm(path: Path) -> bool:
     """Build the warm cache at `path` unless it is there already; True when it was built now."""
     if (path / COMPLETE).exists():
         return False
-    # Not `pipeline.atomic.atomic_directory`: the clones of a machine share this cache, and two may
+    # Not `infra.atomic.atomic_directory`: the clones of a machine share this cache, and two may
     # build it at once; each builds aside under a name of its own and the first to finish keeps it.
     partial = path.with_name(f"{path.name}.partial-{os.getpid()}")
     shutil.rmtree(partial, ignore_errors=True)
@@ -84,6 +84,7 @@ def seed(target: Path, warm_cache: Path) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`python -m copolicy.numba_cache warm DIR | seed --from DIR TARGET...`."""
     parser = argparse.ArgumentParser(prog="python -m copolicy.numba_cache", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="action", required=True)
     w = sub.add_parser("warm", help="compile librosa's kernels into DIR once")

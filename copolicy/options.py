@@ -8,7 +8,7 @@ from pathlib import Path
 
 def add_force_option(parser: argparse.ArgumentParser) -> None:
     """`--force`: replace an --out folder that is not empty and not this command's previous output
-    (never one that holds the command's inputs; `pipeline.outputs`)."""
+    (never one that holds the command's inputs; `infra.outputs`)."""
     parser.add_argument("--force", action="store_true", help="replace a non-empty --out folder that another command or person wrote")
 
 

@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from evaluation.config import CocreateConfig, EvaluateConfig, LadderConfig, ProbeConfig
-from pipeline.anchors.config import AnchorConfig
-from pipeline.config_loading import ConfigError, build_config, read_yaml
+from cocreation.anchors.config import AnchorConfig
+from cocreation.config import CocreateConfig
+from evaluation.config import EvaluateConfig, LadderConfig, ProbeConfig
+from infra.config_loading import ConfigError, build_config, read_yaml
 from pipeline.dataset.config import BuildConfig, PerceptionConfig
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.config import TeleopConfig
@@ -26,6 +27,8 @@ PROFILES = ("smoke", "default", "paper")
 
 @dataclass(frozen=True)
 class CollectParams:
+    """params `collect`: episodes in all, the collection seed, processes per shard and the DVC shards."""
+
     episodes: int = 240
     seed: int = 0
     workers: int = 1  # processes per collect invocation
@@ -119,6 +122,8 @@ class DataScaling:
 
 @dataclass(frozen=True)
 class ProjectParams:
+    """Every section of params.yaml as a typed config, after the active profile is applied."""
+
     profile: str = "default"
     world: WorldConfig = field(default_factory=WorldConfig)
     teleop: TeleopConfig = field(default_factory=TeleopConfig)

@@ -37,6 +37,8 @@ class PublishError(RuntimeError):
 
 @dataclass(frozen=True)
 class StageTime:
+    """One stage of a run's log: its name, how it ended, and its wall time (s) when it ran to the end."""
+
     stage: str
     how: str  # "ran" | "interrupted" | "failed" | "restored from the run cache" | "up to date"
     seconds: float | None  # wall time of a stage that ran to its end
@@ -211,6 +213,7 @@ def publish(root: Path, out: Path, log: Path | None, cpuinfo: str) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`python -m copolicy.publish_report`: publish evaluation/reports as the default report."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--root", type=Path, default=Path("."), help="the project checkout (default: .)")
     parser.add_argument("--out", type=Path, default=Path("docs/default-report"))

@@ -101,6 +101,7 @@ class StampedOutput:
         self._lock = threading.Lock()
 
     def line(self, text: str) -> None:
+        """Write `text` as one time-stamped line (thread-safe)."""
         with self._lock:
             self._out.write(f"{datetime.now(UTC).strftime(STAMP_FORMAT)} {text.rstrip(chr(10))}\n")
             self._out.flush()
@@ -174,6 +175,8 @@ def dvc_command(name: str) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`python -m copolicy.repro`: run the pipeline's stages side by side where the cores allow; the exit status
+    of the first failure."""
     parser = argparse.ArgumentParser(prog="python -m copolicy.repro", description=__doc__.split("\n\n")[0])
     parser.add_argument("targets", nargs="*", help="DVC stages to reproduce with everything upstream of them (default: all)")
     parser.add_argument("--cores", type=int, default=os.cpu_count() or 1, help="cores to keep busy (default: this machine's)")

@@ -32,14 +32,14 @@ if TYPE_CHECKING:
     from dvc.repo import Repo
 
 ROOT = Path(__file__).resolve().parents[1]
-PROJECT_PACKAGES = ("copolicy", "pipeline", "training", "evaluation")
+PROJECT_PACKAGES = ("copolicy", "infra", "pipeline", "training", "evaluation", "cocreation")
 ENTRY_MODULE = "copolicy.cli"  # parses every stage's command line
 
 # Project data a module reads from the folder it sits in (module file -> folders), because no
 # import names it. tests/copolicy/test_stage_deps.py checks that every module using `__file__` is here.
 DATA_READ_BY = {
     "evaluation/scenarios.py": ("evaluation/suites",),
-    "evaluation/cocreate/sessions.py": ("evaluation/sessions",),
+    "cocreation/sessions.py": ("cocreation/session_sets",),
 }
 
 
@@ -216,7 +216,7 @@ def write_dvc_yaml(root: Path = ROOT) -> list[str]:
     returns the names of the stages whose deps changed. Written atomically."""
     from ruamel.yaml import YAML
 
-    from pipeline.atomic import atomic_open
+    from infra.atomic import atomic_open
 
     generated = generated_deps(dvc_stages(root), root)
     yaml = YAML()
@@ -239,6 +239,7 @@ def write_dvc_yaml(root: Path = ROOT) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`python -m copolicy.stage_deps --check | --write`."""
     parser = argparse.ArgumentParser(prog="python -m copolicy.stage_deps", description=__doc__.split("\n\n")[0])
     mode = parser.add_mutually_exclusive_group(required=True)
     mode.add_argument("--check", action="store_true", help="list every project file a stage can read outside its deps (exit 1 if any)")

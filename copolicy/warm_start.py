@@ -226,6 +226,7 @@ class Server:
         self.stopping = False
 
     def serve(self) -> None:
+        """Accept callers and reap finished forks until SIGTERM or SIGINT."""
         signal.signal(signal.SIGTERM, lambda *_: setattr(self, "stopping", True))
         signal.signal(signal.SIGINT, lambda *_: setattr(self, "stopping", True))
         while not self.stopping:
@@ -407,6 +408,7 @@ def run(command: Sequence[str], preload: Sequence[str] = PRELOAD) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`python -m copolicy.warm_start -- COMMAND...`: run COMMAND with `copolicy` forked from a warm server."""
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["call"]:
         call(argv[1:])

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-# Reference performances of known quality (evaluation.cocreate.controls), best to worst as a listener must rank them.
-CONTROLS = ("planned_clean", "off_beat", "wrong_key", "flail", "monotone", "echo", "silence")
-
 
 @dataclass(frozen=True)
 class RolloutConfig:
+    """How one trial runs and is judged: ticks held after the segment, the closest-approach threshold (m) between
+    E_vis and E_sem, and when listening starts (s)."""
+
     tail_ticks: int = 8  # ticks after the segment holding its last command (late contacts, ring-out)
     approach_m: float = 0.06  # E_vis vs E_sem threshold of the closest approach to the rack
     listen_after_s: float = 0.1  # F_s is the first note heard after this (earlier onsets are residual ringing)
@@ -21,6 +21,9 @@ class RolloutConfig:
 
 @dataclass(frozen=True)
 class EvaluateConfig:
+    """params `evaluate`: worker processes and torch threads, the latency pass (calls, warm-up), bootstrap
+    resamples, audio kept, Ray, and the rollout."""
+
     workers: int = 2
     threads: int = 1  # torch threads per worker and for the latency pass
     latency_calls: int = 50
@@ -38,40 +41,6 @@ class EvaluateConfig:
         for name in ("workers", "threads", "latency_calls"):
             if getattr(self, name) < 1:
                 raise ValueError(f"evaluate.{name} must be >= 1, got {getattr(self, name)}")
-
-
-@dataclass(frozen=True)
-class CocreateConfig:
-    """params.yaml `cocreate`: the planner x policy grid, the checkpoints and the rating panel."""
-
-    sessions: str = "default"  # built-in name (evaluation/sessions/<name>.yaml) or a file
-    policies: tuple[str, ...] = ("gmp", "diffusion", "bc_resnet", "bc_tokens", "gp2e", "expert")
-    planners: tuple[str, ...] = ("anchored", "unanchored")
-    checkpoints_dir: str = "runs/train"  # <dir>/<trained policy>/<checkpoint_seed>
-    checkpoint_seed: int = 0
-    raters: int = 10
-    human_raters: tuple[str, ...] = ()  # rater ids given blinded assignments for `copolicy ratings import`
-    panel_seed: int = 0
-    workers: int = 2
-    max_sessions_per_kind: int | None = None  # smoke runs
-    bootstrap: int = 2000
-    controls: tuple[str, ...] = CONTROLS  # validity controls rendered for every planned session (evaluation.cocreate.controls)
-    validity_sessions: tuple[
-        str, ...
-    ] = ()  # more session sets whose sessions get the controls only (a calibration study); the checks pool them
-
-    def __post_init__(self) -> None:
-        if self.raters < 1 or self.workers < 1:
-            raise ValueError(f"cocreate.raters and cocreate.workers must be >= 1, got {self.raters}, {self.workers}")
-        if set(self.controls) - set(CONTROLS):
-            raise ValueError(f"cocreate.controls: unknown {sorted(set(self.controls) - set(CONTROLS))}; expected any of {list(CONTROLS)}")
-        if self.sessions in self.validity_sessions:
-            raise ValueError(
-                f"cocreate.validity_sessions: {self.sessions!r} is the study's own session set (its controls are always in the checks)"
-            )
-        unknown = set(self.planners) - {"anchored", "unanchored"}
-        if unknown:
-            raise ValueError(f"cocreate.planners: unknown {sorted(unknown)}; expected anchored, unanchored")
 
 
 @dataclass(frozen=True)

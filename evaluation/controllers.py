@@ -31,19 +31,27 @@ from training.policies.segment_config import REFINE_LEAD_S
 
 @dataclass(frozen=True)
 class Observation:
+    """What a controller sees at a tick: the egocentric frame, the measured joint state and the note plan + c."""
+
     frame: np.ndarray  # (H, W, 3) uint8 egocentric RGB
     state: np.ndarray  # (12,) rad measured joint positions
     env_state: np.ndarray  # (53,) note plan + constraints, layout in pipeline.dataset.layout
 
 
 class Controller(Protocol):
+    """What a trial asks of whoever acts: its name, mode, actions executed per call, the
+    training seed of its checkpoint (None for a scripted one), `begin` and `act`."""
+
     name: str
     mode: str  # "keyframe" | "chunk" | "refine"
     n_action_steps: int
+    training_seed: int | None
 
-    def begin(self, world: ChimeWorld, scenario) -> None: ...
+    def begin(self, world: ChimeWorld, scenario) -> None:
+        """Prepare for the trial of `scenario` in `world` (reset state; a policy's executor reads the robot's model)."""
 
-    def act(self, observation: Observation) -> np.ndarray: ...
+    def act(self, observation: Observation) -> np.ndarray:
+        """Joint targets (T, 12) rad for the next T ticks from what the robot observes now."""
 
 
 class PolicyController:
@@ -62,13 +70,13 @@ class PolicyController:
         loaded = load_checkpoint(checkpoint, policy, device)
         self.policy, self.pre, self.post = loaded.policy, loaded.pre, loaded.post
         config, info, spec = loaded.config, loaded.info, loaded.spec
-        self.name, self.mode, self.seed = spec.name, info["mode"], info["seed"]
-        self.action_space = getattr(config, "action_space", "joints")
+        self.name, self.mode, self.training_seed = spec.name, info["mode"], int(info["seed"])
+        self.action_space = config.action_space
         self.teleop = teleop or TeleopConfig()
         self.n_action_steps = int(config.n_action_steps)
         self.horizon = int(config.horizon) if self.action_space == "joints" else self.teleop.horizon_steps
         self.parameters = sum(p.numel() for p in self.policy.parameters())
-        self.privileged = bool(getattr(config, "privileged_pose", False))
+        self.privileged = bool(config.privileged_pose)
         self._renderer: StrikeRenderer | None = None
         self._pose: torch.Tensor | None = None
         self._dt: float | None = None  # control period (s) of the world in `begin`
@@ -76,6 +84,8 @@ class PolicyController:
         self._plan: np.ndarray | None = None
 
     def begin(self, world: ChimeWorld, scenario) -> None:
+        """Reset the policy for a new trial; a strike-space policy builds its renderer from the world's arm model
+        (never the scene)."""
         self.policy.reset()
         self._dt = 1.0 / world.config.physics.control_hz
         self._first_onset_s, self._plan = None, None
@@ -104,7 +114,7 @@ class PolicyController:
         return self.post(self.policy.predict_action_chunk(self._batch(observation)))[0].cpu().numpy().astype(np.float64)
 
     def _read_out_heads(self) -> list:
-        return self.policy.aux_heads() if hasattr(self.policy, "aux_heads") and not self.privileged else []
+        return [] if self.privileged else self.policy.aux_heads()
 
     @property
     def read_out_keys(self) -> tuple[str, ...]:
@@ -129,6 +139,8 @@ class PolicyController:
         return {key: module(h)[0].cpu().numpy().astype(np.float64) * np.asarray(AUX_SCALES[key]) for _, module, key, _ in heads}
 
     def act(self, observation: Observation) -> np.ndarray:
+        """Joint targets (T, 12) rad: one policy call rendered whole, or in mode "refine" a fresh call each tick
+        until `REFINE_LEAD_S` before contact and the rest of the last rendering after."""
         if self.mode != "refine":
             return self.render(self.predict(observation), observation)
         onset = float(observation.env_state[ONSET_INDEX])
@@ -160,7 +172,7 @@ class ExpertController:
     """The scripted teleoperator with ground-truth scene access (the upper reference row): it
     plans the scenario's note with the scenario's hand, as in the demonstrations."""
 
-    name, mode = "expert", "keyframe"
+    name, mode, training_seed = "expert", "keyframe", None
 
     def __init__(self, teleop: TeleopConfig):
         self.teleop = teleop
@@ -170,6 +182,7 @@ class ExpertController:
         self._plan: NotePlan | None = None
 
     def begin(self, world: ChimeWorld, scenario) -> None:
+        """Plan the scenario's note with the scenario's hand on the true scene (the expert reads ground truth)."""
         self._operator = ScriptedOperator(world, self.teleop, np.random.default_rng([scenario.seed, 11]))
         self._plan = NotePlan(
             (Note(scenario.target_note, 0.0, 1.0, scenario.velocity, scenario.hand),), scenario.tempo_bpm, "4/4", scenario.onset_s

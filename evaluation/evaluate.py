@@ -14,83 +14,52 @@ from __future__ import annotations
 import json
 import time
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from evaluation.config import EvaluateConfig
+from evaluation.controller_spec import ControllerSpec
 from evaluation.metrics import latency_summary, striking_metrics
-from evaluation.perturbed_expert import ExpertPerturbation, PerturbedExpertController
 from evaluation.rollout import scenario_world
 from evaluation.scenarios import Scenario
+from evaluation.trial_row import TrialRow
 from evaluation.trial_worker import init_worker, release_renderer, run_one
 from evaluation.worker_pool import spawn_pool
-from pipeline.atomic import atomic_open, atomic_write_json, remove_stale_partials
-from pipeline.outputs import own_output
+from infra.atomic import atomic_open, atomic_write_json, remove_stale_partials
+from infra.outputs import own_output
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.config import TeleopConfig
-
-
-@dataclass(frozen=True)
-class ControllerSpec:
-    """Picklable recipe for a controller: the scripted expert or a checkpoint (+ registry variant)."""
-
-    kind: str  # "expert" | "policy"
-    checkpoint: str | None = None
-    policy: str | None = None
-    perturbation: ExpertPerturbation | None = None  # expert only: a rung of the learnability ladder
-
-    def build(self, teleop: TeleopConfig):
-        from evaluation.controllers import ExpertController, PolicyController
-
-        if self.kind == "expert":
-            return PerturbedExpertController(teleop, self.perturbation) if self.perturbation else ExpertController(teleop)
-        if self.kind == "policy" and self.checkpoint:
-            return PolicyController(self.checkpoint, self.policy, teleop=teleop)
-        raise ValueError(f"controller spec: kind must be 'expert' or 'policy' with a checkpoint, got {self}")
-
-    def validate(self) -> None:
-        """Check the checkpoint files and the variant without loading weights (before any worker starts)."""
-        if self.kind == "expert":
-            return
-        from training.checkpoints import checked_checkpoint
-
-        if not self.checkpoint:
-            raise ValueError(f"controller spec: a policy needs a checkpoint, got {self}")
-        checked_checkpoint(self.checkpoint, self.policy)
 
 
 def _trial_path(out: Path, index: int) -> Path:
     return out / "trials" / f"{index:05d}.json"
 
 
-def _load_done(out: Path, scenarios: list[Scenario]) -> dict[int, dict]:
+def _load_done(out: Path, scenarios: list[Scenario]) -> dict[int, TrialRow]:
     done = {}
     for s in scenarios:
         path = _trial_path(out, s.index)
         if not path.exists():
             continue
         try:
-            row = json.loads(path.read_text())
+            row = TrialRow.from_dict(json.loads(path.read_text()), str(path))
         except json.JSONDecodeError as exc:
             raise ValueError(f"{path}: unreadable finished-trial file ({exc}); delete it to re-run trial {s.index}") from None
-        if row.get("trial") != s.index or row.get("seed") != s.seed:
-            raise ValueError(
-                f"{path}: belongs to another scenario list (trial {row.get('trial')}, seed {row.get('seed')}); use a fresh --out"
-            )
+        if row.trial != s.index or row.seed != s.seed:
+            raise ValueError(f"{path}: belongs to another scenario list (trial {row.trial}, seed {row.seed}); use a fresh --out")
         done[s.index] = row
     return done
 
 
-def _save_trial(out: Path, row: dict, audio: np.ndarray, sample_rate: int, save_audio: bool) -> None:
+def _save_trial(out: Path, row: TrialRow, audio: np.ndarray, sample_rate: int, save_audio: bool) -> None:
     if save_audio:
         import soundfile as sf
 
-        with atomic_open(out / "audio" / f"{row['trial']:05d}.flac", "wb") as handle:
+        with atomic_open(out / "audio" / f"{row.trial:05d}.flac", "wb") as handle:
             sf.write(handle, audio, sample_rate, format="FLAC", subtype="PCM_16")
-    atomic_write_json(_trial_path(out, row["trial"]), row)
+    atomic_write_json(_trial_path(out, row.trial), row.to_dict())
 
 
 def measure_latency(
@@ -152,7 +121,7 @@ def evaluate(
     force: bool = False,
 ) -> dict:
     """Run (or resume) every trial, write trials.parquet / metrics.json under `out` (an evaluate
-    output of its own, or a new folder: `pipeline.outputs.own_output`); returns the metrics."""
+    output of its own, or a new folder: `infra.outputs.own_output`); returns the metrics."""
     import pyarrow as pa
     import pyarrow.parquet as pq
     from tqdm import tqdm
@@ -185,7 +154,7 @@ def evaluate(
         try:
             for row, audio in results:
                 _save_trial(out, row, audio, sample_rate, config.save_audio)
-                done[row["trial"]] = row
+                done[row.trial] = row
                 bar.update()
         except BrokenProcessPool:
             raise RuntimeError(
@@ -200,14 +169,14 @@ def evaluate(
     bar.close()
     rows = [done[s.index] for s in scenarios]
     with atomic_open(out / "trials.parquet", "wb") as handle:
-        pq.write_table(pa.Table.from_pylist(rows), handle)
+        pq.write_table(pa.Table.from_pylist([r.to_dict() for r in rows]), handle)
     metrics = {
-        "controller": rows[0]["controller"],
+        "controller": rows[0].controller,
         "suite": scenarios[0].suite,
         **(extra or {}),
         **striking_metrics(rows, config.bootstrap),
         "by_group": {
-            g: striking_metrics([r for r in rows if r["group"] == g], config.bootstrap) for g in dict.fromkeys(r["group"] for r in rows)
+            g: striking_metrics([r for r in rows if r.group == g], config.bootstrap) for g in dict.fromkeys(r.group for r in rows)
         },
         "latency": measure_latency(spec, scenarios, world, teleop, config),
     }

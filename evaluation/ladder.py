@@ -20,7 +20,7 @@ import numpy as np
 
 from evaluation.config import EvaluateConfig, LadderConfig
 from evaluation.perturbed_expert import ExpertPerturbation
-from pipeline.atomic import atomic_open, atomic_write_json
+from infra.atomic import atomic_open, atomic_write_json
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.config import TeleopConfig
 
@@ -38,6 +38,8 @@ def expert_rungs(config: LadderConfig) -> list[ExpertPerturbation]:
 
 @dataclass(frozen=True)
 class PolicyRung:
+    """A policy on the ladder: its rung name, checkpoint and registry variant (None: the trained one)."""
+
     name: str
     checkpoint: str
     policy: str | None = None  # registry variant
@@ -108,9 +110,10 @@ def run_ladder(
     force: bool = False,
 ) -> dict:
     """Every rung on the same scenarios (resumable: each rung is an `evaluate` output folder)."""
-    from evaluation.evaluate import ControllerSpec, evaluate
+    from evaluation.controller_spec import ControllerSpec
+    from evaluation.evaluate import evaluate
     from evaluation.scenarios import expand, load_suite
-    from pipeline.outputs import own_output
+    from infra.outputs import own_output
 
     out = own_output(out, "ladder", inputs=[p.checkpoint for p in policies], force=force)
     suite = load_suite(config.suite)
@@ -150,6 +153,7 @@ def run_ladder(
 
 
 def ladder_markdown(result: dict) -> str:
+    """The ladder's result as a Markdown table (Acc_a with its CI per rung) with its consistency read-out."""
     lines = [
         f"Learnability ladder: suite `{result['suite']}` (seed {result['suite_seed']}), n = {result['trials']} trials per rung, "
         "Acc_a mean [bootstrap 95% CI].",

@@ -8,10 +8,12 @@ computes it (product of the two means), and the mean of the per-trial products; 
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 
 import numpy as np
 
 from evaluation.errors import LABELS
+from evaluation.trial_row import TrialRow
 
 
 def _ci(stat, columns: list[np.ndarray], n_boot: int, seed: int) -> tuple[float, float, float]:
@@ -28,31 +30,31 @@ def _cell(value: tuple[float, float, float]) -> dict:
     return {"mean": value[0], "ci95": [value[1], value[2]]}
 
 
-def trial_breakdown(rows: list[dict]) -> dict:
+def trial_breakdown(rows: Sequence[TrialRow]) -> dict:
     """What the trials' outcomes were, without intervals: n, error labels, failure reasons,
     realised strike modes, Acc_a per realised mode, median |timing error| of the clean strikes."""
     if not rows:
         raise ValueError("no trials to summarise")
-    labels = Counter(r["label"] for r in rows)
-    modes = Counter(r["realised_mode"] for r in rows)
-    success_by_mode = {m: float(np.mean([r["acc_a"] for r in rows if r["realised_mode"] == m])) for m in modes}
-    timing = np.array([r["timing_error_s"] for r in rows if r["acc_a"] > 0], dtype=np.float64)
+    labels = Counter(r.label for r in rows)
+    modes = Counter(r.realised_mode for r in rows)
+    success_by_mode = {m: float(np.mean([r.acc_a for r in rows if r.realised_mode == m])) for m in modes}
+    timing = np.array([r.timing_error_s for r in rows if r.acc_a > 0], dtype=np.float64)
     return {
         "n": len(rows),
         "labels": {k: labels.get(k, 0) for k in LABELS},
-        "reasons": dict(Counter(r["reason"] for r in rows if "reason" in r).most_common()),
+        "reasons": dict(Counter(r.reason for r in rows).most_common()),
         "realised_modes": dict(sorted(modes.items())),
         "acc_a_by_realised_mode": dict(sorted(success_by_mode.items())),
         "median_abs_timing_error_s": float(np.median(np.abs(timing))) if len(timing) else None,
     }
 
 
-def striking_metrics(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> dict:
-    """Summary of per-trial rows (keys acc_a, acc_t, label, realised_mode, timing_error_s), CIs
+def striking_metrics(rows: Sequence[TrialRow], n_boot: int = 2000, seed: int = 0) -> dict:
+    """Summary of the trials (Acc_a, Acc_t, Acc with 95% CIs and `trial_breakdown`), CIs
     resampling trials (one run's uncertainty; `evaluation.seed_stats` adds training seeds)."""
     breakdown = trial_breakdown(rows)
-    a = np.array([r["acc_a"] for r in rows], dtype=np.float64)
-    t = np.array([r["acc_t"] for r in rows], dtype=np.float64)
+    a = np.array([r.acc_a for r in rows], dtype=np.float64)
+    t = np.array([r.acc_t for r in rows], dtype=np.float64)
     return {
         "n": breakdown["n"],
         "acc_a": _cell(_ci(np.mean, [a], n_boot, seed)),
@@ -63,20 +65,9 @@ def striking_metrics(rows: list[dict], n_boot: int = 2000, seed: int = 0) -> dic
     }
 
 
-def paired_acc_difference(rows_a: list[dict], rows_b: list[dict], n_boot: int = 2000, seed: int = 0) -> dict:
-    """Acc(a) - Acc(b) (product of means, as `striking_metrics`) over the trials both ran, paired by
-    (`seed`, `trial`): the same scene under the same training seed. The 95% CI resamples the pairs."""
-    key = lambda r: (r.get("seed"), r["trial"])  # noqa: E731
-    b_by_key = {key(r): r for r in rows_b}
-    pairs = [(r, b_by_key[key(r)]) for r in rows_a if key(r) in b_by_key]
-    if not pairs:
-        raise ValueError("no paired trials: the two runs share no (seed, trial)")
-    cols = [np.array([p[i][k] for p in pairs], dtype=np.float64) for i in (0, 1) for k in ("acc_a", "acc_t")]
-    value = _ci(lambda aa, at, ba, bt: aa.mean() * at.mean() - ba.mean() * bt.mean(), cols, n_boot, seed)
-    return {"n_pairs": len(pairs), **_cell(value)}
-
-
 def latency_summary(latencies_s: list[float], threads: int) -> dict:
+    """Freq and the latency distribution of one controller's calls (s in, ms out): median, p90, Freq = 1 / median
+    (Hz), every sample."""
     x = np.asarray(latencies_s, dtype=np.float64)
     median = float(np.median(x))
     return {

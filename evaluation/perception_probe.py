@@ -203,7 +203,7 @@ def diagnose_perception(
         }
     return {
         "policy": controller.name,
-        "seed": controller.seed,
+        "seed": controller.training_seed,
         "probe": {
             "feature": "image feature h (policy.image_feature), frozen",
             "feature_dim": int(features.shape[1]),

@@ -30,6 +30,9 @@ from pipeline.teleop.operator import InfeasibleStrike, home_pose
 
 @dataclass(frozen=True)
 class ExpertPerturbation:
+    """One rung below the expert: what it gets wrong (rack position error in m, constant joint offset in rad) or
+    ignores (the rack pose, the camera's jitter)."""
+
     rack_error_m: float = 0.0  # the expert plans for the rack shifted this far, in a random horizontal direction
     joint_offset_rad: float = 0.0  # std of a constant offset N(0, sigma) added to each joint's commands
     blind: bool = False  # plan for the nominal rack pose (offset 0, yaw 0), ignoring the scene's
@@ -43,6 +46,7 @@ class ExpertPerturbation:
 
     @property
     def name(self) -> str:
+        """The rung's name, e.g. "expert_rack_error_20mm" ("expert" when nothing is perturbed)."""
         parts = []
         if self.blind:
             parts.append("blind")
@@ -105,6 +109,8 @@ class PerturbedExpertController(ExpertController):
         self._segment: np.ndarray | None = None  # planned in the believed world (None: the true world plans in act)
 
     def begin(self, world: ChimeWorld, scenario) -> None:
+        """Plan the note on the scene the perturbation believes (a world built from it), and draw the trial's
+        joint offset."""
         rng = np.random.default_rng([scenario.seed, 23])
         belief = self.perturbation.belief_scene(scenario.scene, rng, world.config)
         self._offset = rng.normal(0.0, self.perturbation.joint_offset_rad, 12) if self.perturbation.joint_offset_rad else np.zeros(12)
@@ -121,5 +127,6 @@ class PerturbedExpertController(ExpertController):
                 self._segment = np.tile(home_pose(self.teleop), (self.teleop.horizon_steps, 1))
 
     def act(self, observation: Observation) -> np.ndarray:
+        """The segment planned in `begin` (or the expert's own) plus the trial's joint offset, (T, 12) rad."""
         segment = self._segment if self._segment is not None else super().act(observation)
         return segment + self._offset

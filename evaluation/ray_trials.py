@@ -25,7 +25,7 @@ import sys
 import tempfile
 from collections.abc import Iterator
 
-from pipeline.ray_cluster import connect
+from infra.ray_cluster import connect
 
 
 def _run_chunk(payload: bytes) -> list:

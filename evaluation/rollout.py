@@ -14,6 +14,7 @@ from evaluation.controllers import Controller, Observation
 from evaluation.errors import error_label
 from evaluation.scenarios import Scenario
 from evaluation.strike_mode import classify_mode, travel_yaw_deg
+from evaluation.trial_row import TrialRow
 from pipeline.dataset.layout import environment_state
 from pipeline.music.instrument import Instrument
 from pipeline.music.transcribe import transcribe
@@ -112,8 +113,8 @@ def run_trial(
     controller: Controller,
     config: RolloutConfig = RolloutConfig(),
     renderer: SharedRenderer | None = None,
-) -> tuple[dict, np.ndarray, list]:
-    """(per-trial row, audio (n,) float32 at the configured rate, contact events). Latencies in
+) -> tuple[TrialRow, np.ndarray, list]:
+    """(the trial's row, audio (n,) float32 at the configured rate, contact events). Latencies in
     seconds. `renderer`: one GL context shared by the trials of a process (the same pixels)."""
     wc = scenario_world(world_config, scenario)
     H, dt = teleop.horizon_steps, 1.0 / wc.physics.control_hz
@@ -135,30 +136,31 @@ def run_trial(
     detected = played[0].frequency_hz if played else None
     acc_t = tuning_accuracy(detected, float(freqs[scenario.target_tube]), tuple(float(f) for f in freqs))
     first, mode = _realised_mode(events, tracker, rack_rotation, dt)
-    row = {
+    row = TrialRow(
         **scenario.to_row(),
-        "controller": controller.name,
-        "mode": controller.mode,
-        "success": outcome.success,
-        "reason": outcome.reason,
-        "first_tube": outcome.first_tube,
-        "arm_used": outcome.arm,
-        "impulse_ns": outcome.impulse_ns,
-        "strike_time_s": outcome.strike_time_s,
-        "timing_error_s": outcome.strike_time_s - scenario.onset_s if outcome.strike_time_s >= 0 else float("nan"),
-        "heard_notes": [n.note for n in heard],
-        "detected_hz": float("nan") if detected is None else float(detected),
-        "target_hz": float(freqs[scenario.target_tube]),
-        "acc_a": float(outcome.success),
-        "acc_t": float(acc_t),
-        "acc_product": float(outcome.success) * float(acc_t),
-        "label": error_label(outcome, scenario.target_tube, scenario.hand, tracker.min_rack_distance_m, config.approach_m),
-        "min_rack_distance_m": tracker.min_rack_distance_m,
-        "realised_mode": mode,
-        "first_contact_s": first.t_end_s - first.t_start_s if first is not None else float("nan"),  # > max_dwell_s: a push
-        "calls": len(latencies),
-        "first_call_latency_s": latencies[0],
-        "total_call_latency_s": float(sum(latencies)),
-        "n_events": len(events),
-    }
+        controller=controller.name,
+        training_seed=controller.training_seed,
+        mode=controller.mode,
+        success=outcome.success,
+        reason=outcome.reason,
+        first_tube=outcome.first_tube,
+        arm_used=outcome.arm,
+        impulse_ns=outcome.impulse_ns,
+        strike_time_s=outcome.strike_time_s,
+        timing_error_s=outcome.strike_time_s - scenario.onset_s if outcome.strike_time_s >= 0 else float("nan"),
+        heard_notes=[n.note for n in heard],
+        detected_hz=float("nan") if detected is None else float(detected),
+        target_hz=float(freqs[scenario.target_tube]),
+        acc_a=float(outcome.success),
+        acc_t=float(acc_t),
+        acc_product=float(outcome.success) * float(acc_t),
+        label=error_label(outcome, scenario.target_tube, scenario.hand, tracker.min_rack_distance_m, config.approach_m),
+        min_rack_distance_m=tracker.min_rack_distance_m,
+        realised_mode=mode,
+        first_contact_s=first.t_end_s - first.t_start_s if first is not None else float("nan"),  # > max_dwell_s: a push
+        calls=len(latencies),
+        first_call_latency_s=latencies[0],
+        total_call_latency_s=float(sum(latencies)),
+        n_events=len(events),
+    )
     return row, audio, events

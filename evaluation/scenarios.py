@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from pipeline.config_loading import ConfigError, build_config
+from infra.config_loading import ConfigError, build_config
 from pipeline.sim.config import MAX_TUBES, WorldConfig
 from pipeline.sim.constraints import estimate_constraints
 from pipeline.sim.distractors import Distractor, sample_distractors
@@ -37,6 +37,9 @@ SUITES_DIR = Path(__file__).parent / "suites"
 
 @dataclass(frozen=True)
 class SuiteGroup:
+    """A group of a suite: its name, trials, a fixed rack (notes, spacing in m) or drawn layouts, randomisation
+    overrides, and what it shifts (light, camera in m, distractors)."""
+
     name: str
     trials: int
     notes: tuple[str, ...] | None = None  # a fixed rack layout's notes (instrument); None = world.rack.notes
@@ -75,6 +78,8 @@ class PinnedScenario:
 
 @dataclass(frozen=True)
 class Suite:
+    """A scenario suite: its name, seed, groups and description (`evaluation/suites/*.yaml`)."""
+
     name: str
     seed: int
     groups: tuple[SuiteGroup, ...]
@@ -123,6 +128,7 @@ class Scenario:
 
     @property
     def target_note(self) -> str:
+        """The note of the target tube."""
         return self.notes[self.target_tube]
 
     def to_dict(self) -> dict:
@@ -135,6 +141,7 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, data: dict) -> Scenario:
+        """The scenario a scenario file holds."""
         values = dict(data)
         values["notes"] = tuple(values["notes"])
         values["scene"] = Scene.from_dict(values["scene"])
@@ -145,6 +152,7 @@ class Scenario:
         return cls(**values)
 
     def to_row(self) -> dict:
+        """The scenario's columns of a `TrialRow`."""
         return {
             "suite": self.suite,
             "group": self.group,
@@ -346,7 +354,7 @@ SCENARIOS_FORMAT = "copolicy-scenarios/1"
 
 def write_scenarios(path: Path | str, suite: Suite, scenarios: list[Scenario]) -> None:
     """The expanded suite as one JSON file (what `copolicy evaluate --scenarios` reads)."""
-    from pipeline.atomic import atomic_write_json
+    from infra.atomic import atomic_write_json
 
     atomic_write_json(
         Path(path),

@@ -18,9 +18,12 @@ variance components into the seeds and scenes a difference of the measured size 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from evaluation.trial_row import TrialRow
 
 Z_95, Z_POWER_80 = 1.959964, 0.841621  # two-sided 95 % and 80 % power quantiles of N(0, 1)
 
@@ -49,19 +52,20 @@ class SeedScene:
         return SeedScene(self.seeds, tuple(scenes), self.acc_a[:, cols], self.acc_t[:, cols])
 
 
-def seed_scene(rows: list[dict]) -> SeedScene:
-    """The matrix of per-trial rows (keys `seed`, `trial`, `acc_a`, `acc_t`). Every seed must have
-    run the same scenes: a seed missing a scene is an error naming both."""
+def seed_scene(rows: Sequence[TrialRow]) -> SeedScene:
+    """The (training seed x scene) matrix of the trials (`training_seed` x `trial`; one row of
+    None for a scripted controller). Every seed must have run the same scenes: a seed missing a
+    scene is an error naming both."""
     if not rows:
         raise ValueError("no trials")
-    seeds = tuple(sorted({r.get("seed") for r in rows}, key=lambda s: (s is None, s)))
-    scenes = tuple(sorted({int(r["trial"]) for r in rows}))
+    seeds = tuple(sorted({r.training_seed for r in rows}, key=lambda s: (s is None, s)))
+    scenes = tuple(sorted({r.trial for r in rows}))
     k, m = len(seeds), len(scenes)
     row_of, col_of = {s: i for i, s in enumerate(seeds)}, {t: j for j, t in enumerate(scenes)}
     acc_a, acc_t = np.full((k, m), np.nan), np.full((k, m), np.nan)
     for r in rows:
-        i, j = row_of[r.get("seed")], col_of[int(r["trial"])]
-        acc_a[i, j], acc_t[i, j] = float(r["acc_a"]), float(r["acc_t"])
+        i, j = row_of[r.training_seed], col_of[r.trial]
+        acc_a[i, j], acc_t[i, j] = r.acc_a, r.acc_t
     missing = np.argwhere(np.isnan(acc_a))
     if len(missing):
         i, j = missing[0]
@@ -96,6 +100,7 @@ class Estimate:
     var: float
 
     def as_dict(self) -> dict:
+        """The estimate as JSON values: mean and 95% CI."""
         return {"mean": self.mean, "ci95": list(self.ci95)}
 
 

@@ -25,6 +25,8 @@ def travel_yaw_deg(travel_world: np.ndarray, rack_rotation: np.ndarray) -> float
 
 
 def classify_mode(yaw_deg: float, height_fraction: float, speed_mps: float) -> str:
+    """The realised strike mode of a contact from its travel yaw (deg), contact height (fraction from the top)
+    and approach speed (m/s), by the module's rules."""
     if height_fraction < HIGH_BELOW:
         return "high"
     if height_fraction > LOW_ABOVE:

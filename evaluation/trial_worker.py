@@ -14,13 +14,14 @@ import numpy as np
 from evaluation.config import RolloutConfig
 from evaluation.rollout import run_trial, scenario_world
 from evaluation.scenarios import Scenario
+from evaluation.trial_row import TrialRow
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.render import SharedRenderer
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.config import TeleopConfig
 
 if TYPE_CHECKING:
-    from evaluation.evaluate import ControllerSpec
+    from evaluation.controller_spec import ControllerSpec
 
 _WORKER: dict = {}
 
@@ -50,7 +51,8 @@ def release_renderer() -> None:
         _WORKER["renderer"] = None
 
 
-def run_one(scenario: Scenario) -> tuple[dict, np.ndarray]:
+def run_one(scenario: Scenario) -> tuple[TrialRow, np.ndarray]:
+    """One trial in this worker (its controller built on the first call): (the row, its audio)."""
     import torch
 
     if _WORKER["controller"] is None:

@@ -20,6 +20,8 @@ def dvc_push(repo_root: Path | str, targets: list[str] | None = None, remote: st
 
 
 def dvc_pull(repo_root: Path | str, targets: list[str] | None = None, remote: str | None = None) -> dict:
+    """`dvc pull` of `targets` (all outputs when None) from `remote` (the default when None) into the repository
+    at `repo_root`; returns DVC's summary."""
     from dvc.repo import Repo
 
     with Repo(str(repo_root)) as repo:

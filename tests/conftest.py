@@ -69,8 +69,8 @@ def perception_set(world_config, teleop_config, tmp_path_factory):
 @pytest.fixture(scope="session")
 def small_bank(tmp_path_factory):
     """A 24-anchor bank from a bounded corpus read (forces the hand-made fill for rare styles)."""
-    from pipeline.anchors.bank import build_bank
-    from pipeline.anchors.config import AnchorConfig
+    from cocreation.anchors.bank import build_bank
+    from cocreation.anchors.config import AnchorConfig
     from pipeline.sim.config import DIATONIC7
 
     out = tmp_path_factory.mktemp("anchors")

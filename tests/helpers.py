@@ -77,7 +77,7 @@ def make_study(
     condition shares the seed phrase `seed_<i>.wav` (clip i is session i)."""
     import soundfile as sf
 
-    from pipeline.ratings.study import ClipSpec, create_study
+    from cocreation.ratings.study import ClipSpec, create_study
 
     source = tmp_path / "performed"
     source.mkdir()
@@ -94,3 +94,55 @@ def make_study(
     root = tmp_path / "study"
     create_study(root, clips, raters, created=STUDY_CREATED)
     return root
+
+
+def trial_row(**fields):
+    """A `TrialRow` of a clean strike on a 7-tube rack, with `fields` replaced (e.g. acc_a, trial, training_seed)."""
+    from evaluation.trial_row import TrialRow
+
+    values = {
+        "suite": "default",
+        "group": "all",
+        "trial": 0,
+        "seed": 1001,
+        "notes": ["C5", "D5", "E5", "F5", "G5", "A5", "B5"],
+        "target_tube": 2,
+        "target_note": "E5",
+        "hand": "right",
+        "velocity": 0.6,
+        "onset_s": 0.8,
+        "tempo_bpm": 90.0,
+        "expert_mode": "front",
+        "n_tubes": 7,
+        "rack_spacing_m": None,
+        "trained_layout": True,
+        "scene_json": "{}",
+        "distractors_json": "[]",
+        "occluded": [],
+        "vibrating": [],
+        "controller": "gmp",
+        "training_seed": 0,
+        "mode": "keyframe",
+        "success": True,
+        "reason": "ok",
+        "first_tube": 2,
+        "arm_used": "right",
+        "impulse_ns": 0.05,
+        "strike_time_s": 0.81,
+        "timing_error_s": 0.01,
+        "heard_notes": ["E5"],
+        "detected_hz": 659.3,
+        "target_hz": 659.3,
+        "acc_a": 1.0,
+        "acc_t": 1.0,
+        "acc_product": 1.0,
+        "label": "none",
+        "min_rack_distance_m": 0.0,
+        "realised_mode": "front",
+        "first_contact_s": 0.002,
+        "calls": 1,
+        "first_call_latency_s": 0.01,
+        "total_call_latency_s": 0.01,
+        "n_events": 1,
+    }
+    return TrialRow(**{**values, **fields})

@@ -13,6 +13,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from training.policies.contract import check_policy
 from training.registry import PolicySpec, policy_spec
 from training.trainer import RUN_INFO
 
@@ -94,6 +95,7 @@ def load_checkpoint(checkpoint: Path | str, policy: str | None = None, device: s
         model = policy_cls.from_pretrained(model_dir, config=config)
     except Exception as exc:  # safetensors raises its own error types for truncated or foreign files
         raise CheckpointError(f"{model_dir / 'model.safetensors'}: cannot load the weights ({type(exc).__name__}: {exc})") from None
+    check_policy(model, spec.name)
     model.eval()
     pre = PolicyProcessorPipeline.from_pretrained(
         model_dir, config_filename="policy_preprocessor.json", overrides={"device_processor": {"device": device}}

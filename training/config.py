@@ -11,6 +11,9 @@ ADAMW_IMPLS = ("loop", "foreach", "fused")  # torch's kernel paths for one AdamW
 
 @dataclass(frozen=True)
 class TrainConfig:
+    """params `train`: the policy, its step budget, batch, seed, the schedule, the perception batch, threads,
+    precision, AdamW path, EMA and the registry overrides; checked on construction."""
+
     policy: str = "gmp"
     steps: int = 300
     batch_size: int = 16

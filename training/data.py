@@ -58,6 +58,7 @@ class PerceptionSamples:
         return len(self.frames)
 
     def batch(self, positions: list[int]) -> dict[str, torch.Tensor]:
+        """Frames (B, 3, H, W) in [0, 1] under the image key and their read-out targets at `positions`."""
         index = torch.as_tensor(positions)
         return {self.image_key: self.frames[index].float() / 255.0, **{k: v[index] for k, v in self.targets.items()}}
 
@@ -163,6 +164,8 @@ class SegmentSamples:
         return self._cache[index]
 
     def batch(self, positions: list[int]) -> dict[str, torch.Tensor]:
+        """The samples at `positions` stacked into a batch (images (B, [T,] 3, H, W) in [0, 1], state, env,
+        action and targets)."""
         samples = [self._sample(i) for i in positions]
         out = {k: torch.stack([s[k] for s in samples]) for k in samples[0]}
         for k in out:

@@ -35,6 +35,7 @@ class EMASchedule:
 
     @property
     def enabled(self) -> bool:
+        """Whether any averaging happens (a power schedule, or a constant decay > 0)."""
         return self.power > 0 or self.decay > 0
 
     def at(self, step: int) -> float:
@@ -48,13 +49,9 @@ class EMASchedule:
 def ema_schedule(train_decay: float, policy_config) -> EMASchedule:
     """The policy's own schedule when its config sets `ema_power` > 0 (e.g. Diffusion Policy's
     recipe), else the run's constant `train.ema_decay` (0 = off)."""
-    power = float(getattr(policy_config, "ema_power", 0.0) or 0.0)
+    power = float(policy_config.ema_power or 0.0)
     if power > 0:
-        return EMASchedule(
-            power=power,
-            inv_gamma=float(getattr(policy_config, "ema_inv_gamma", 1.0)),
-            max_decay=float(getattr(policy_config, "ema_max_decay", 0.9999)),
-        )
+        return EMASchedule(power=power, inv_gamma=float(policy_config.ema_inv_gamma), max_decay=float(policy_config.ema_max_decay))
     return EMASchedule(decay=train_decay)
 
 
@@ -68,20 +65,24 @@ class WeightAverage:
 
     @torch.no_grad()
     def update(self, step: int) -> None:
+        """Fold the parameters into the average with the schedule's decay after optimizer step `step` (1-based)."""
         d = self.schedule.at(step)
         for e, p in zip(self.shadow, self.parameters):
             e.mul_(d).add_(p.detach(), alpha=1.0 - d)
 
     @torch.no_grad()
     def copy_to_parameters(self) -> None:
+        """Overwrite the policy's parameters with the average (done once, before the model is saved)."""
         for e, p in zip(self.shadow, self.parameters):
             p.copy_(e)
 
     def state(self) -> dict[str, torch.Tensor]:
+        """The average as contiguous tensors `p<i>`, for safetensors."""
         return {f"p{i}": t.contiguous() for i, t in enumerate(self.shadow)}
 
     @torch.no_grad()
     def load_state(self, saved: dict[str, torch.Tensor]) -> None:
+        """Restore the average `state` wrote; an error when the parameter count differs."""
         if len(saved) != len(self.shadow):
             raise ValueError(f"ema state has {len(saved)} tensors, the policy {len(self.shadow)} parameters")
         for i, t in enumerate(self.shadow):

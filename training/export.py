@@ -22,10 +22,10 @@ import numpy as np
 import torch
 from torch import nn
 
-from pipeline.atomic import atomic_write_json
+from infra.atomic import atomic_write_json
+from infra.onnx_runtime import cpu_session
+from infra.outputs import atomic_output
 from pipeline.dataset.layout import ENV_KEY, IMAGE_KEY, STATE_KEY
-from pipeline.onnx_runtime import cpu_session
-from pipeline.outputs import atomic_output
 
 ONNX_FILE, EXPORT_INFO = "model.onnx", "export.json"
 INPUT_NAMES, OUTPUT_NAME = ("image", "state", "env_state"), "action"
@@ -33,8 +33,18 @@ PROCESSOR_GLOBS = ("policy_preprocessor*", "policy_postprocessor*")
 EXPORTABLE_HEADS = ("MixtureDensityHead", "MSEHead")
 
 
+def exportable(policy) -> bool:
+    """A one-pass segment policy (one of `EXPORTABLE_HEADS` on its latent) that reads only its inputs."""
+    from training.policies.segment import SegmentPolicyMixin
+
+    return isinstance(policy, SegmentPolicyMixin) and type(policy.head).__name__ in EXPORTABLE_HEADS and not policy.config.privileged_pose
+
+
 @dataclass(frozen=True)
 class ExportConfig:
+    """ONNX export settings: opset, the largest |onnxruntime - eager| allowed (normalised units), verification
+    inputs and their seed."""
+
     opset: int = 17
     tolerance: float = 1e-4  # max |onnxruntime - eager| on the verification inputs, normalised units
     verify_samples: int = 8
@@ -49,6 +59,8 @@ class ChunkGraph(nn.Module):
         self.policy = policy
 
     def forward(self, image: torch.Tensor, state: torch.Tensor, env_state: torch.Tensor) -> torch.Tensor:
+        """The normalised action chunk (B, H, A) of normalised inputs: image (B, 3, H, W), state (B, 12), env
+        state (B, 53)."""
         return self.policy.predict_action_chunk({IMAGE_KEY: image, STATE_KEY: state, ENV_KEY: env_state})
 
 
@@ -62,6 +74,7 @@ def verification_inputs(policy, n: int, seed: int) -> tuple[torch.Tensor, torch.
 
 
 def run_session(session, image: np.ndarray, state: np.ndarray, env_state: np.ndarray) -> np.ndarray:
+    """The exported graph's output for one batch of inputs, run by an ONNX Runtime `session`."""
     return session.run([OUTPUT_NAME], dict(zip(INPUT_NAMES, (image, state, env_state))))[0]
 
 
@@ -69,10 +82,9 @@ def export_graph(policy, path: Path | str, config: ExportConfig = ExportConfig()
     """Write `policy`'s `ChunkGraph` to the ONNX file `path`, run it with ONNX Runtime on the
     verification inputs and return (max |onnxruntime - eager|, the inputs' and output's shapes).
     Raises (and removes the file) above `config.tolerance`."""
-    head = type(getattr(policy, "head", None)).__name__
-    if head not in EXPORTABLE_HEADS or getattr(policy.config, "privileged_pose", False):
+    if not exportable(policy):
         raise ValueError(
-            f"{policy.name} is not a one-pass image policy (head {head}); export supports gmp*, bc_* and gp2e "
+            f"{policy.name} is not a one-pass image policy ({type(policy).__name__}); export supports gmp*, bc_* and gp2e "
             "checkpoints, not diffusion or the privileged reference"
         )
     graph = ChunkGraph(policy).eval()

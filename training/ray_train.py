@@ -15,19 +15,20 @@ import tarfile
 import tempfile
 from pathlib import Path
 
-from pipeline.outputs import atomic_output
-from pipeline.ray_cluster import connect
+from infra.outputs import atomic_output
+from infra.ray_cluster import connect
 from training.config import TrainConfig
 
 RESULT_FILES = ("model", "metrics.json", "curve.csv")
 
 
-def _train_task(dataset: str, config: TrainConfig, perception: str | None) -> bytes:
+def _train_task(dataset: str, config: TrainConfig, perception: str | None) -> tuple[bytes, dict]:
+    """(the run's results as a tar archive, the worker's `run_timing`)."""
     from training.trainer import CHECKPOINTS, LAST, train
 
     with tempfile.TemporaryDirectory() as tmp:
         run = Path(tmp) / "run"
-        train(dataset, run, config, progress=False, perception=perception)
+        timing = train(dataset, run, config, progress=False, perception=perception)["timing"]
         buffer = io.BytesIO()
         with tarfile.open(fileobj=buffer, mode="w") as archive:
             for name in RESULT_FILES:
@@ -36,23 +37,26 @@ def _train_task(dataset: str, config: TrainConfig, perception: str | None) -> by
             archive.add(last, arcname=f"{CHECKPOINTS}/{LAST}")
             newest = max((run / CHECKPOINTS).glob("step_*"), key=lambda p: p.name)
             archive.add(newest, arcname=f"{CHECKPOINTS}/{newest.name}")
-        return buffer.getvalue()
+        return buffer.getvalue(), timing
 
 
 def train_on_ray(
     address: str, dataset: Path | str, out: Path | str, config: TrainConfig, perception: Path | str | None = None, force: bool = False
 ) -> dict:
-    """Train on the Ray cluster at `address` and unpack the results into `out`; returns the metrics."""
+    """Train on the Ray cluster at `address` and unpack the results into `out`; returns the metrics
+    with the worker's timing under `timing`, as `training.trainer.train` does."""
     import json
 
     import ray
 
     connect(address)
     task = ray.remote(num_cpus=config.threads, num_gpus=1 if config.device == "cuda" else 0)(_train_task)
-    archive = ray.get(task.remote(str(Path(dataset).resolve()), config, None if perception is None else str(Path(perception).resolve())))
+    archive, timing = ray.get(
+        task.remote(str(Path(dataset).resolve()), config, None if perception is None else str(Path(perception).resolve()))
+    )
     with (
         atomic_output(out, "train", inputs=[dataset, perception], force=force) as tmp,
         tarfile.open(fileobj=io.BytesIO(archive), mode="r") as tar,
     ):
         tar.extractall(tmp, filter="data")
-    return json.loads((Path(out) / "metrics.json").read_text())
+    return {**json.loads((Path(out) / "metrics.json").read_text()), "timing": timing}

@@ -29,6 +29,7 @@ class PolicySpec:
 
     @property
     def trained_as(self) -> str:
+        """The registry name whose checkpoints this variant loads (itself unless `checkpoint_of`)."""
         return self.checkpoint_of or self.name
 
 
@@ -219,6 +220,7 @@ POLICIES: dict[str, PolicySpec] = {
 
 
 def policy_spec(name: str) -> PolicySpec:
+    """The registry entry `name`; ValueError naming the known ones otherwise."""
     if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}; expected one of {sorted(POLICIES)}")
     return POLICIES[name]

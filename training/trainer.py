@@ -14,6 +14,7 @@ import csv
 import io
 import json
 import math
+import random
 import shutil
 import sys
 import time
@@ -22,18 +23,20 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from lerobot.optim.optimizers import AdamWConfig
 from tqdm import tqdm
 
-from pipeline.atomic import atomic_open, atomic_write_json
-from pipeline.outputs import own_output
+from infra.atomic import atomic_open, atomic_write_json
+from infra.outputs import own_output
 from training.augment import random_shift
 from training.config import TrainConfig
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
 from training.ema import WeightAverage, ema_schedule
+from training.policies.contract import TrainingStage, check_policy
 from training.policies.processors import constant_features_unscaled
-from training.policies.segment_config import MODES, TrainingStage
+from training.policies.segment_config import MODES
 from training.registry import policy_spec
 
 CHECKPOINTS = "checkpoints"
@@ -79,39 +82,24 @@ def build_policy(config: TrainConfig, meta):
         raise ValueError(f"--set mode: expected one of {MODES}, got {config.overrides['mode']!r}")
     values = {k: v for k, v in {**spec.overrides, **spec.inference_overrides, **config.overrides}.items() if k in fields}
     policy_config = config_cls(device=config.device, push_to_hub=False, input_features=inputs, output_features=outputs, **values)
-    key = action_key(policy_config)
+    key = policy_config.action_key
     if key not in features:
         raise ValueError(
             f"{meta.root}: the dataset has no {key!r} feature for {config.policy} (action_space "
-            f"{getattr(policy_config, 'action_space', 'joints')!r}); rebuild it with `copolicy build`"
+            f"{policy_config.action_space!r}); rebuild it with `copolicy build`"
         )
-    if training_mode(policy_config, config) == "refine" and getattr(policy_config, "action_space", "joints") != "strike":
+    if policy_config.mode == "refine" and policy_config.action_space != "strike":
         raise ValueError(f"{config.policy}: mode 'refine' re-renders a strike; it needs a strike-space policy")
     policy_config.output_features = {"action": features[key]}  # the learned target is fed to the policy as `action`
     torch.manual_seed(config.seed)
     policy = policy_cls(policy_config).to(config.device)
+    check_policy(policy, config.policy)
     pre, post = make_processors(policy_config, dataset_stats=constant_features_unscaled({**meta.stats, "action": meta.stats[key]}))
     return policy, pre, post, policy_config
 
 
-def action_key(policy_config) -> str:
-    """The dataset feature a policy learns: `action` (joint targets) unless its config says otherwise."""
-    return getattr(policy_config, "action_key", "action")
-
-
-def training_mode(policy_config, config: TrainConfig) -> str:
-    """The policy's training/execution mode: its config's `mode`, else `overrides["mode"]` (default keyframe)."""
-    return getattr(policy_config, "mode", None) or config.overrides.get("mode", "keyframe")
-
-
-def training_stages(policy_config, config: TrainConfig) -> tuple[TrainingStage, ...]:
-    """The policy's stage schedule (one stage for policies without a recipe)."""
-    if hasattr(policy_config, "training_stages"):
-        return policy_config.training_stages(config.steps)
-    return (TrainingStage("train", 0, training_mode(policy_config, config)),)
-
-
 def stage_at(stages: tuple[TrainingStage, ...], step: int) -> TrainingStage:
+    """The training stage in effect at (0-based) `step`."""
     return [s for s in stages if s.start_step <= step][-1]
 
 
@@ -229,6 +217,7 @@ def _is_frame(key: str, value: torch.Tensor) -> bool:
 
 @torch.no_grad()
 def validation_loss(policy, pre, samples: SegmentSamples, config: TrainConfig) -> float:
+    """Mean policy loss over `val_batches` fixed batches of the val split, in eval mode without gradients."""
     policy.eval()
     losses = []
     for b in range(config.val_batches):
@@ -328,7 +317,7 @@ def _perception_samples(policy, perception: Path | str | None, config: TrainConf
     """The perception set's batches when `perception_batch` > 0 and the policy has a read-out to train."""
     if config.perception_batch == 0:
         return None
-    if not getattr(policy, "aux_heads", lambda: [])():
+    if not policy.aux_heads():
         print(f"train: {config.policy} has no auxiliary read-out; train.perception_batch is ignored", file=sys.stderr)
         return None
     if perception is None:
@@ -365,11 +354,10 @@ def build_run(dataset: Path, perception: Path | str | None, config: TrainConfig)
     from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
 
     policy, pre, post, policy_config = build_policy(config, LeRobotDatasetMetadata("copolicy/chime", root=Path(dataset)))
-    stages = training_stages(policy_config, config)
+    stages = policy_config.training_stages(config.steps)
     obs_indices = policy_config.observation_delta_indices
-    key = action_key(policy_config)
-    privileged = getattr(policy_config, "privileged_pose", False)
-    aux = privileged or getattr(policy_config, "aux_pose_weight", 0.0) > 0 or getattr(policy_config, "aux_camera_weight", 0.0) > 0
+    key = policy_config.action_key
+    aux = policy_config.privileged_pose or policy_config.aux_pose_weight > 0 or policy_config.aux_camera_weight > 0
     train_samples = {
         m: SegmentSamples(
             dataset, "train", policy_config.horizon, m, obs_indices, action_key=key, aux_pose=aux, percent=config.train_percent
@@ -378,7 +366,7 @@ def build_run(dataset: Path, perception: Path | str | None, config: TrainConfig)
     }
     try:  # the val loss is the policy's loss alone (no auxiliary term) unless the pose is its input
         val_samples = SegmentSamples(
-            dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices, action_key=key, aux_pose=privileged
+            dataset, "val", policy_config.horizon, stages[-1].mode, obs_indices, action_key=key, aux_pose=policy_config.privileged_pose
         )
     except EmptySplitError as exc:  # tiny datasets (e.g. the smoke profile) may have no val scene
         print(f"train: {exc}; training without validation loss", file=sys.stderr)
@@ -392,7 +380,7 @@ def build_run(dataset: Path, perception: Path | str | None, config: TrainConfig)
         pre,
         post,
         policy_config,
-        training_mode(policy_config, config),
+        policy_config.mode,
         stages,
         policy_spec(config.policy).channels_last,
         train_samples,
@@ -475,8 +463,10 @@ def save_model(run: TrainingRun, out: Path, config: TrainConfig) -> None:
     )
 
 
-def run_metrics(run: TrainingRun, config: TrainConfig, curve: list[dict], seconds: float, samples_seen: int) -> dict:
-    """`metrics.json`: losses, data sizes, throughput (samples/s over this process's steps), threads, precision, EMA."""
+def run_metrics(run: TrainingRun, config: TrainConfig, curve: list[dict]) -> dict:
+    """`metrics.json`: losses, data sizes, threads, precision, EMA — the same bytes for the same
+    params, seed and machine class, since the stages downstream read this folder (timings are in
+    `run_timing`, which they do not)."""
     vals = [r["val_loss"] for r in curve if "val_loss" in r]
     schedule = run.ema_schedule
     return {
@@ -493,8 +483,6 @@ def run_metrics(run: TrainingRun, config: TrainConfig, curve: list[dict], second
         "train_samples": {m: len(v) for m, v in run.train_samples.items()},
         "perception_scenes": len(run.perception_samples) if run.perception_samples is not None else 0,
         "val_samples": len(run.val_samples) if run.val_samples is not None else 0,
-        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None,
-        "wall_s": seconds,
         "threads": config.threads,
         "device": config.device,
         "channels_last": run.channels_last,
@@ -503,6 +491,20 @@ def run_metrics(run: TrainingRun, config: TrainConfig, curve: list[dict], second
         "ema": {"decay": schedule.decay, "power": schedule.power, "inv_gamma": schedule.inv_gamma, "max_decay": schedule.max_decay}
         if run.ema is not None
         else None,
+    }
+
+
+def run_timing(config: TrainConfig, seconds: float, samples_seen: int) -> dict:
+    """This process's training time: `wall_s` (s, from the first step it ran to the last, model
+    save excluded) and `samples_per_s` over those steps (None when it ran none: a finished run
+    resumed)."""
+    return {
+        "policy": config.policy,
+        "seed": config.seed,
+        "threads": config.threads,
+        "precision": resolved_precision(config),
+        "wall_s": seconds,
+        "samples_per_s": samples_seen / seconds if seconds > 0 and samples_seen else None,
     }
 
 
@@ -525,8 +527,11 @@ def train(
 ) -> dict:
     """Train and write `out/model/` (final weights, EMA if enabled), `metrics.json`, `curve.csv`;
     resumes from `out`'s newest checkpoint. `perception`: a perception set directory, used when
-    `config.perception_batch` > 0. Returns the metrics."""
+    `config.perception_batch` > 0. Returns the metrics with this process's `run_timing` under
+    `timing` (not written into `out`: `copolicy train --timing FILE` keeps it beside the run)."""
     torch.set_num_threads(config.threads)
+    random.seed(config.seed)  # the Python and NumPy generators a checkpoint records (rng_state.safetensors): seeded, so
+    np.random.seed(config.seed)  # two runs of one seed write the same bytes (E-057); torch is seeded where the policy is built
     out = own_output(out, "train", inputs=[dataset, perception], force=force)  # resumes its own run; never writes into another folder
     run = build_run(Path(dataset), perception, config)
     step, curve = _resume(out, run.policy, run.optimizer, run.scheduler, run.ema)
@@ -537,7 +542,7 @@ def train(
     samples_seen = train_loop(run, out, config, step, curve, progress)
     seconds = time.perf_counter() - start
     save_model(run, out, config)
-    metrics = run_metrics(run, config, curve, seconds, samples_seen)
+    metrics = run_metrics(run, config, curve)
     atomic_write_json(out / "metrics.json", metrics)
     _write_curve(out, curve)
-    return metrics
+    return {**metrics, "timing": run_timing(config, seconds, samples_seen)}

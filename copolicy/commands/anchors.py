@@ -11,6 +11,7 @@ DEFAULT_BANK = Path("datasets/anchors")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy anchors build` and `copolicy anchors query`."""
     p = sub.add_parser("anchors", help="build or query the semantic anchor bank")
     asub = p.add_subparsers(dest="anchors_command", required=True, metavar="ACTION")
     b = asub.add_parser(
@@ -39,10 +40,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_build(args: argparse.Namespace) -> int:
+    """`copolicy anchors build`: the anchor bank for the params' instrument into --out."""
     from dataclasses import replace
 
+    from cocreation.anchors.bank import build_bank
     from copolicy.params import params_from_args
-    from pipeline.anchors.bank import build_bank
 
     params = params_from_args(args)
     config = params.anchors if args.count is None else replace(params.anchors, count=args.count)
@@ -55,8 +57,9 @@ def run_build(args: argparse.Namespace) -> int:
 
 
 def run_query(args: argparse.Namespace) -> int:
+    """`copolicy anchors query`: the bank's best anchors for an instruction, printed."""
+    from cocreation.anchors.bank import AnchorBank
     from copolicy.params import params_from_args
-    from pipeline.anchors.bank import AnchorBank
 
     bank = AnchorBank.load(args.bank, params_from_args(args).anchors)
     for score, row in bank.query(args.text, args.k, args.tempo, args.meter):

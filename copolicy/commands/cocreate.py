@@ -10,6 +10,7 @@ from copolicy.options import add_force_option, add_params_options
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy cocreate`."""
     p = sub.add_parser(
         "cocreate",
         help="co-creation study: every planner x policy performs every session; a blinded panel rates the heard clips",
@@ -31,8 +32,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy cocreate`: the planner x policy study into --out, and its one-line summary."""
+    from cocreation.study import resummarize, run_cocreate
     from copolicy.params import params_from_args
-    from evaluation.cocreate.study import resummarize, run_cocreate
 
     params = params_from_args(args)
     config = params.cocreate

@@ -9,6 +9,7 @@ from copolicy.options import add_force_option, add_params_options, non_negative_
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy collect`."""
     p = sub.add_parser(
         "collect",
         help="collect scripted demonstrations into one MCAP file per episode",
@@ -33,6 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy collect`: one shard of the demonstrations as MCAP sessions into --out."""
     from copolicy.params import params_from_args
     from pipeline.record.collect import collect, episode_filename, shard_indices
     from pipeline.record.preview import write_contact_sheet

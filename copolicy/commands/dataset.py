@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 from pathlib import Path
 
 from copolicy.options import add_force_option, add_params_options
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy build`, `copolicy perception` and `copolicy dataset info`."""
     p = sub.add_parser(
         "build",
         help="convert collected MCAP sessions into a LeRobot v3 dataset",
@@ -53,6 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_build(args: argparse.Namespace) -> int:
+    """`copolicy build`: the LeRobot dataset from the raw sessions."""
     from dataclasses import replace
 
     from copolicy.params import params_from_args
@@ -67,20 +70,25 @@ def run_build(args: argparse.Namespace) -> int:
 
 
 def run_perception(args: argparse.Namespace) -> int:
+    """`copolicy perception`: the perception set into --out, and its time (s, ms a scene) printed."""
     from copolicy.params import params_from_args
     from pipeline.dataset.perception import write_perception_set
 
     params = params_from_args(args)
+    start = time.perf_counter()
     card = write_perception_set(
         args.out, params.world, params.teleop, params.perception, params.build.vcodec, progress=not args.no_progress, force=args.force
     )
+    seconds = time.perf_counter() - start
     print(
-        f"perception: {card['scenes']} scenes (seed {card['seed']}) -> {args.out} in {card['wall_s']:.1f} s ({card['ms_per_scene']:.1f} ms/scene)"
+        f"perception: {card['scenes']} scenes (seed {card['seed']}) -> {args.out} in {seconds:.1f} s "
+        f"({1000 * seconds / max(1, card['scenes']):.1f} ms/scene)"
     )
     return 0
 
 
 def run_info(args: argparse.Namespace) -> int:
+    """`copolicy dataset info`: a dataset's sizes, features, splits and statistics, as text or JSON."""
     from pipeline.dataset.info import dataset_info, format_info
 
     info = dataset_info(args.root)

@@ -8,6 +8,7 @@ from copolicy.commands import ladder, perception_probe
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy diagnose ladder` and `copolicy diagnose perception`."""
     d = sub.add_parser("diagnose", help="diagnostics of what the task demands and where policies stand")
     dsub = d.add_subparsers(dest="diagnostic", required=True)
     ladder.register(dsub)

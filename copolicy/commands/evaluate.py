@@ -11,6 +11,7 @@ from copolicy.options import add_force_option, add_params_options, positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy scenarios` and `copolicy evaluate`."""
     s = sub.add_parser(
         "scenarios",
         help="expand a scenario suite into fully specified trials (JSON)",
@@ -74,6 +75,7 @@ def scenarios_from_args(suite_arg: str | None, path: Path | None, params, trials
 
 
 def run_scenarios(args: argparse.Namespace) -> int:
+    """`copolicy scenarios`: a suite's scenario list into --out."""
     from copolicy.params import params_from_args
     from evaluation.scenarios import write_scenarios
 
@@ -95,9 +97,12 @@ def _summary(metrics: dict, out: Path) -> str:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
+    """`copolicy evaluate`: one checkpoint (or an evaluation row's, or the expert) on a suite, resumable, and its
+    metrics line."""
     from copolicy.params import params_from_args
-    from evaluation.evaluate import ControllerSpec, evaluate
-    from pipeline.outputs import own_output
+    from evaluation.controller_spec import ControllerSpec
+    from evaluation.evaluate import evaluate
+    from infra.outputs import own_output
     from training.registry import policy_spec
 
     params = params_from_args(args)

@@ -48,6 +48,7 @@ def _policy_rungs(items: list[str]):
 
 
 def run_ladder_command(args: argparse.Namespace) -> int:
+    """`copolicy diagnose ladder`: the learnability ladder into --out, its table printed."""
     from copolicy.params import params_from_args
     from evaluation.ladder import run_ladder
 

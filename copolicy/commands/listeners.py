@@ -16,6 +16,7 @@ from copolicy.options import add_params_options, beats_per_bar, non_negative_num
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy listeners score`."""
     p = sub.add_parser(
         "listeners",
         help="computational listeners (proxy raters): score any clip",
@@ -45,8 +46,8 @@ def score_clip(audio, sample_rate: int, brief, raters: int, panel_seed: int) -> 
     """{"axes", "raters", "features", "heard"} of one clip; rater i draws its noise from [panel_seed, i]."""
     import numpy as np
 
-    from evaluation.cocreate.features import features
-    from evaluation.cocreate.listeners import make_panel, robot_part
+    from cocreation.features import features
+    from cocreation.listeners import make_panel, robot_part
 
     heard = robot_part(audio, sample_rate, brief)
     feats = features(heard, brief)
@@ -63,10 +64,11 @@ def score_clip(audio, sample_rate: int, brief, raters: int, panel_seed: int) -> 
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy listeners score`: one clip rated by the proxy panel against a session's brief."""
+    from cocreation.listeners import Brief
+    from cocreation.sessions import load_sessions
+    from cocreation.study import human_part
     from copolicy.params import params_from_args
-    from evaluation.cocreate.listeners import Brief
-    from evaluation.cocreate.sessions import load_sessions
-    from evaluation.cocreate.study import human_part
     from pipeline.music.transcribe import load_audio
     from pipeline.sim.scene import Scene, tube_frequencies_hz
 

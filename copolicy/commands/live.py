@@ -11,6 +11,7 @@ from copolicy.options import add_force_option, add_params_options, non_negative_
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy live`."""
     p = sub.add_parser(
         "live",
         help="one live interaction: hear the seed, plan, strike the response in time (simulated real time)",
@@ -56,15 +57,17 @@ def _seed_notes(text: str) -> tuple[tuple[str, ...], tuple[float, ...]]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy live`: a human seed answered by the planner and a policy in one loop, the clip and timeline
+    written."""
     import numpy as np
     import torch
 
+    from cocreation.anchors.bank import AnchorBank
+    from cocreation.live import LiveConfig, run_live
+    from cocreation.perform import reachability
+    from cocreation.planner.parsers import AnchoredParser, UnanchoredParser
     from copolicy.params import params_from_args
-    from evaluation.cocreate.perform import reachability
-    from evaluation.live import LiveConfig, run_live
-    from pipeline.anchors.bank import AnchorBank
-    from pipeline.outputs import own_output
-    from pipeline.planner.parsers import AnchoredParser, UnanchoredParser
+    from infra.outputs import own_output
     from pipeline.sim.scene import sample_scene
 
     own_output(args.out, "live", inputs=[args.checkpoint, args.bank, args.seed_audio, args.speech], force=args.force)
@@ -118,7 +121,7 @@ def _instruction(args: argparse.Namespace):
     """(the instruction text, the speech transcription it came from or None)."""
     if args.speech is None:
         return args.instruction, None
-    from pipeline.speech.recognize import transcribe_file
+    from cocreation.speech.recognize import transcribe_file
 
     speech = transcribe_file(args.speech)
     return speech.text, speech
@@ -129,7 +132,7 @@ def _seed_audio(args: argparse.Namespace, world, scene, config):
     synthesised in the scene, or `--seed-audio` read (ending at `--seed-beats` or the file's end)."""
     import numpy as np
 
-    from evaluation.live import synthesize_seed
+    from cocreation.live import synthesize_seed
     from pipeline.music.transcribe import load_audio
 
     if args.seed_notes:
@@ -147,7 +150,7 @@ def _seed_audio(args: argparse.Namespace, world, scene, config):
 
 def _controller(args: argparse.Namespace, teleop):
     """The scripted expert, or the checkpoint's policy (`--policy NAME --checkpoint RUN`)."""
-    from evaluation.evaluate import ControllerSpec
+    from evaluation.controller_spec import ControllerSpec
 
     if args.policy != "expert" and args.checkpoint is None:
         raise ValueError(f"--policy {args.policy} needs --checkpoint (a trained run)")
@@ -160,8 +163,8 @@ def _write_outputs(out: Path, result, timeline: dict, config) -> None:
     """`heard.wav` (what the microphone heard), `interaction.mid` (both parts), `timeline.json`; each atomically."""
     import soundfile as sf
 
-    from evaluation.live import write_midi
-    from pipeline.atomic import atomic_open, atomic_write_json
+    from cocreation.live import write_midi
+    from infra.atomic import atomic_open, atomic_write_json
 
     with atomic_open(out / "heard.wav", "wb") as handle:
         sf.write(handle, result.audio, result.sample_rate, format="WAV")

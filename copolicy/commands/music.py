@@ -10,6 +10,7 @@ from copolicy.options import add_params_options, tempo_bpm
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy transcribe`."""
     t = sub.add_parser(
         "transcribe",
         help="audio -> notes (onsets in s and beats, durations in beats, detected frequency F_s in Hz)",
@@ -26,6 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy transcribe`: the notes heard in an audio file (onsets in s and beats, durations in beats, F_s in
+    Hz)."""
     from copolicy.params import params_from_args
     from pipeline.music.instrument import Instrument
     from pipeline.music.transcribe import load_audio, transcribe

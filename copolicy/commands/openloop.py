@@ -9,6 +9,7 @@ from copolicy.options import add_params_options, positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy openloop`."""
     o = sub.add_parser(
         "openloop",
         help="open-loop check of a checkpoint against the demonstrations of a split",
@@ -30,9 +31,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_openloop(args: argparse.Namespace) -> int:
+    """`copolicy openloop`: a checkpoint's open-loop errors on a dataset split, into --out."""
     import torch
 
-    from pipeline.atomic import atomic_write_json
+    from infra.atomic import atomic_write_json
 
     torch.set_num_threads(args.threads)
     from copolicy.params import params_from_args

@@ -32,13 +32,14 @@ def register(dsub: argparse._SubParsersAction) -> None:
 
 
 def run_perception_command(args: argparse.Namespace) -> int:
+    """`copolicy diagnose perception`: whether a policy saw the target tube, per suite group, into --out."""
     import torch
 
     from copolicy.commands.evaluate import scenarios_from_args
     from copolicy.params import params_from_args
     from evaluation.perception_probe import diagnose_perception, perception_table
-    from pipeline.atomic import atomic_open, atomic_write_json
-    from pipeline.outputs import own_output
+    from infra.atomic import atomic_open, atomic_write_json
+    from infra.outputs import own_output
 
     torch.set_num_threads(args.threads)
     params = params_from_args(args)

@@ -12,6 +12,7 @@ from copolicy.options import add_params_options, port_number, tempo_bpm
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy plan` and `copolicy serve`."""
     p = sub.add_parser(
         "plan",
         help="plan a complementary response to a human seed under the rack's constraints",
@@ -61,19 +62,19 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _anchored(args, bank):
-    from pipeline.planner.parsers import AnchoredParser
+    from cocreation.planner.parsers import AnchoredParser
 
     return AnchoredParser(bank())
 
 
 def _unanchored(args, bank):
-    from pipeline.planner.parsers import UnanchoredParser
+    from cocreation.planner.parsers import UnanchoredParser
 
     return UnanchoredParser()
 
 
 def _transformers(args, bank):
-    from pipeline.planner.parsers import AnchoredParser, TransformersParser
+    from cocreation.planner.parsers import AnchoredParser, TransformersParser
 
     if args.model_path is None:
         raise ValueError("--planner transformers needs --model-path (a local checkpoint; nothing is downloaded)")
@@ -81,7 +82,7 @@ def _transformers(args, bank):
 
 
 def _openai(args, bank):
-    from pipeline.planner.parsers import AnchoredParser, OpenAIParser
+    from cocreation.planner.parsers import AnchoredParser, OpenAIParser
 
     if args.endpoint is None:
         raise ValueError("--planner openai needs --endpoint (an OpenAI-compatible base URL)")
@@ -104,16 +105,17 @@ def _frame_png(path: Path) -> bytes:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy plan`: one instruction and seed planned, the plan and response printed as JSON."""
     from functools import lru_cache
 
+    from cocreation.anchors.bank import AnchorBank
+    from cocreation.planner.midi import check_midi_target, write_midi
+    from cocreation.planner.request import PlanRequest
+    from cocreation.planner.service import plan_record
+    from cocreation.planner.variation import respond
     from copolicy.params import params_from_args
-    from pipeline.anchors.bank import AnchorBank
     from pipeline.music.instrument import Instrument
     from pipeline.music.transcribe import load_audio, transcribe
-    from pipeline.planner.midi import check_midi_target, write_midi
-    from pipeline.planner.request import PlanRequest
-    from pipeline.planner.service import plan_record
-    from pipeline.planner.variation import respond
 
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     params = params_from_args(args)
@@ -132,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
         seed, durations = tuple(n.note for n in heard), tuple(n.duration_beats for n in heard)
     instruction, speech = args.instruction, None
     if args.instruction_audio is not None:
-        from pipeline.speech.recognize import transcribe_file
+        from cocreation.speech.recognize import transcribe_file
 
         speech = transcribe_file(args.instruction_audio)
         instruction = speech.text
@@ -160,10 +162,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_serve(args: argparse.Namespace) -> int:
+    """`copolicy serve`: the planner over local HTTP (POST /plan, GET /health) until interrupted."""
+    from cocreation.anchors.bank import AnchorBank
+    from cocreation.planner.service import PlanService, make_server
     from copolicy.params import params_from_args
-    from pipeline.anchors.bank import AnchorBank
-    from pipeline.planner.service import PlanService, make_server
-    from pipeline.serving import listening, serve_until_interrupted
+    from infra.serving import listening, serve_until_interrupted
 
     params = params_from_args(args)
     parser = PLANNERS[args.planner](args, lambda: AnchorBank.load(args.bank, params.anchors))

@@ -7,6 +7,7 @@ from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy publish`."""
     p = sub.add_parser(
         "publish",
         help="push data products to a DVC remote and, optionally, the dataset to a Hub endpoint",
@@ -28,6 +29,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy publish`: push the data products to a DVC remote and, when asked, the dataset to a Hub endpoint."""
     from pipeline.publish import dvc_push, push_dataset_to_hub
 
     if not args.no_dvc:

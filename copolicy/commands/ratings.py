@@ -12,6 +12,7 @@ REFERENCE, ANCHOR = "control:planned_clean", "control:flail"  # the hidden refer
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy ratings import`, `summary`, `links` and `serve`."""
     p = sub.add_parser("ratings", help="import and summarise listening-study ratings")
     rsub = p.add_subparsers(dest="ratings_command", required=True, metavar="ACTION")
     imp = rsub.add_parser(
@@ -45,7 +46,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run_import(args: argparse.Namespace) -> int:
-    from pipeline.ratings.study import import_csv
+    """`copolicy ratings import`: a rater's CSV into a study (checked, appended atomically)."""
+    from cocreation.ratings.study import import_csv
 
     n = import_csv(args.study, args.csv)
     print(f"ratings: imported {n} ratings from {args.csv} into {args.study}")
@@ -53,7 +55,8 @@ def run_import(args: argparse.Namespace) -> int:
 
 
 def run_summary(args: argparse.Namespace) -> int:
-    from pipeline.ratings.aggregate import agreement_per_axis, rater_screen, summarize
+    """`copolicy ratings summary`: the study's ratings per condition and axis with 95% CIs."""
+    from cocreation.ratings.aggregate import agreement_per_axis, rater_screen, summarize
 
     for cell in summarize(args.study):
         print(
@@ -74,7 +77,8 @@ def run_summary(args: argparse.Namespace) -> int:
 
 
 def run_links(args: argparse.Namespace) -> int:
-    from pipeline.ratings.web import rater_links
+    """`copolicy ratings links`: each rater's personal link to the rating page."""
+    from cocreation.ratings.web import rater_links
 
     for rater, url in rater_links(args.study, args.base_url).items():
         print(f"{rater}\t{url}")
@@ -82,8 +86,9 @@ def run_links(args: argparse.Namespace) -> int:
 
 
 def run_serve(args: argparse.Namespace) -> int:
-    from pipeline.ratings.web import make_server
-    from pipeline.serving import serve_until_interrupted
+    """`copolicy ratings serve`: the blinded rating page until interrupted."""
+    from cocreation.ratings.web import make_server
+    from infra.serving import serve_until_interrupted
 
     server = make_server(args.study, args.host, args.port)
     print(

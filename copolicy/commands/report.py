@@ -12,6 +12,7 @@ from copolicy.options import add_force_option, add_params_options, positive_int
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy report`."""
     p = sub.add_parser(
         "report",
         help="write the paper's tables and figures from this pipeline's runs",
@@ -21,6 +22,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--eval", type=Path, default=Path("runs/eval"))
     p.add_argument("--cocreate", type=Path, default=Path("runs/cocreate"))
     p.add_argument("--train", type=Path, default=Path("runs/train"))
+    p.add_argument(
+        "--timing",
+        type=Path,
+        default=Path("runs/timing/train"),
+        help="`copolicy train --timing` files, <policy>/<seed>.json (wall time column)",
+    )
     p.add_argument(
         "--ladder", type=Path, default=Path("runs/ladder"), help="`copolicy diagnose ladder` output (section skipped when absent)"
     )
@@ -44,7 +51,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _csv(path: Path, fieldnames: list[str], rows: list[dict]) -> None:
-    from pipeline.atomic import atomic_open
+    from infra.atomic import atomic_open
 
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=fieldnames)
@@ -55,6 +62,8 @@ def _csv(path: Path, fieldnames: list[str], rows: list[dict]) -> None:
 
 
 def headline_metrics(data, n_boot: int) -> dict:
+    """The report's headline numbers as DVC metrics: each striking row, GMP's differences, the ablations, scaling
+    and each claim's verdict."""
     from evaluation.reporting.claims import claims_table
     from evaluation.reporting.tables import ablation_table, gmp_differences, scaling_table, striking_table
 
@@ -102,11 +111,13 @@ def headline_metrics(data, n_boot: int) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy report`: report.md, report.html and the figures into --out, the DVC metrics and plots files
+    beside them."""
     from copolicy.params import params_from_args
     from evaluation.reporting.collect import read_all
     from evaluation.reporting.render import build, to_html, to_markdown
-    from pipeline.atomic import atomic_open, atomic_write_json
-    from pipeline.outputs import atomic_output
+    from infra.atomic import atomic_open, atomic_write_json
+    from infra.outputs import atomic_output
 
     params = params_from_args(args)
     n_boot = args.bootstrap or params.evaluate.bootstrap
@@ -119,8 +130,9 @@ def run(args: argparse.Namespace) -> int:
         args.dataset / "meta" / "splits.json",
         params.data_scaling,
         args.perception,
+        args.timing,
     )
-    inputs = [args.eval, args.cocreate, args.train, args.ladder, args.perception, args.scaling, args.dataset]
+    inputs = [args.eval, args.cocreate, args.train, args.timing, args.ladder, args.perception, args.scaling, args.dataset]
     title = "Co-policy: reproduced tables and figures"
     preamble = [
         f"Profile `{params.profile}`. Every number below comes from this pipeline's runs (`dvc repro`); nothing is copied from the paper. "

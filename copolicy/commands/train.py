@@ -17,6 +17,7 @@ def _value(text: str):
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add `copolicy train` and `copolicy export`."""
     from training.registry import POLICIES
 
     p = sub.add_parser(
@@ -30,6 +31,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--ray", metavar="ADDRESS", help="run this training as a Ray task on that cluster (overrides train.ray_address)")
     p.add_argument("--perception", type=Path, help="perception set directory (`copolicy perception`), used when train.perception_batch > 0")
+    p.add_argument(
+        "--timing",
+        type=Path,
+        help="write this process's training time (wall s, samples/s) to this JSON file, outside --out (which stages downstream read)",
+    )
     p.add_argument("--seed", type=non_negative_int)
     p.add_argument("--steps", type=positive_int)
     p.add_argument("--batch-size", type=positive_int)
@@ -72,9 +78,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """`copolicy train`: one policy and seed into --out (resumes), here or as a Ray task, its timing to --timing."""
     from dataclasses import replace
 
     from copolicy.params import params_from_args
+    from infra.atomic import atomic_write_json
     from training.trainer import train
 
     config = params_from_args(args).train
@@ -105,15 +113,20 @@ def run(args: argparse.Namespace) -> int:
         metrics = train_on_ray(config.ray_address, args.dataset, args.out, config, args.perception, force=args.force)
     else:
         metrics = train(args.dataset, args.out, config, progress=not args.no_progress, perception=args.perception, force=args.force)
+    timing = metrics["timing"]
+    if args.timing:
+        atomic_write_json(args.timing, timing)
     val = "n/a (empty val split)" if metrics["final_val_loss"] is None else f"{metrics['final_val_loss']:.4f}"
+    speed = "no steps left to run" if timing["samples_per_s"] is None else f"{timing['samples_per_s']:.1f} samples/s"
     print(
         f"train: {metrics['policy']} seed {metrics['seed']} {metrics['steps']} steps ({metrics['mode']}), train loss {metrics['final_train_loss']:.4f}, "
-        f"val loss {val}, {metrics['parameters']:,} parameters, {metrics['samples_per_s']:.1f} samples/s -> {args.out}"
+        f"val loss {val}, {metrics['parameters']:,} parameters, {speed} -> {args.out}"
     )
     return 0
 
 
 def run_export(args: argparse.Namespace) -> int:
+    """`copolicy export`: a checkpoint as ONNX, verified against the eager model."""
     from training.export import ExportConfig, export_onnx
 
     info = export_onnx(args.checkpoint, args.out, ExportConfig(opset=args.opset, tolerance=args.tolerance))

@@ -6,7 +6,7 @@ on scenes with each row's training seeds resampled (`evaluation.seed_stats`); it
 on the other side, else "unresolved at this n" with the seeds and scenes that would resolve a gap
 of the measured size. The speed claim compares post-command latencies measured in the same
 runtime (eager PyTorch, one thread, batch one) for both policies. Co-creation claims come from the
-study's summary (`evaluation.cocreate.claims`) and carry their rating source.
+study's summary (`cocreation.claims`) and carry their rating source.
 """
 
 from __future__ import annotations
@@ -24,6 +24,9 @@ PAPER_FREQ_RATIO = 18.6 / 1.01  # the paper's Table (chime striking): GMP 18.6 H
 
 @dataclass(frozen=True)
 class Claim:
+    """One row of the claims table: the claim, the paper's value, this pipeline's value with its 95% CI, n,
+    P(improvement), the verdict and what would resolve it."""
+
     claim: str
     paper: str  # what the paper reports
     measured: str  # this pipeline's value, formatted
@@ -88,6 +91,7 @@ def difference_claim(data: RunData, claim: str, paper: str, a: str, b: str, suit
 
 
 def latency_samples(data: RunData, row: str, suite: str) -> np.ndarray:
+    """Every latency sample (ms) of `row` on `suite`, all seeds together."""
     return np.array([v for r in data.runs(row, suite) for v in r.metrics["latency"]["samples_ms"]], dtype=np.float64)
 
 
@@ -133,8 +137,8 @@ def scaling_claim(data: RunData, n_boot: int, baseline: str = "bc_resnet", seed:
             acc = []
             for share in (100, low_share):
                 trials = points[(policy, share)].trials
-                a = np.array([t["acc_a"] for t in trials], dtype=np.float64)
-                t = np.array([t["acc_t"] for t in trials], dtype=np.float64)
+                a = np.array([t.acc_a for t in trials], dtype=np.float64)
+                t = np.array([t.acc_t for t in trials], dtype=np.float64)
                 if idx is not None:
                     a, t = a[idx], t[idx]
                 acc.append(a.mean(axis=-1) * t.mean(axis=-1))
@@ -158,7 +162,7 @@ def scaling_claim(data: RunData, n_boot: int, baseline: str = "bc_resnet", seed:
 
 
 def cocreation_claims(data: RunData) -> list[Claim]:
-    """The study's own claim rows (`evaluation.cocreate.claims`, in summary.json), if any."""
+    """The study's own claim rows (`cocreation.claims`, in summary.json), if any."""
     out = []
     for c in (data.cocreate or {}).get("claims", []):
         out.append(
@@ -177,6 +181,8 @@ def cocreation_claims(data: RunData) -> list[Claim]:
 
 
 def claims_table(data: RunData, n_boot: int) -> list[Claim]:
+    """The paper's claims, each judged on this pipeline's runs (differences with seed-and-scene CIs, the speed
+    ratio, the ablations, data scaling)."""
     rows = [difference_claim(data, "GMP Acc > Diffusion Policy Acc", "0.69 vs 0.56", "gmp", "diffusion", "default", n_boot)]
     for key, paper in (
         ("bc_resnet", "0.69 vs 0.51"),

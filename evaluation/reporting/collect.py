@@ -9,13 +9,17 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from evaluation.trial_row import TrialRow
+
 
 @dataclass
 class EvalRun:
+    """One `copolicy evaluate` output: evaluation row, suite, training seed (None: the expert), its trials and metrics."""
+
     row: str
     suite: str
     seed: int | None
-    trials: list[dict]
+    trials: list[TrialRow]
     metrics: dict
 
 
@@ -29,11 +33,14 @@ class ScalingPoint:
     demos: int
     seed: int
     suite: str
-    trials: list[dict]
+    trials: list[TrialRow]
 
 
 @dataclass
 class RunData:
+    """Everything the report reads: the evaluations, the co-creation summary, training metrics and curves, the
+    ladder, the perception diagnostics, the scaling points."""
+
     evals: list[EvalRun] = field(default_factory=list)
     cocreate: dict | None = None
     training: dict[str, list[dict]] = field(default_factory=dict)  # policy -> metrics per seed
@@ -43,9 +50,11 @@ class RunData:
     scaling: list[ScalingPoint] = field(default_factory=list)
 
     def rows(self, suite: str) -> list[str]:
+        """The evaluation rows run on `suite`, in first-seen order."""
         return list(dict.fromkeys(e.row for e in self.evals if e.suite == suite))
 
     def runs(self, row: str, suite: str) -> list[EvalRun]:
+        """The runs (one a training seed) of `row` on `suite`."""
         return [e for e in self.evals if e.row == row and e.suite == suite]
 
 
@@ -54,6 +63,18 @@ def _read_json(path: Path) -> dict:
         return json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: unreadable JSON ({exc})") from None
+
+
+def read_trials(path: Path, training_seed: int | None) -> list[TrialRow]:
+    """The trial rows of a `trials.parquet`, each checked to be of this version and of the
+    training seed its folder says (`seed-<s>`, or none for the expert)."""
+    rows = [TrialRow.from_dict(values, str(path)) for values in pq.read_table(path).to_pylist()]
+    stray = sorted({r.training_seed for r in rows} - {training_seed}, key=str)
+    if stray:
+        raise ValueError(
+            f"{path}: trials of training seed(s) {stray} in the folder of seed {training_seed}; evaluate each checkpoint into its own folder"
+        )
+    return rows
 
 
 def read_evals(root: Path) -> list[EvalRun]:
@@ -67,16 +88,20 @@ def read_evals(root: Path) -> list[EvalRun]:
         metrics = _read_json(metrics_path)
         relative = run_dir.relative_to(root).parts
         seed = int(relative[2].split("-")[1]) if len(relative) == 3 and relative[2].startswith("seed-") else None
-        out.append(EvalRun(relative[0], relative[1], seed, pq.read_table(trials_path).to_pylist(), metrics))
+        out.append(EvalRun(relative[0], relative[1], seed, read_trials(trials_path, seed), metrics))
     return out
 
 
-def read_training(root: Path) -> tuple[dict[str, list[dict]], dict[str, dict[int, list[dict]]]]:
+def read_training(root: Path, timing_root: Path | None = None) -> tuple[dict[str, list[dict]], dict[str, dict[int, list[dict]]]]:
+    """(policy -> `metrics.json` of each seed, policy -> seed -> curve rows) of `<root>/<policy>/<seed>/`;
+    each metrics dict gets `timing` from `<timing_root>/<policy>/<seed>.json` (`copolicy train
+    --timing`) where that file exists, else None."""
     import csv
 
     metrics, curves = {}, {}
     for path in sorted(Path(root).glob("*/*/metrics.json")):
-        m = _read_json(path)
+        timing = None if timing_root is None else Path(timing_root) / path.parent.parent.name / f"{path.parent.name}.json"
+        m = {**_read_json(path), "timing": _read_json(timing) if timing is not None and timing.exists() else None}
         metrics.setdefault(m["policy"], []).append(m)
         with open(path.parent / "curve.csv", newline="") as handle:
             curves.setdefault(m["policy"], {})[int(m["seed"])] = list(csv.DictReader(handle))
@@ -106,7 +131,7 @@ def read_scaling(scaling_root: Path, splits_path: Path, scaling, evals: list[Eva
                 )
             points.append(
                 ScalingPoint(
-                    policy, percent, subset_size(n_train, percent), scaling.seed, scaling.suite, pq.read_table(trials_path).to_pylist()
+                    policy, percent, subset_size(n_train, percent), scaling.seed, scaling.suite, read_trials(trials_path, scaling.seed)
                 )
             )
         full = [e for e in evals if e.row == policy and e.suite == scaling.suite and e.seed == scaling.seed]
@@ -128,6 +153,7 @@ def read_all(
     splits_path: Path | None = None,
     scaling=None,
     perception_root: Path | None = None,
+    timing_root: Path | None = None,
 ) -> RunData:
     """Everything the report reads; the data-scaling curve when `scaling` (params `data_scaling`) names policies."""
     data = RunData(evals=read_evals(eval_root))
@@ -143,5 +169,5 @@ def read_all(
     if cocreate_root is not None and (Path(cocreate_root) / "summary.json").exists():
         data.cocreate = _read_json(Path(cocreate_root) / "summary.json")
     if train_root is not None and Path(train_root).exists():
-        data.training, data.curves = read_training(Path(train_root))
+        data.training, data.curves = read_training(Path(train_root), timing_root)
     return data

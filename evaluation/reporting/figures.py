@@ -26,6 +26,7 @@ def _save(fig, path: Path) -> Path:
 
 
 def cocreation_heatmaps(rows: list[dict], labels: dict[str, str], path: Path) -> Path:
+    """Semantic and Concerto averages per policy x planner as two heatmaps (proxy listeners)."""
     planners = list(dict.fromkeys(r["planner"] for r in rows))
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     fig, axes = plt.subplots(1, 2, figsize=(11, 0.55 * len(policies) + 2.2), layout="constrained")
@@ -51,6 +52,7 @@ def cocreation_heatmaps(rows: list[dict], labels: dict[str, str], path: Path) ->
 
 
 def planner_gain(rows: list[dict], labels: dict[str, str], path: Path) -> Path:
+    """Anchored minus unanchored planner, per policy, on the semantic and the Concerto average (proxy listeners)."""
     policies = list(dict.fromkeys(r["policy"] for r in rows))
     by = {(r["policy"], r["planner"]): r for r in rows}
     fig, ax = plt.subplots(figsize=(8, 3.5))
@@ -82,6 +84,7 @@ def planner_gain(rows: list[dict], labels: dict[str, str], path: Path) -> Path:
 
 
 def axis_radar(rows: list[dict], labels: dict[str, str], path: Path, planner: str = "anchored") -> Path:
+    """Each policy's mean rating per axis under `planner` on one radar (proxy listeners)."""
     spokes = [
         ("semantic", 0, "Int"),
         ("semantic", 1, "Nov (sem)"),
@@ -151,6 +154,7 @@ def per_seed_striking(rows: list[StrikeRow], path: Path) -> Path:
 
 
 def success_by_mode(rows: list[StrikeRow], path: Path) -> Path:
+    """Realised strike modes and Acc_a per realised mode, one bar group a method."""
     rows = [r for r in rows if r.metrics is not None]
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     width = 0.8 / max(len(rows), 1)
@@ -169,6 +173,7 @@ def success_by_mode(rows: list[StrikeRow], path: Path) -> Path:
 
 
 def error_breakdown(table: list[tuple[str, dict[str, int], int]], path: Path) -> Path:
+    """Shares of the error labels (none, E_sem, E_vis, E_exec) per method as stacked bars."""
     fig, ax = plt.subplots(figsize=(8, 3.5))
     left = np.zeros(len(table))
     colors = {"none": "tab:green", "E_sem": "tab:purple", "E_vis": "tab:orange", "E_exec": "tab:red"}

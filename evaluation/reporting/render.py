@@ -9,7 +9,6 @@ import statistics
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from evaluation.cocreate.hearing import CONTEXTS
 from evaluation.reporting import figures
 from evaluation.reporting.claims import claims_table
 from evaluation.reporting.collect import RunData
@@ -31,7 +30,7 @@ from evaluation.reporting.tables import (
 
 PROXY_NOTE = (
     "**All co-creation scores are from computational raters (proxy)**, not human experts: 10 seeded computational listeners "
-    "that transcribe each clip and score it from documented features (`evaluation/cocreate/listeners.py`). "
+    "that transcribe each clip and score it from documented features (`cocreation/listeners.py`). "
     "They are a stand-in for the paper's 10 professional chime players; human ratings imported with "
     "`copolicy ratings import` enter the same tables."
 )
@@ -39,12 +38,16 @@ PROXY_NOTE = (
 
 @dataclass
 class Table:
+    """A report table: header and rows of formatted cells."""
+
     header: list[str]
     rows: list[list[str]]
 
 
 @dataclass
 class Section:
+    """A report section: title, paragraphs, an optional table and captioned figures."""
+
     title: str
     text: list[str] = field(default_factory=list)
     table: Table | None = None
@@ -95,6 +98,7 @@ STATS_NOTE = (
 
 
 def claims_section(data: RunData, n_boot: int) -> Section:
+    """The claims table as the report's first section."""
     rows = claims_table(data, n_boot)
     table = Table(
         ["Claim of the paper", "paper", "this pipeline", "95% CI", "n", "P(improvement)", "verdict", "what would resolve it / note"],
@@ -126,6 +130,8 @@ def claims_section(data: RunData, n_boot: int) -> Section:
 
 
 def striking_section(data: RunData, figure_dir: Path, n_boot: int) -> tuple[Section, list]:
+    """The striking table on the default suite (CIs over seeds and scenes, ΔAcc against GMP, Freq) and the
+    latency figure; also returns its rows."""
     strike = striking_table(data, "default", n_boot)
     deltas = gmp_differences(data, "default", n_boot)
     rows = []
@@ -191,14 +197,15 @@ def striking_section(data: RunData, figure_dir: Path, n_boot: int) -> tuple[Sect
 
 
 def _hearing_table(rows: list[dict], labels: dict) -> Table:
+    contexts = rows[0]["contexts"] if rows else []  # the musical contexts, in the order the study wrote them
     return Table(
-        ["Performer", "clean clips", "heard", *CONTEXTS, "heard, nobody struck"],
+        ["Performer", "clean clips", "heard", *contexts, "heard, nobody struck"],
         [
             [
                 labels.get(h["performer"], h["performer"]),
                 str(h["clips"]),
                 f"{h['recall']:.2f} ({h['heard']}/{h['struck']})" if h["recall"] is not None else "—",
-                *(f"{h[x][0]}/{h[x][1]}" for x in CONTEXTS),
+                *(f"{h[x][0]}/{h[x][1]}" for x in contexts),
                 str(h["heard_not_struck"]) if "heard_not_struck" in h else "—",
             ]
             for h in rows
@@ -207,13 +214,13 @@ def _hearing_table(rows: list[dict], labels: dict) -> Table:
 
 
 def hearing_sections(c: dict, labels: dict) -> list[Section]:
-    """What the panel's recogniser and the ringing-subtraction recogniser hear of the clean
-    performances, and of the study's plans performed with every strike known (E-049, E-053)."""
+    """What the panel's recogniser (ringing subtraction) and the energy-gain recogniser hear of the
+    clean performances, and of the study's plans performed with every strike known (E-049, E-053, E-060)."""
     known = {k["summary_key"]: k for k in c.get("hearing_known", [])}
     out = []
     for key, title in (
-        ("hearing", "Listener validity: what the panel hears of a clean performance"),
-        ("hearing_strikes", "Listener validity: what the ringing-subtraction recogniser hears (not yet the panel's)"),
+        ("hearing_strikes", "Listener validity: what the panel hears of a clean performance (ringing subtraction)"),
+        ("hearing", "Listener validity: what the energy-gain recogniser (Acc_t's) hears of the same clips"),
     ):
         if not c.get(key):
             continue
@@ -225,10 +232,10 @@ def hearing_sections(c: dict, labels: dict) -> list[Section]:
                 [
                     f"{named}The notes a performer struck in its clean clips, and the share heard as the robot's, by "
                     "context: *unison* (the human plays the same note within 0.15 s), *collision* (another human note within 0.12 s), "
-                    "*re-strike* (the tube sounded < 1 s before, still ringing) and *free* (`evaluation/cocreate/hearing.py`); *heard, "
+                    "*re-strike* (the tube sounded < 1 s before, still ringing) and *free* (`cocreation/hearing.py`); *heard, "
                     "nobody struck*: heard robot notes that no contact of the performance and no human note sounded. A context heard "
                     "more for one performer is a rating difference the plan does not explain (E-049). The *known strikes* row is the "
-                    "study's own plans performed by construction, every strike known (`evaluation/cocreate/hearing_bench.py`); "
+                    "study's own plans performed by construction, every strike known (`cocreation/hearing_bench.py`); "
                     "targets: free and re-strike ≥ 0.95, overall ≥ 0.90, heard-nobody-struck ≤ 1 % of the notes struck (E-053)."
                 ],
                 _hearing_table(rows, labels),
@@ -298,7 +305,7 @@ def _validity_sections(c: dict) -> list[Section]:
                 "Listener validity: reference performances of known quality — computational raters (proxy)",
                 [
                     PROXY_NOTE,
-                    "Each control (`evaluation/cocreate/controls.py`) is rendered for every planned session through the same synthesis and rated blind "
+                    "Each control (`cocreation/controls.py`) is rendered for every planned session through the same synthesis and rated blind "
                     "in the same study"
                     + (
                         f", and for every session of the calibration set(s) {', '.join(c['validity_sessions'])} (a second blinded study rated by "
@@ -341,7 +348,7 @@ def _consistency_sections(c: dict, labels: dict) -> list[Section]:
                 [
                     "A policy that performs a plan cannot deserve more than the scripted expert performing the same plan, when both struck every "
                     "note cleanly. Cells: mean of (policy − expert) clip scores over those plans (all axes, all raters) with a bootstrap 95% CI; "
-                    "the check passes when the CI's lower bound is ≤ 0 (`evaluation/cocreate/claims.py`)."
+                    "the check passes when the CI's lower bound is ≤ 0 (`cocreation/claims.py`)."
                 ],
                 Table(
                     ["Policy", "policy − expert", "plans both clean", "passed"],
@@ -611,7 +618,7 @@ def training_sections(data: RunData, figure_dir: Path, profile: str) -> list[Sec
             [
                 "Same demonstrations, conditioning, perception set, auxiliary read-out and step budget for every policy of the comparison; each "
                 "learns the task-space strike (`action.strike`), except the representation ablations (`gmp_joints`, `diffusion_joints`: the H = 32 "
-                "joint segment). Wall time per run on the machine that ran it (2 CPU threads). Validation losses are each policy's own objective and "
+                "joint segment). Wall time per run on the machine that ran it, at `train.threads` threads (– where a run kept no `--timing` file). Validation losses are each policy's own objective and "
                 "are not comparable across policy families."
             ],
             Table(
@@ -622,8 +629,8 @@ def training_sections(data: RunData, figure_dir: Path, profile: str) -> list[Sec
                         "+".join(t["stages"]),
                         f"{t['parameters']:,}",
                         f"{t['steps']} × {t['batch_size']}",
-                        f"{t['wall_s']:.0f}",
-                        f"{t['samples_per_s']:.1f}",
+                        "–" if t["wall_s"] is None else f"{t['wall_s']:.0f}",
+                        "–" if t["samples_per_s"] is None else f"{t['samples_per_s']:.1f}",
                         f"{t['val_loss_mean']:.3f} ± {t['val_loss_sd']:.3f}" if t["val_loss_mean"] is not None else "n/a (no val split)",
                         _seeds(tuple(t["seeds"])),
                     ]
@@ -677,6 +684,7 @@ def _html_cell(cell: str) -> str:
 
 
 def to_markdown(sections: list[Section], title: str, preamble: list[str], figure_prefix: str = "figures") -> str:
+    """The report as Markdown, figures linked under `figure_prefix`."""
     out = [f"# {title}", "", *[p + "\n" for p in preamble]]
     for s in sections:
         out += [f"## {s.title}", ""]
@@ -692,6 +700,8 @@ def to_markdown(sections: list[Section], title: str, preamble: list[str], figure
 
 
 def to_html(sections: list[Section], title: str, preamble: list[str]) -> str:
+    """The report as one HTML page, figures embedded."""
+
     def para(text: str) -> str:
         escaped = _bold(html.escape(text))
         while "`" in escaped:

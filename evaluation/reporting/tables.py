@@ -13,6 +13,7 @@ from evaluation.errors import LABELS
 from evaluation.metrics import trial_breakdown
 from evaluation.reporting.collect import RunData
 from evaluation.seed_stats import method_summary, paired_difference, seed_scene
+from evaluation.trial_row import TrialRow
 
 NOT_RUN = {
     "pi0.5": "π0.5: not run — needs pretrained VLA weights (openpi), unreachable offline; no substitute is reported",
@@ -47,6 +48,9 @@ LABEL_OF = dict(MAIN_ROWS) | {"expert": "scripted expert (ground truth, referenc
 
 @dataclass(frozen=True)
 class StrikeRow:
+    """One method's striking cell: row key, label, pooled metrics (None: not run), seeds, Freq (Hz), median
+    latency (ms) and a note."""
+
     row: str
     label: str
     metrics: dict | None  # pooled striking_metrics, None = not run
@@ -56,17 +60,19 @@ class StrikeRow:
     note: str = ""
 
 
-def _seeded_trials(data: RunData, row: str, suite: str) -> list[dict]:
-    return [{**t, "seed": r.seed} for r in data.runs(row, suite) for t in r.trials]
+def _seeded_trials(data: RunData, row: str, suite: str) -> list[TrialRow]:
+    """Every trial of `row` on `suite`, all its training seeds together (each trial carries its own)."""
+    return [t for r in data.runs(row, suite) for t in r.trials]
 
 
-def method_metrics(rows: list[dict], n_boot: int) -> dict:
+def method_metrics(rows: list[TrialRow], n_boot: int) -> dict:
     """`trial_breakdown` of the rows with the seed-and-scene summary (`method_summary`: Acc_a,
     Acc_t, Acc, acc_trial_mean with CIs over seeds and scenes, n_seeds, per_seed)."""
     return {**trial_breakdown(rows), **method_summary(seed_scene(rows), n_boot)}
 
 
 def pooled(data: RunData, row: str, suite: str, n_boot: int) -> StrikeRow | None:
+    """`row` on `suite` over all its seeds (`method_metrics`) with its latency; None when it was not run."""
     runs = data.runs(row, suite)
     if not runs:
         return None
@@ -77,6 +83,7 @@ def pooled(data: RunData, row: str, suite: str, n_boot: int) -> StrikeRow | None
 
 
 def striking_table(data: RunData, suite: str, n_boot: int) -> list[StrikeRow]:
+    """The main rows of the striking table on `suite`, a placeholder row for each method not run."""
     rows = []
     for key, label in MAIN_ROWS:
         r = pooled(data, key, suite, n_boot)
@@ -133,12 +140,12 @@ def generalisation_table(data: RunData, n_boot: int) -> tuple[list[str], list[tu
         trials = _seeded_trials(data, key, "generalisation")
         if not trials:
             continue
-        names = list(dict.fromkeys(t["group"] for t in trials))
+        names = list(dict.fromkeys(t.group for t in trials))
         groups = groups or names
         rows.append(
             (
                 LABEL_OF.get(key, key),
-                {g: method_metrics([t for t in trials if t["group"] == g], n_boot) for g in names},
+                {g: method_metrics([t for t in trials if t.group == g], n_boot) for g in names},
                 tuple(sorted(r.seed for r in data.runs(key, "generalisation") if r.seed is not None)),
             )
         )
@@ -146,6 +153,7 @@ def generalisation_table(data: RunData, n_boot: int) -> tuple[list[str], list[tu
 
 
 def error_table(data: RunData, suite: str, n_boot: int) -> list[tuple[str, dict[str, int], int]]:
+    """(label, error-label counts, n) of each method run on `suite`."""
     out = []
     for r in striking_table(data, suite, n_boot):
         if r.metrics is not None:
@@ -178,7 +186,16 @@ def cocreation_table(data: RunData) -> list[dict]:
     return rows
 
 
+def _mean_timing(runs: list[dict], key: str) -> float | None:
+    """Mean of `timing[key]` over the runs; None unless every run has one (a run without a timing
+    file, or resumed with no steps left, has none)."""
+    values = [(r.get("timing") or {}).get(key) for r in runs]
+    return None if any(v is None for v in values) else float(np.mean(values))
+
+
 def training_table(data: RunData) -> list[dict]:
+    """Per policy: seeds, steps, batch, parameters, mean wall time (s) and samples/s from the timing files, and
+    the final validation loss (mean, sd)."""
     out = []
     for policy, runs in data.training.items():
         vals = [r["final_val_loss"] for r in runs if r.get("final_val_loss") is not None]
@@ -189,8 +206,8 @@ def training_table(data: RunData) -> list[dict]:
                 "steps": runs[0]["steps"],
                 "batch_size": runs[0]["batch_size"],
                 "parameters": runs[0]["parameters"],
-                "wall_s": float(np.mean([r.get("wall_s") or 0.0 for r in runs])),
-                "samples_per_s": float(np.mean([r["samples_per_s"] or 0.0 for r in runs])),
+                "wall_s": _mean_timing(runs, "wall_s"),
+                "samples_per_s": _mean_timing(runs, "samples_per_s"),
                 "val_loss_mean": float(np.mean(vals)) if vals else None,
                 "val_loss_sd": float(np.std(vals)) if vals else None,
                 "stages": runs[0].get("stages", ["train"]),
@@ -210,13 +227,14 @@ def scaling_table(data: RunData, n_boot: int) -> list[dict]:
             "demos": p.demos,
             "seed": p.seed,
             "suite": p.suite,
-            "metrics": method_metrics([{**t, "seed": p.seed} for t in p.trials], n_boot),
+            "metrics": method_metrics(p.trials, n_boot),
         }
         for p in sorted(data.scaling, key=lambda p: (p.policy, p.demos))
     ]
 
 
 def label_counts(metrics: dict) -> str:
+    """The error labels of `metrics` as "label count (share %)"."""
     n = metrics["n"]
     return ", ".join(f"{k} {metrics['labels'][k]} ({100 * metrics['labels'][k] / n:.0f}%)" for k in LABELS)
 

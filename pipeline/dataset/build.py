@@ -20,12 +20,12 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from tqdm import tqdm
 
-from pipeline.atomic import atomic_write_json
+from infra.atomic import atomic_write_json
+from infra.outputs import claim_output, mark_output
 from pipeline.dataset.card import dataset_card
 from pipeline.dataset.config import BuildConfig
 from pipeline.dataset.layout import ACTION_KEY, ENV_KEY, IMAGE_KEY, STATE_KEY, STRIKE_KEY, environment_state, features, task_string
 from pipeline.dataset.splits import SPLITS, assign_split
-from pipeline.outputs import claim_output, mark_output
 from pipeline.record.mcap_io import EpisodeRecord, read_episode
 from pipeline.sim.mjcf import JOINT_RANGES_DEG
 from pipeline.teleop.strike import STRIKE_DIM
@@ -42,6 +42,8 @@ class DatasetBuildError(ValueError):
 
 @dataclass(frozen=True)
 class BuildReport:
+    """What `build_dataset` wrote: the dataset root, episodes, frames, episodes per split and the wall time (s)."""
+
     root: Path
     episodes: int
     frames: int
@@ -49,6 +51,7 @@ class BuildReport:
     seconds: float
 
     def summary_line(self) -> str:
+        """The one line `copolicy build` prints."""
         splits = ", ".join(f"{k} {v}" for k, v in self.split_sizes.items())
         return f"build: {self.episodes} episodes, {self.frames} frames ({splits}) -> {self.root} in {self.seconds:.1f} s ({self.seconds / max(self.episodes, 1):.2f} s/episode)"
 
@@ -131,17 +134,28 @@ def build_dataset(
 ) -> BuildReport:
     """Validate every session under `raw`, then write the dataset to `out`, replaced atomically.
     `out` must not be or contain `raw`, and an existing non-empty `out` must be a previous build
-    output unless `force` (`pipeline.outputs.claim_output`)."""
+    output unless `force` (`infra.outputs.claim_output`)."""
     os.environ.setdefault("SVT_LOG", "1")  # SVT-AV1 logs every encoder setting unless told errors only
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset  # heavy import, only when building
-
     raw, out = Path(raw), Path(out)
     claim_output(out, "build", inputs=[raw], force=force)
     start = time.perf_counter()
-    paths = discover_sessions(raw)
+    records = _read_sessions(raw, progress)
+    splits = [assign_split(r.meta["seed"], r.meta["episode_index"], config.split_fractions, config.split_seed) for r in records]
+    order = sorted(range(len(records)), key=lambda i: (SPLITS.index(splits[i]), records[i].meta["seed"], records[i].meta["episode_index"]))
+    tmp = out.parent / f".{out.name}.building"
+    shutil.rmtree(tmp, ignore_errors=True)
+    side_rows, frames = _write_episodes(tmp, config, records, order, splits, progress)
+    split_indices = _write_side_files(tmp, config, side_rows, records[0].meta)
+    mark_output(tmp, "build")
+    _replace(out, tmp)
+    return BuildReport(out, len(records), frames, {k: len(v) for k, v in split_indices.items()}, time.perf_counter() - start)
+
+
+def _read_sessions(raw: Path, progress: bool) -> list[EpisodeRecord]:
+    """Every session under `raw`, each validated, all recorded at one rate, horizon and joint set."""
     limits = joint_limits_rad()
     records = []
-    for path in tqdm(paths, desc="validate", unit="session", disable=not progress):
+    for path in tqdm(discover_sessions(raw), desc="validate", unit="session", disable=not progress):
         record = read_episode(path)
         validate_session(record, limits)
         records.append(record)
@@ -152,18 +166,22 @@ def build_dataset(
                 raise DatasetBuildError(
                     f"{record.path}: /episode/meta.{key}={record.meta[key]!r} differs from {records[0].path} ({first[key]!r})"
                 )
-    splits = [assign_split(r.meta["seed"], r.meta["episode_index"], config.split_fractions, config.split_seed) for r in records]
-    order = sorted(range(len(records)), key=lambda i: (SPLITS.index(splits[i]), records[i].meta["seed"], records[i].meta["episode_index"]))
-
-    tmp = out.parent / f".{out.name}.building"
-    shutil.rmtree(tmp, ignore_errors=True)
     fps = first["control_hz"]
     if abs(fps - round(fps)) > 1e-9:
         raise DatasetBuildError(f"{records[0].path}: control_hz={fps} must be a whole number for LeRobot")
+    return records
+
+
+def _write_episodes(
+    tmp: Path, config: BuildConfig, records: list[EpisodeRecord], order: list[int], splits: list[str], progress: bool
+) -> tuple[list[dict], int]:
+    """The LeRobot dataset at `tmp`, episodes in `order`: (the side table's rows, frames written)."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset  # heavy import, only when building
+
     height, width = records[0].frame(0).shape[:2]
     dataset = LeRobotDataset.create(
         config.repo_id,
-        fps=int(round(fps)),
+        fps=int(round(records[0].meta["control_hz"])),
         features=features(height, width),
         root=tmp,
         robot_type=config.robot_type,
@@ -171,8 +189,7 @@ def build_dataset(
         vcodec=config.vcodec,
         streaming_encoding=True,
     )
-    side_rows = []
-    frames = 0
+    side_rows, frames = [], 0
     for new_index, i in enumerate(tqdm(order, desc="build", unit="episode", disable=not progress)):
         record = records[i]
         meta = record.meta
@@ -197,12 +214,21 @@ def build_dataset(
         frames += len(record.jpeg_frames)
         side_rows.append(_side_row(record, new_index, splits[i]))
     dataset.finalize()
+    return side_rows, frames
 
+
+def _write_side_files(tmp: Path, config: BuildConfig, side_rows: list[dict], first: dict) -> dict[str, list[int]]:
+    """The splits (in `meta/info.json` and `meta/splits.json`), the side table and the card beside
+    LeRobot's files, and `meta/stats.json` rewritten with its keys sorted (LeRobot's
+    `aggregate_stats` collects them in a set, so their order followed the interpreter's hash
+    seed: E-057). Returns each split's episode indices."""
     split_indices = {name: [r["episode_index"] for r in side_rows if r["split"] == name] for name in SPLITS}
     info_path = tmp / "meta" / "info.json"
     info = json.loads(info_path.read_text())
     info["splits"] = {name: f"{idx[0]}:{idx[-1] + 1}" for name, idx in split_indices.items() if idx}
     atomic_write_json(info_path, info)
+    stats_path = tmp / "meta" / "stats.json"
+    atomic_write_json(stats_path, json.loads(stats_path.read_text()))  # sort_keys: the same bytes for the same sessions
     atomic_write_json(
         tmp / SPLITS_FILE,
         {
@@ -214,8 +240,11 @@ def build_dataset(
     )
     pq.write_table(pa.Table.from_pylist(side_rows), tmp / SIDE_TABLE)
     (tmp / "README.md").write_text(dataset_card(tmp, config, side_rows, first))
-    mark_output(tmp, "build")
+    return split_indices
 
+
+def _replace(out: Path, tmp: Path) -> None:
+    """`tmp` becomes `out`; a previous `out` is moved aside first and removed once `tmp` is in place."""
     if out.exists():
         old = out.parent / f".{out.name}.old"
         shutil.rmtree(old, ignore_errors=True)
@@ -225,4 +254,3 @@ def build_dataset(
     else:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp.rename(out)
-    return BuildReport(out, len(records), frames, {k: len(v) for k, v in split_indices.items()}, time.perf_counter() - start)

@@ -52,13 +52,32 @@ def rack_sentence(side_rows: list[dict], meta: dict) -> str:
 
 
 def dataset_card(root: Path, config: Any, side_rows: list[dict], meta: dict) -> str:
+    """The dataset's README.md (Hugging Face card, YAML front matter first) for the dataset at
+    `root`: what it holds, its features, splits, how it was made and what is ground truth.
+    `config`: the build config; `side_rows`: the side table's rows; `meta`: the first session's."""
     info = json.loads((root / "meta" / "info.json").read_text())
-    modes = Counter(r["mode"] for r in side_rows)
-    arms = Counter(r["arm"] for r in side_rows)
-    splits = Counter(r["split"] for r in side_rows)
-    success = sum(r["expert_success"] for r in side_rows)
-    feature_table = "\n".join(f"| `{k}` | {d} | {s} | {t} |" for k, d, s, t in FEATURE_ROWS)
-    hist = lambda c: ", ".join(f"{k} {v}" for k, v in sorted(c.items()))  # noqa: E731
+    return "".join(
+        (
+            _front_matter(config, info),
+            "\n## Features\n",
+            _features_section(),
+            "\n## Splits\n",
+            _splits_section(config, side_rows),
+            "\n## How it was made\n",
+            _provenance_section(side_rows, meta),
+            "\n## What is simulated and what is ground truth\n",
+            GROUND_TRUTH_SECTION,
+        )
+    )
+
+
+def _hist(counts: Counter) -> str:
+    """`key count` pairs in key order: "a 3, b 1"."""
+    return ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+
+
+def _front_matter(config: Any, info: dict) -> str:
+    """The YAML front matter, the title and what one episode is."""
     return f"""---
 license: {config.license}
 task_categories:
@@ -83,9 +102,13 @@ Each episode is one demonstration d = (O, N^r, c, τ): a pre-action egocentric f
 note, the constraint vector, and the commanded joint segment. LeRobot v3 format
 (codebase_version {info.get("codebase_version")}), {info["total_episodes"]} episodes,
 {info["total_frames"]} frames at {info["fps"]} fps, robot type `{info.get("robot_type")}`.
+"""
 
-## Features
 
+def _features_section() -> str:
+    """The feature table and the layout of `observation.environment_state`."""
+    feature_table = "\n".join(f"| `{k}` | {d} | {s} | {t} |" for k, d, s, t in FEATURE_ROWS)
+    return f"""
 | key | dtype | shape | meaning |
 |---|---|---|---|
 {feature_table}
@@ -97,20 +120,30 @@ vibrating, then hand_left, hand_right, tempo_limit_bpm. Names are in `meta/info.
 
 Per-episode metadata (strike mode, arm, velocity, tempo, expert outcome, occluded and vibrating
 tubes, full scene parameters) is in `meta/copolicy_episodes.parquet`, keyed by `episode_index`.
+"""
 
-## Splits
 
+def _splits_section(config: Any, side_rows: list[dict]) -> str:
+    """How the episodes are split, with the count of each split."""
+    splits = Counter(r["split"] for r in side_rows)
+    return f"""
 By scene (collection seed, episode index), fractions {config.split_fractions}, split seed
-{config.split_seed}: {hist(splits)}. Episodes are stored train first, then val, then test;
+{config.split_seed}: {_hist(splits)}. Episodes are stored train first, then val, then test;
 `meta/info.json` `splits` gives the index ranges and `meta/splits.json` the lists.
+"""
 
-## How it was made
 
+def _provenance_section(side_rows: list[dict], meta: dict) -> str:
+    """The world, the operator and its strike recipe (with the experiments behind it), the expert's outcome, the raw sessions."""
+    modes = Counter(r["mode"] for r in side_rows)
+    arms = Counter(r["arm"] for r in side_rows)
+    success = sum(r["expert_success"] for r in side_rows)
+    return f"""
 - World: {rack_sentence(side_rows, meta)} Bar-law tube lengths on damped ball
   joints, two position-controlled arms with sprung felt mallet heads, per-episode randomisation
   of rack pose, lighting, camera, occluders, residual vibration and detuning.
 - Operator: damped-least-squares IK, strike modes drawn at random among the feasible ones
-  ({hist(modes)}); arms {hist(arms)}. Per-strike jitter scale `strike_jitter` =
+  ({_hist(modes)}); arms {_hist(arms)}. Per-strike jitter scale `strike_jitter` =
   {meta["teleop_config"].get("strike_jitter", 1.0)}, approach time {meta["teleop_config"].get("approach_s")} s, overshoot
   {meta["teleop_config"].get("overshoot_m")} m; the arms' strike reflex `world.arms.recoil`:
   {meta.get("world_config", {}).get("arms", {}).get("recoil", "absent (recorded before it existed)")}.
@@ -134,9 +167,10 @@ By scene (collection seed, episode index), fractions {config.split_fractions}, s
   {success}/{len(side_rows)} clean.
 - Raw sessions (camera JPEG, joint states/commands, contact events with impulses, 22.05 kHz
   audio) are the MCAP files listed in `source_file`.
+"""
 
-## What is simulated and what is ground truth
 
+GROUND_TRUTH_SECTION = """
 Everything is simulated: images are MuJoCo renders (OpenGL, llvmpipe), sound is modal
 synthesis from contact impulses. The constraint vector c is **computed from simulator ground
 truth** (IK reachability in the true scene, the randomiser's record of occluded and vibrating

@@ -46,6 +46,7 @@ def dataset_info(root: Path | str) -> dict:
 
 
 def format_info(info: dict) -> str:
+    """`dataset_info`'s result as the text `copolicy info` prints: sizes, features, modes, state statistics."""
     lines = [
         f"{info['root']}: LeRobot {info['codebase_version']}, {info['episodes']} episodes, {info['frames']} frames at {info['fps']} fps",
         "features:",

@@ -33,6 +33,7 @@ FPS_KEY = "control_hz"
 
 
 def env_state_names() -> list[str]:
+    """Names of the `observation.environment_state` entries, in order: target one-hot, velocity, onset, then c."""
     return [f"target.tube{i}" for i in range(MAX_TUBES)] + ["target.velocity", "target.onset_in_s"] + [f"c.{n}" for n in constraint_names()]
 
 

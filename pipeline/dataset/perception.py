@@ -21,15 +21,14 @@ collection (`[seed, episode]`) or evaluation suite draws from. Written as
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from pipeline.atomic import atomic_write_json
+from infra.atomic import atomic_write_json
+from infra.outputs import atomic_output, claim_output
 from pipeline.dataset.config import PerceptionConfig
-from pipeline.outputs import atomic_output, claim_output
 from pipeline.record.mcap_io import JPEG_QUALITY, decode_jpeg, encode_jpeg
 from pipeline.sim.config import WorldConfig
 from pipeline.sim.render import SharedRenderer
@@ -109,10 +108,8 @@ def write_perception_set(
     from safetensors.numpy import save_file
 
     claim_output(out, "perception", force=force)  # before minutes of rendering
-    start = time.perf_counter()
     scenes = [perception_scene(world, config.seed, i) for i in range(config.scenes)]
     frames = through_dataset_codecs(render_perception_frames(world, teleop, scenes, progress), vcodec, int(round(world.physics.control_hz)))
-    seconds = time.perf_counter() - start
     with atomic_output(out, "perception", force=force) as tmp:
         save_file({"frames": frames}, str(tmp / FRAMES_FILE))
         atomic_write_json(tmp / SCENES_FILE, [s.to_dict() for s in scenes])
@@ -123,9 +120,7 @@ def write_perception_set(
             "frame_shape": list(frames.shape[1:]),
             "content": "pre-action ego frame (arms at the home pose) of each scene, labelled with its record",
             "codecs": f"JPEG q{JPEG_QUALITY} then {vcodec} {VIDEO_OPTIONS[vcodec]}",
-            "wall_s": round(seconds, 2),
-            "ms_per_scene": round(1000 * seconds / max(1, config.scenes), 2),
-        }
+        }  # no timings: the training stages read this folder, and its bytes follow params and seed alone (E-057)
         atomic_write_json(tmp / CARD_FILE, card)
     return card
 

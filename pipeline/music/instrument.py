@@ -53,7 +53,9 @@ class Instrument:
             ) from exc
 
     def to_dict(self) -> dict:
+        """The instrument as JSON values: notes, fundamentals (Hz), partial ratios."""
         return {"notes": list(self.notes), "fundamentals_hz": list(self.fundamentals_hz), "partial_ratios": list(self.partial_ratios)}
 
     def frequency(self, note: str) -> float:
+        """The fundamental (Hz) of `note`, one of the instrument's notes."""
         return self.fundamentals_hz[self.notes.index(note)]

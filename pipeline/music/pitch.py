@@ -30,4 +30,5 @@ def midi_to_hz(midi: float) -> float:
 
 
 def note_to_hz(name: str) -> float:
+    """Equal-tempered frequency (Hz, A4 = 440) of a scientific-pitch note name such as "C#5"."""
     return midi_to_hz(note_to_midi(name))

@@ -44,13 +44,16 @@ class NotePlan:
             raise ValueError(f"tempo_bpm must be in [20, 300], got {self.tempo_bpm}")
 
     def onset_s(self, note: Note) -> float:
+        """Seconds from the plan's start to `note`'s onset (lead-in + beats at the plan's tempo)."""
         return self.lead_in_s + note.onset_beats * 60.0 / self.tempo_bpm
 
     def to_dict(self) -> dict:
+        """The plan as JSON values."""
         return asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict) -> NotePlan:
+        """The plan `to_dict` wrote."""
         values = dict(data)
         values["notes"] = tuple(Note(**n) for n in values["notes"])
         return cls(**values)

@@ -4,8 +4,8 @@ subtracted, the new sound explained note by note), one note per strike, quantise
 
 It hears a re-strike of a still-ringing tube, a collision and a unison heard as its own onset
 where `pipeline.music.transcribe` (an energy-gain test) misses about a third of them (E-049).
-It is measured against clips whose every strike is known (`evaluation.cocreate.hearing_bench`,
-`tests/evaluation/test_hearing_targets.py`) and reported beside the panel's recogniser in every
+It is measured against clips whose every strike is known (`cocreation.hearing_bench`,
+`tests/cocreation/test_hearing_targets.py`) and reported beside the panel's recogniser in every
 study; the listeners adopt it once the panel is recalibrated on it (E-053: with every strike
 heard, the random-scatter control scores above its novelty band).
 """

@@ -80,6 +80,9 @@ class StrikeAnalyser:
         top = sample_rate / 2 - NYQUIST_MARGIN_HZ
         self.partials = [np.array([f0 * r for r in instrument.partial_ratios if f0 * r < top]) for f0 in instrument.fundamentals_hz]
         self.all_partials = np.concatenate(self.partials)
+        edges = np.cumsum([0] + [len(p) for p in self.partials])
+        m = len(self.all_partials)  # a note's columns of the all-partials basis: its cosines, then its sines
+        self._columns = [np.r_[lo:hi, m + lo : m + hi] for lo, hi in zip(edges, edges[1:])]
         self.floor = self._floor_energy()
 
     def _basis(self, freqs: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -87,17 +90,22 @@ class StrikeAnalyser:
         phase = 2 * np.pi * t[:, None] * freqs[None, :]
         return np.concatenate([np.cos(phase), np.sin(phase)], axis=1)
 
-    def _note_energy(self, x: np.ndarray, t: np.ndarray, note: int) -> float:
-        """Energy of `x` (n,) in the note's partials, each at any phase."""
-        basis = self._basis(self.partials[note], t)
+    def _note_bases(self, full: np.ndarray) -> list[np.ndarray]:
+        """Each note's basis (`_basis` of its partials on the same times), cut from the
+        all-partials basis `full`: the same values, the cosines and sines computed once a window."""
+        return [np.ascontiguousarray(full[:, cols]) for cols in self._columns]
+
+    @staticmethod
+    def _note_energy(x: np.ndarray, basis: np.ndarray) -> float:
+        """Energy of `x` (n,) in a note's partials (`basis`, from `_note_bases`), each at any phase."""
         fit = basis @ _solve(basis, x, 1e-9)
         return float(fit @ fit)
 
-    def _explained(self, x: np.ndarray, t: np.ndarray, note: int) -> np.ndarray:
-        """What of `x` the note explains, each partial free to drift in amplitude and phase across
-        the window (a linear term): a partial a little off the instrument's ratio, beating or
-        decaying is removed whole, not left to leak into a neighbour's bands."""
-        basis = self._basis(self.partials[note], t)
+    @staticmethod
+    def _explained(x: np.ndarray, t: np.ndarray, basis: np.ndarray) -> np.ndarray:
+        """What of `x` the note of `basis` explains, each partial free to drift in amplitude and
+        phase across the window (a linear term): a partial a little off the instrument's ratio,
+        beating or decaying is removed whole, not left to leak into a neighbour's bands."""
         basis = np.concatenate([basis, basis * t[:, None]], axis=1)
         return basis @ _solve(basis, x, 1e-9)
 
@@ -107,12 +115,16 @@ class StrikeAnalyser:
         n, hop = int(self.listen_s * self.sr), int(0.05 * self.sr)
         starts = sorted(range(0, max(1, len(self.y) - n + 1), hop), key=lambda k: float(np.mean(self.y[k : k + n] ** 2)))
         quiet = [self.y[k : k + n] for k in starts[:3]]
-        return np.array(
-            [np.median([self._note_energy(w, np.arange(len(w)) / self.sr, k) for w in quiet]) for k in range(len(self.partials))]
-        )
+        energies = [
+            [self._note_energy(w, b) for b in self._note_bases(self._basis(self.all_partials, np.arange(len(w)) / self.sr))] for w in quiet
+        ]
+        return np.array([np.median([e[k] for e in energies]) for k in range(len(self.partials))])
 
-    def _ringing(self, onset: int, previous_s: float | None, t_listen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(the ringing's continuation over the listening window, per-note ringing energy over it)."""
+    def _ringing(
+        self, onset: int, previous_s: float | None, t_listen: np.ndarray, listen_basis: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(the ringing's continuation over the listening window, per-note ringing energy over it);
+        `listen_basis`: the all-partials basis on `t_listen`."""
         a = max(0, onset - int(self.ringing_s * self.sr), int((previous_s + GUARD_S) * self.sr) if previous_s is not None else 0)
         b = onset - int(GUARD_S * self.sr)
         if b - a < int(MIN_RINGING_S * self.sr):
@@ -125,7 +137,7 @@ class StrikeAnalyser:
         ringing = per_sample * len(t_listen) >= RINGING_OVER_FLOOR * self.floor
         keep = np.repeat(ringing, np.diff(edges))
         coef = coef * np.concatenate([keep, keep])
-        return self._basis(self.all_partials, t_listen) @ coef, np.where(ringing, per_sample * len(t_listen), 0.0)
+        return listen_basis @ coef, np.where(ringing, per_sample * len(t_listen), 0.0)
 
     def new_notes(
         self, onset_s: float, previous_s: float | None, next_s: float | None, max_notes: int, chord_ratio: float
@@ -140,17 +152,19 @@ class StrikeAnalyser:
         if b - a < int(MIN_LISTEN_S * self.sr):
             return []
         t = (np.arange(a, b) - onset) / self.sr
-        ringing, ringing_energy = self._ringing(onset, previous_s, t)
+        full = self._basis(self.all_partials, t)
+        ringing, ringing_energy = self._ringing(onset, previous_s, t, full)
         residual = self.y[a:b] - ringing
         total = float(residual @ residual) + 1e-30
         out: list[NewNote] = []
+        bases = self._note_bases(full)
         for _ in range(max_notes):
-            energies = [self._note_energy(residual, t, k) for k in range(len(self.partials))]
+            energies = [self._note_energy(residual, b) for b in bases]
             best = int(np.argmax(energies))
             energy = energies[best]
             if out and energy < chord_ratio * out[0].energy:
                 break
-            explained = self._explained(residual, t, best)
+            explained = self._explained(residual, t, bases[best])
             half = len(t) // 2
             out.append(
                 NewNote(

@@ -34,6 +34,7 @@ class StructuredPlan:
     dynamics: str
 
     def to_dict(self) -> dict[str, Any]:
+        """The plan as JSON values (tuples as lists)."""
         data = asdict(self)
         data["human_seed"] = list(self.human_seed)
         data["available_notes"] = list(self.available_notes)

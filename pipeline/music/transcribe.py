@@ -27,6 +27,8 @@ SEARCH_CENTS = 40.0
 
 @dataclass(frozen=True)
 class TranscriberConfig:
+    """Onset picking and pitch assignment settings of the transcriber (thresholds, minimum gap in s, beat grid)."""
+
     onset_delta: float = 0.1  # librosa peak-pick threshold on the normalised onset strength
     min_gap_s: float = 0.06  # minimum time between two onsets
     subdivisions: int = 4  # beat grid: 4 = sixteenth notes in x/4
@@ -43,6 +45,9 @@ class TranscriberConfig:
 
 @dataclass(frozen=True)
 class TranscribedNote:
+    """One heard note: onset (s and beats), duration (beats), frequency F_s (Hz), nearest instrument note and
+    confidence."""
+
     onset_s: float
     onset_beats: float
     duration_beats: float
@@ -51,6 +56,7 @@ class TranscribedNote:
     confidence: float  # template margin (known instrument) or voicing share (yin), 0..1
 
     def to_dict(self) -> dict:
+        """The note as JSON values."""
         return asdict(self)
 
 

@@ -16,9 +16,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from pipeline.atomic import atomic_write_json, remove_stale_partials
-from pipeline.config_loading import config_to_dict
-from pipeline.outputs import own_output
+from infra.atomic import atomic_write_json, remove_stale_partials
+from infra.config_loading import config_to_dict
+from infra.outputs import own_output
 from pipeline.record.mcap_io import CorruptRecordingError, EpisodeRecord, read_episode, write_episode
 from pipeline.sim.config import WorldConfig
 from pipeline.teleop.config import TeleopConfig
@@ -28,6 +28,7 @@ MANIFEST_FORMAT = "copolicy-raw-manifest/1"
 
 
 def episode_filename(index: int) -> str:
+    """The MCAP file name of episode `index` in a collection folder."""
     return f"episode_{index:06d}.mcap"
 
 
@@ -55,12 +56,15 @@ def _collect_one(job: _Job) -> int:
 
 @dataclass(frozen=True)
 class CollectResult:
+    """What `collect` did: its manifest, episodes generated and reused from an earlier run, wall time (s)."""
+
     manifest: dict
     generated: int
     reused: int
     seconds: float
 
     def summary_line(self) -> str:
+        """The one line `copolicy collect` prints."""
         expert = self.manifest["expert"]
         rate = self.generated / self.seconds if self.seconds > 0 and self.generated else 0.0
         return (
@@ -99,6 +103,8 @@ def collect(
     progress: bool = True,
     force: bool = False,
 ) -> CollectResult:
+    """Record demonstrations `indices` of collection `seed` as MCAP sessions in `out_dir` (resumes its own
+    folder; sessions already written are kept), in `workers` processes, and write the manifest."""
     out_dir = own_output(out_dir, "collect", force=force)  # resumes its own collection; never writes into another folder
     for stale in remove_stale_partials(out_dir):
         print(f"collect: removed partial file {stale} from an interrupted run", file=sys.stderr)

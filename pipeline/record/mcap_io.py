@@ -18,8 +18,8 @@ import numpy as np
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
-from pipeline.atomic import atomic_open
-from pipeline.config_loading import config_to_dict
+from infra.atomic import atomic_open
+from infra.config_loading import config_to_dict
 from pipeline.record.schemas import CHANNELS
 from pipeline.sim.constraints import constraint_names
 from pipeline.sim.contacts import ContactEvent
@@ -51,6 +51,7 @@ def _ns(t_s: float) -> int:
 
 
 def encode_jpeg(frame_rgb: np.ndarray) -> bytes:
+    """An (H, W, 3) uint8 RGB frame as JPEG bytes at the recording quality."""
     ok, buf = cv2.imencode(".jpg", cv2.cvtColor(frame_rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
     if not ok:
         raise RuntimeError("JPEG encoding failed")

@@ -7,7 +7,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from pipeline.atomic import atomic_open
+from infra.atomic import atomic_open
 from pipeline.record.mcap_io import read_episode
 
 SCALE = 2
@@ -44,6 +44,7 @@ def contact_sheet(episode_paths: list[Path], columns: int = 4) -> np.ndarray:
 
 
 def write_contact_sheet(episode_paths: list[Path], png_path: Path | str, columns: int = 4) -> None:
+    """Write the first frames of `episode_paths` as one PNG grid of `columns` columns."""
     sheet = contact_sheet(episode_paths, columns)
     ok, buf = cv2.imencode(".png", cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
     if not ok:

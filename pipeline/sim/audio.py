@@ -25,6 +25,9 @@ RESIDUAL_AMPLITUDE_PER_DEG = 0.05
 
 @dataclass(frozen=True)
 class Excitation:
+    """One mallet strike as the synthesiser sees it: tube, time (s), amplitude and the contact's share of the
+    tube's length."""
+
     tube: int
     t_s: float
     amplitude: float

@@ -107,6 +107,8 @@ class CameraConfig:
 
 @dataclass(frozen=True)
 class PhysicsConfig:
+    """The simulation clock: MuJoCo timestep (s), control rate (Hz) and audio sample rate (Hz)."""
+
     timestep_s: float = 0.002
     control_hz: float = 20.0
     audio_rate_hz: int = 22050
@@ -118,6 +120,7 @@ class PhysicsConfig:
 
     @property
     def substeps(self) -> int:
+        """MuJoCo steps per control tick."""
         return round(1.0 / (self.control_hz * self.timestep_s))
 
 
@@ -192,6 +195,9 @@ class LayoutConfig:
 
 @dataclass(frozen=True)
 class WorldConfig:
+    """Everything the world is built from: rack, arms, camera, physics, sound, contacts, randomisation
+    and rack layouts."""
+
     rack: RackConfig = field(default_factory=RackConfig)
     arms: ArmConfig = field(default_factory=ArmConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)

@@ -38,10 +38,12 @@ class ContactEvent:
     muted: bool  # the tube's ringing is damped by this contact
 
     def to_dict(self) -> dict:
+        """The event as JSON values."""
         return asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict) -> ContactEvent:
+        """The event `to_dict` wrote."""
         values = dict(data)
         values["point_m"] = tuple(values["point_m"])
         return cls(**values)

@@ -12,6 +12,9 @@ SHAPES = ("box", "sphere", "cylinder")
 
 @dataclass(frozen=True)
 class Distractor:
+    """A visual-only object placed in the scene (never collides): shape, world position (m), MuJoCo size (m),
+    colour."""
+
     shape: str  # one of SHAPES
     position_m: tuple[float, float, float]  # world frame
     size_m: tuple[float, float, float]  # MuJoCo geom size (half-extents / radius, half-height)
@@ -22,9 +25,11 @@ class Distractor:
             raise ValueError(f"distractor shape: expected one of {SHAPES}, got {self.shape!r}")
 
     def to_dict(self) -> dict:
+        """The distractor as JSON values."""
         return asdict(self)
 
     def mjcf(self, index: int) -> str:
+        """The MJCF geom of this distractor, named `distractor<index>`."""
         size = {"box": self.size_m, "sphere": self.size_m[:1], "cylinder": self.size_m[:2]}[self.shape]
         return (
             f'<geom name="distractor{index}" class="visual" type="{self.shape}" pos="{" ".join(f"{v:.6g}" for v in self.position_m)}" '

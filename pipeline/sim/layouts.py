@@ -35,13 +35,16 @@ class RackLayout:
         RackConfig(notes=tuple(self.notes), spacing_m=float(self.spacing_m))
 
     def to_dict(self) -> dict:
+        """The layout as JSON values."""
         return {"notes": list(self.notes), "spacing_m": float(self.spacing_m)}
 
     @classmethod
     def from_dict(cls, data: dict) -> RackLayout:
+        """The layout `to_dict` wrote."""
         return cls(tuple(data["notes"]), float(data["spacing_m"]))
 
     def applied_to(self, rack: RackConfig) -> RackConfig:
+        """`rack` with this layout's notes and spacing."""
         return dataclasses.replace(rack, notes=tuple(self.notes), spacing_m=float(self.spacing_m))
 
 

@@ -28,6 +28,7 @@ OCCLUDER_HALF_SIZE_M = (0.004, 0.026, 0.16)
 
 
 def arm_base_position(config: WorldConfig, arm: str) -> np.ndarray:
+    """World position (m) of `arm`'s base ("left" at +y, "right" at -y)."""
     side = 1.0 if arm == "left" else -1.0
     return np.array([0.0, side * config.arms.base_separation_m / 2.0, config.arms.base_height_m])
 

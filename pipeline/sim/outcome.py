@@ -34,6 +34,7 @@ class StrikeOutcome:
     strike_time_s: float
 
     def to_dict(self) -> dict:
+        """The outcome as JSON values."""
         return asdict(self)
 
 

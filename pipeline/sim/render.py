@@ -68,6 +68,7 @@ class SharedRenderer:
         self.close()
 
     def close(self) -> None:
+        """Free the GL context (idempotent)."""
         if self._gl is not None:
             self._context.free()
             self._gl.free()

@@ -38,12 +38,14 @@ class Scene:
     layout: RackLayout | None = None  # the rack this scene is played on; None = the configured `world.rack`
 
     def to_dict(self) -> dict:
+        """The scene as JSON values (its layout included)."""
         data = asdict(self)
         data["layout"] = None if self.layout is None else self.layout.to_dict()
         return data
 
     @classmethod
     def from_dict(cls, data: dict) -> Scene:
+        """The scene `to_dict` wrote."""
         fields = dict(data)
         fields["vibrating"] = tuple(Vibration(**v) for v in fields["vibrating"])
         for key in ("rack_offset_m", "light_offset_m", "camera_offset_m", "camera_lookat_offset_m", "occluded", "detune_cents"):
@@ -59,6 +61,7 @@ class Scene:
 
     @property
     def vibrating_tubes(self) -> tuple[int, ...]:
+        """Indices of the tubes still ringing when the episode starts."""
         return tuple(v.tube for v in self.vibrating)
 
 

@@ -72,6 +72,7 @@ class ChimeWorld:
         self.close()
 
     def close(self) -> None:
+        """Release the world's renderer (idempotent)."""
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

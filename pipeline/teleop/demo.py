@@ -25,6 +25,9 @@ from pipeline.teleop.operator import InfeasibleStrike, ScriptedOperator, StrikeP
 
 @dataclass
 class Demonstration:
+    """One demonstration d = (O, N^r, c, tau) as recorded: the scene, the plan and its strike, frames,
+    joint states and commands (tau) per tick, contact events, the outcome and the audio."""
+
     episode_index: int
     seed: int
     scene: Scene

@@ -13,6 +13,9 @@ from pipeline.teleop.config import IKConfig
 
 @dataclass(frozen=True)
 class IKResult:
+    """A damped-least-squares IK solution: joint angles (6,) rad, position error (m), tool-axis error (deg),
+    whether it converged."""
+
     q: np.ndarray  # (6,) rad
     position_error_m: float
     axis_error_deg: float

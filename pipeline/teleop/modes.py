@@ -11,6 +11,9 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class StrikeMode:
+    """A way to strike a tube: travel direction through the contact (deg, rack frame), contact
+    height, mallet speed (m/s), handle pitch, and the jitter each demonstration draws around them."""
+
     name: str
     travel_yaw_deg: float  # direction of travel through the contact, rack frame
     height_fraction: float  # contact height along the tube, 0 = top end, 1 = bottom

@@ -35,11 +35,15 @@ class InfeasibleStrike(RuntimeError):
 
 
 def strike_timing(config: TeleopConfig, control_hz: float) -> StrikeTiming:
+    """The timing of a rendered strike (tick length, standoff, overshoot, retreat and return) for `config` at
+    `control_hz`."""
     return StrikeTiming(1.0 / control_hz, config.standoff_m, config.overshoot_m, config.retreat_s, config.return_s)
 
 
 @dataclass(frozen=True)
 class StrikePlan:
+    """How one note is struck: tube, strike mode, contact height and the task-space strike target."""
+
     tube: int
     mode: str
     height_fraction: float
@@ -48,11 +52,14 @@ class StrikePlan:
 
     @property
     def arm(self) -> str:
+        """The arm that strikes."""
         return self.target.arm
 
 
 @dataclass
 class ScheduledStrike:
+    """A strike placed in time: its note, plan, the start of its approach and the planned first touch (s)."""
+
     note_index: int
     plan: StrikePlan
     t_pre_s: float
@@ -61,6 +68,8 @@ class ScheduledStrike:
 
 @dataclass
 class Performance:
+    """A performed plan: joint targets (T, 12) rad at the control rate and the strikes scheduled in it."""
+
     commands: np.ndarray  # (T, 12) rad joint targets at the control rate
     strikes: list[ScheduledStrike]
 

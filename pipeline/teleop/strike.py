@@ -40,6 +40,7 @@ class StrikeTarget:
     speed_mps: float
 
     def handle_axis(self) -> np.ndarray:
+        """Unit vector (3,) of the mallet handle at contact: the travel direction tilted by the handle pitch."""
         axis = self.travel_dir + np.array([0.0, 0.0, self.handle_pitch])
         return axis / np.linalg.norm(axis)
 

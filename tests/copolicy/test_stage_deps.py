@@ -54,7 +54,7 @@ def test_stages_are_read_while_a_repro_beside_them_is_halfway_through_dvc_lock(t
 
 def test_the_parameter_loader_imports_no_implementation_code():
     files = {str(p) for p in import_closure(["copolicy.params"])}
-    heavy = {"pipeline/anchors/bank.py", "pipeline/dataset/build.py", "pipeline/dataset/perception.py", "pipeline/teleop/operator.py"}
+    heavy = {"cocreation/anchors/bank.py", "pipeline/dataset/build.py", "pipeline/dataset/perception.py", "pipeline/teleop/operator.py"}
     assert not files & heavy
     assert all(
         Path(f).name in {"__init__.py", "config.py", "config_loading.py", "params.py", "pitch.py", "modes.py", "styles.py"} for f in files
@@ -95,7 +95,7 @@ def test_dvc_status_sees_an_edit_to_an_imported_module_and_not_to_another(tmp_pa
 
     anchors = next(s for s in stages if s.name == "anchors")
     read = files_read_by(anchors.cmd)
-    imported, untouched = "pipeline/anchors/embedding.py", "training/trainer.py"
+    imported, untouched = "cocreation/anchors/embedding.py", "training/trainer.py"
     assert imported in read and untouched not in read
 
     (work / untouched).write_text((work / untouched).read_text() + "\n# an edit\n")

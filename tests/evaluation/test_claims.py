@@ -4,6 +4,7 @@ import numpy as np
 
 from evaluation.reporting.claims import claims_table, speed_claim
 from evaluation.reporting.collect import EvalRun, RunData
+from tests.helpers import trial_row
 
 
 def _runs(row: str, suite: str, rates: list[float], scenes: int, rng: np.random.Generator, latency_ms: float = 10.0) -> list[EvalRun]:
@@ -12,15 +13,16 @@ def _runs(row: str, suite: str, rates: list[float], scenes: int, rng: np.random.
     for seed, rate in enumerate(rates):
         hits = rng.random(scenes) < rate
         trials = [
-            {
-                "trial": j,
-                "acc_a": float(h),
-                "acc_t": 1.0 if h else 0.0,
-                "label": "none" if h else "E_vis",
-                "realised_mode": "front",
-                "timing_error_s": 0.0,
-                "group": "all",
-            }
+            trial_row(
+                controller=row,
+                suite=suite,
+                training_seed=seed,
+                trial=j,
+                acc_a=float(h),
+                acc_t=1.0 if h else 0.0,
+                label="none" if h else "E_vis",
+                timing_error_s=0.0,
+            )
             for j, h in enumerate(hits)
         ]
         samples = list(latency_ms * (1 + 0.05 * rng.standard_normal(20)))

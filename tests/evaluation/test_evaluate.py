@@ -4,7 +4,8 @@ import pyarrow.parquet as pq
 import pytest
 
 from evaluation.config import EvaluateConfig
-from evaluation.evaluate import ControllerSpec, evaluate
+from evaluation.controller_spec import ControllerSpec
+from evaluation.evaluate import evaluate
 
 FAST = EvaluateConfig(workers=1, latency_calls=3, latency_warmup=1, bootstrap=100)
 
@@ -33,7 +34,7 @@ def test_expert_evaluation_writes_trials_audio_and_metrics_and_resumes(
 
 
 def test_a_corrupt_finished_trial_is_reported_not_skipped(world_config, teleop_config, ablation_scenarios, tmp_path):
-    from pipeline.outputs import mark_output
+    from infra.outputs import mark_output
 
     out = tmp_path / "e"
     mark_output(out, "evaluate")  # an interrupted evaluate run's folder

@@ -1,19 +1,23 @@
 import numpy as np
 import pytest
 
-from evaluation.metrics import latency_summary, paired_acc_difference, striking_metrics
+from evaluation.metrics import latency_summary, striking_metrics
+from tests.helpers import trial_row
 
 
 def _rows(acc_a, acc_t):
     return [
-        {
-            "acc_a": a,
-            "acc_t": t,
-            "label": "none" if a else "E_vis",
-            "realised_mode": "front" if a else "no_contact",
-            "timing_error_s": 0.01 if a else float("nan"),
-        }
-        for a, t in zip(acc_a, acc_t)
+        trial_row(
+            trial=i,
+            acc_a=float(a),
+            acc_t=float(t),
+            success=bool(a),
+            reason="ok" if a else "no_contact",
+            label="none" if a else "E_vis",
+            realised_mode="front" if a else "no_contact",
+            timing_error_s=0.01 if a else float("nan"),
+        )
+        for i, (a, t) in enumerate(zip(acc_a, acc_t))
     ]
 
 
@@ -45,15 +49,3 @@ def test_confidence_intervals_shrink_with_more_trials_and_are_seeded():
 def test_freq_is_one_over_the_median_latency():
     s = latency_summary([0.01, 0.02, 0.03, 1.0], threads=1)
     assert s["median_ms"] == pytest.approx(25.0) and s["freq_hz"] == pytest.approx(40.0) and s["calls"] == 4
-
-
-def test_paired_difference_pairs_by_seed_and_trial_and_ignores_unpaired_trials():
-    full = [{**r, "trial": i % 4, "seed": i // 4} for i, r in enumerate(_rows([1] * 8, [1] * 8))]  # seeds 0, 1
-    variant = [{**r, "trial": i, "seed": 0} for i, r in enumerate(_rows([1, 0, 1, 0], [1] * 4))]  # seed 0 only
-    d = paired_acc_difference(full, variant, n_boot=500)
-    assert d["n_pairs"] == 4 and d["mean"] == pytest.approx(0.5)
-    assert d["ci95"][0] <= 0.5 <= d["ci95"][1] and d["ci95"][0] >= 0.0
-    same = paired_acc_difference(variant, variant, n_boot=200)
-    assert same["mean"] == 0.0 and same["ci95"] == [0.0, 0.0]
-    with pytest.raises(ValueError, match="no paired trials"):
-        paired_acc_difference(full, [{**variant[0], "seed": 7}])

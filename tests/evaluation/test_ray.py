@@ -10,7 +10,8 @@ import pytest
 import soundfile as sf
 
 from evaluation.config import EvaluateConfig
-from evaluation.evaluate import ControllerSpec, evaluate
+from evaluation.controller_spec import ControllerSpec
+from evaluation.evaluate import evaluate
 
 FAST = EvaluateConfig(workers=1, latency_calls=3, latency_warmup=1, bootstrap=100)
 TIMING = ("first_call_latency_s", "total_call_latency_s")

@@ -4,7 +4,8 @@ import shutil
 import pytest
 
 from evaluation.config import EvaluateConfig, LadderConfig, ProbeConfig
-from evaluation.evaluate import ControllerSpec, evaluate
+from evaluation.controller_spec import ControllerSpec
+from evaluation.evaluate import evaluate
 from evaluation.ladder import PolicyRung, run_ladder
 from evaluation.perception_probe import diagnose_perception
 
@@ -52,6 +53,9 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
     train = tmp_path / "train" / "gmp"
     train.mkdir(parents=True)
     (train / "0").symlink_to(tiny_checkpoint)
+    timing = tmp_path / "timing" / "gmp"  # `copolicy train --timing`: beside the run folder, never in it
+    timing.mkdir(parents=True)
+    (timing / "0.json").write_text(json.dumps({"policy": "gmp", "seed": 0, "wall_s": 1234.4, "samples_per_s": 56.78}))
     # a data-scaling point (the same checkpoint standing in for a 50 % run); the 100 % point is the gmp row's seed-0 run
     evaluate(
         ControllerSpec("policy", str(tiny_checkpoint)),
@@ -92,6 +96,8 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
         str(tmp_path / "none"),
         "--train",
         str(tmp_path / "train"),
+        "--timing",
+        str(tmp_path / "timing"),
         "--ladder",
         str(tmp_path / "ladder"),
         "--scaling",
@@ -119,6 +125,7 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
         "GR00T: not run",
         "| 2 × 1 | {0} |",
         "Training (default profile)",
+        "| 1234 | 56.8 |",  # the training table's wall s and samples/s, read from the timing file
         "Learnability ladder",
         "Perception diagnostic: did gmp see the target tube?",
         "| random-position | trained family | 2 |",
@@ -189,3 +196,27 @@ def test_latency_bars_say_how_much_faster_gmp_is():
     assert latency_label(row("gmp", 5.0), 5.0) == "5.0 ms  (200.0 Hz)"
     assert latency_label(row("bc_tokens", 2.5), 5.0) == "2.5 ms  (400.0 Hz)"  # a faster baseline gets no ratio
     assert latency_label(row("expert", 50.0), 5.0) == latency_label(row("expert", 50.0), None) == "50.0 ms  (20.0 Hz)"
+
+
+def test_training_times_come_from_the_timing_files_and_stay_blank_without_them(tmp_path):
+    from evaluation.reporting.collect import RunData, read_training
+    from evaluation.reporting.tables import training_table
+
+    for seed in (0, 1):
+        run = tmp_path / "train" / "gmp" / str(seed)
+        run.mkdir(parents=True)
+        metrics = {"policy": "gmp", "seed": seed, "steps": 4, "batch_size": 2, "parameters": 10, "final_val_loss": 1.0 + seed}
+        (run / "metrics.json").write_text(json.dumps(metrics))
+        (run / "curve.csv").write_text("step,train_loss,val_loss,lr\n1,2.0,,0.1\n")
+    timing = tmp_path / "timing" / "gmp"
+    timing.mkdir(parents=True)
+    for seed, wall in ((0, 100.0), (1, 300.0)):
+        (timing / f"{seed}.json").write_text(json.dumps({"wall_s": wall, "samples_per_s": wall / 10}))
+
+    def row(timing_root):
+        training, curves = read_training(tmp_path / "train", timing_root)
+        return training_table(RunData(evals=[], training=training, curves=curves))[0]
+
+    assert (row(tmp_path / "timing")["wall_s"], row(tmp_path / "timing")["samples_per_s"]) == (200.0, 20.0)
+    (timing / "1.json").unlink()  # one seed without its timing: no mean over the other alone
+    assert row(tmp_path / "timing")["wall_s"] is None and row(None)["wall_s"] is None and row(None)["val_loss_mean"] == 1.5

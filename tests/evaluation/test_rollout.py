@@ -16,7 +16,7 @@ from training.checkpoints import CheckpointError
 class Frozen:
     """Never moves: holds the measured pose."""
 
-    name, mode, n_action_steps = "frozen", "keyframe", 32
+    name, mode, n_action_steps, training_seed = "frozen", "keyframe", 32, None
 
     def begin(self, world, scenario):
         pass
@@ -28,16 +28,16 @@ class Frozen:
 def test_expert_strikes_are_clean_and_heard_in_tune(world_config, teleop_config, ablation_scenarios):
     for s in ablation_scenarios:
         row, audio, events = run_trial(world_config, teleop_config, s, ExpertController(teleop_config))
-        assert row["success"] and row["label"] == "none" and row["acc_t"] > 0.95, row
-        assert row["heard_notes"][0] == s.target_note and abs(row["timing_error_s"]) < 0.1
-        assert row["first_contact_s"] <= 0.006  # a strike that rebounds, far below a push (max_dwell_s)
+        assert row.success and row.label == "none" and row.acc_t > 0.95, row
+        assert row.heard_notes[0] == s.target_note and abs(row.timing_error_s) < 0.1
+        assert row.first_contact_s <= 0.006  # a strike that rebounds, far below a push (max_dwell_s)
         assert audio.dtype == np.float32 and any(e.kind == "strike" for e in events)
 
 
 def test_a_controller_that_never_moves_fails_with_a_semantic_label(world_config, teleop_config, ablation_scenarios):
     row, _, _ = run_trial(world_config, teleop_config, ablation_scenarios[0], Frozen())
-    assert not row["success"] and row["reason"] == "no_contact" and row["label"] == "E_sem"
-    assert row["acc_a"] == 0.0 and row["acc_t"] == 0.0 and row["realised_mode"] == "no_contact" and row["calls"] == 1
+    assert not row.success and row.reason == "no_contact" and row.label == "E_sem"
+    assert row.acc_a == 0.0 and row.acc_t == 0.0 and row.realised_mode == "no_contact" and row.calls == 1
 
 
 def test_striking_the_neighbouring_tube_is_a_localisation_error(world_config, teleop_config, ablation_scenarios):
@@ -47,7 +47,7 @@ def test_striking_the_neighbouring_tube_is_a_localisation_error(world_config, te
     expert = ExpertController(teleop_config)
 
     class PlaysNeighbour:
-        name, mode, n_action_steps = "neighbour", "keyframe", 32
+        name, mode, n_action_steps, training_seed = "neighbour", "keyframe", 32, None
 
         def begin(self, world, scenario):
             expert.begin(world, wrong)
@@ -56,7 +56,7 @@ def test_striking_the_neighbouring_tube_is_a_localisation_error(world_config, te
             return expert.act(observation)
 
     row, _, _ = run_trial(world_config, teleop_config, s, PlaysNeighbour())
-    assert row["reason"] == "wrong_tube_first" and row["label"] == "E_vis" and row["acc_t"] < 0.5
+    assert row.reason == "wrong_tube_first" and row.label == "E_vis" and row.acc_t < 0.5
 
 
 def test_error_labels_follow_their_definitions():
@@ -114,7 +114,7 @@ def test_checkpoint_controller_runs_a_trial_and_rejects_a_mismatched_variant(
     )  # LeRobot's config temp file is not left behind
     assert controller.name == "gmp" and controller.mode == "keyframe" and controller.action_space == "strike" and controller.horizon == 32
     row, _, _ = run_trial(world_config, teleop_config, ablation_scenarios[0], controller)
-    assert row["controller"] == "gmp" and row["calls"] == 1 and row["first_call_latency_s"] > 0
+    assert row.controller == "gmp" and row.calls == 1 and row.first_call_latency_s > 0
     with pytest.raises(CheckpointError, match="needs a 'diffusion' checkpoint"):
         PolicyController(tiny_checkpoint, "diffusion_ddim10")
     mode = PolicyController(tiny_checkpoint, "gmp_mode")  # the same weights, acting on the most likely component
@@ -153,7 +153,7 @@ def test_a_shared_renderer_gives_the_same_frames_and_trials(world_config, teleop
             own_row, own_audio, _ = run_trial(world_config, teleop_config, s, own)
             shared_row, shared_audio, _ = run_trial(world_config, teleop_config, s, shared, renderer=renderer)
             assert len(own.frames) == 4 and all(np.array_equal(a, b) for a, b in zip(own.frames, shared.frames))
-            assert json.dumps({k: v for k, v in own_row.items() if k not in timing}, sort_keys=True, default=str) == json.dumps(
-                {k: v for k, v in shared_row.items() if k not in timing}, sort_keys=True, default=str
+            assert json.dumps({k: v for k, v in own_row.to_dict().items() if k not in timing}, sort_keys=True, default=str) == json.dumps(
+                {k: v for k, v in shared_row.to_dict().items() if k not in timing}, sort_keys=True, default=str
             )
             assert np.array_equal(own_audio, shared_audio)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from evaluation.scenarios import Scenario, SuiteGroup, expand, load_suite, read_scenarios, write_scenarios
-from pipeline.config_loading import ConfigError
+from infra.config_loading import ConfigError
 from pipeline.sim.layouts import RackLayout
 from pipeline.sim.world import ChimeWorld
 from pipeline.teleop.operator import home_pose

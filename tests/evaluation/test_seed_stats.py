@@ -1,5 +1,7 @@
 """The seed-and-scene bootstrap on synthetic methods whose true accuracy and variances are known."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -14,22 +16,16 @@ from evaluation.seed_stats import (
     seed_scene,
     verdict,
 )
+from evaluation.trial_row import TrialRow
+from tests.helpers import trial_row
 
 
-def _rows(acc_a: np.ndarray, acc_t: np.ndarray | None = None, seeds=None) -> list[dict]:
+def _rows(acc_a: np.ndarray, acc_t: np.ndarray | None = None, seeds=None) -> list[TrialRow]:
     """Trial rows of a (k, m) matrix: row i is training seed `seeds[i]`, column j trial j."""
     acc_t = np.ones_like(acc_a, dtype=float) if acc_t is None else acc_t
     seeds = list(range(acc_a.shape[0])) if seeds is None else seeds
     return [
-        {
-            "seed": seeds[i],
-            "trial": j,
-            "acc_a": float(acc_a[i, j]),
-            "acc_t": float(acc_t[i, j]),
-            "label": "none",
-            "realised_mode": "front",
-            "timing_error_s": 0.0,
-        }
+        trial_row(training_seed=seeds[i], trial=j, acc_a=float(acc_a[i, j]), acc_t=float(acc_t[i, j]), timing_error_s=0.0)
         for i in range(acc_a.shape[0])
         for j in range(acc_a.shape[1])
     ]
@@ -108,11 +104,11 @@ def test_the_difference_pairs_scenes_and_resamples_each_methods_seeds_on_its_own
 
 def test_the_difference_uses_only_the_scenes_both_ran():
     a = seed_scene(_rows(np.ones((1, 6))))
-    b = seed_scene([r for r in _rows(np.zeros((1, 10))) if r["trial"] >= 4])
+    b = seed_scene([r for r in _rows(np.zeros((1, 10))) if r.trial >= 4])
     d = paired_difference(a, b, n_boot=200)
     assert d["n_scenes"] == 2 and d["mean"] == 1.0 and d["ci95"] == [1.0, 1.0] and verdict(d["ci95"]) == "reproduces"
     with pytest.raises(ValueError, match="share no scene"):
-        paired_difference(a, seed_scene([{**r, "trial": r["trial"] + 100} for r in _rows(np.ones((1, 3)))]))
+        paired_difference(a, seed_scene([dataclasses.replace(r, trial=r.trial + 100) for r in _rows(np.ones((1, 3)))]))
 
 
 def test_probability_of_improvement_is_one_for_dominance_and_a_half_for_equals():

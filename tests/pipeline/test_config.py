@@ -3,7 +3,7 @@ import pytest
 
 from copolicy.cli import build_parser, main
 from copolicy.params import load_params, resolve_params
-from pipeline.config_loading import ConfigError
+from infra.config_loading import ConfigError
 from pipeline.sim.constraints import CONSTRAINT_DIM, constraint_names, estimate_constraints
 
 

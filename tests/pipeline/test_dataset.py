@@ -72,6 +72,20 @@ def test_split_assignment_is_stable_and_proportional():
         assign_split(0, 0, {"train": 0.9, "val": 0.2, "test": 0.1}, 0)
 
 
+def test_stats_keys_are_sorted_at_every_level(built_dataset):
+    """LeRobot's `aggregate_stats` collects the keys in a set: unsorted, `meta/stats.json` followed the hash seed (E-057)."""
+    root, _ = built_dataset
+
+    def unsorted(node, where="stats"):
+        if not isinstance(node, dict):
+            return []
+        here = [where] if list(node) != sorted(node) else []
+        return here + [w for k, v in node.items() for w in unsorted(v, f"{where}.{k}")]
+
+    stats = json.loads((root / "meta" / "stats.json").read_text())
+    assert {"observation.state", "action"} <= set(stats) and not unsorted(stats)
+
+
 def test_dataset_card_and_info(built_dataset):
     root, _ = built_dataset
     card = (root / "README.md").read_text()

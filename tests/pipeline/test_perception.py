@@ -86,7 +86,8 @@ def test_the_perception_set_is_written_atomically_and_read_back(world_config, te
     assert not list(tmp_path.glob(".*partial"))
     again = tmp_path / "again"
     write_perception_set(again, world_config, teleop_config, PerceptionConfig(scenes=3, seed=3), "libsvtav1", progress=False)
-    assert (again / FRAMES_FILE).read_bytes() == (out / FRAMES_FILE).read_bytes()  # same params and seed, same bytes
+    for name in (FRAMES_FILE, SCENES_FILE, CARD_FILE):  # same params and seed, same bytes: the card keeps no timings
+        assert (again / name).read_bytes() == (out / name).read_bytes(), name
     empty = write_perception_set(tmp_path / "empty", world_config, teleop_config, PerceptionConfig(scenes=0), "libsvtav1", progress=False)
     assert empty["scenes"] == 0 and read_perception_set(tmp_path / "empty")[0].shape[0] == 0
 

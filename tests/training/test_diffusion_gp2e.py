@@ -7,8 +7,8 @@ import pytest
 import torch
 
 from tests.helpers import fit, train_killed_after_checkpoint
+from training.policies.contract import TrainingStage
 from training.policies.gp2e import GP2EConfig, GP2EPolicy
-from training.policies.segment_config import TrainingStage
 from training.registry import policy_spec
 from training.trainer import TrainConfig, build_policy, train
 

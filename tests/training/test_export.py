@@ -8,7 +8,7 @@ import torch
 
 from copolicy.cli import main
 from evaluation.controllers import Observation, PolicyController
-from pipeline.onnx_runtime import cpu_session
+from infra.onnx_runtime import cpu_session
 from training.export import EXPORT_INFO, ONNX_FILE, ExportConfig, export_graph, export_onnx, run_session
 
 

@@ -30,7 +30,7 @@ def _fit(head, steps=600):
     optimizer = torch.optim.Adam(head.parameters(), lr=3e-2)
     for _ in range(steps):
         optimizer.zero_grad()
-        loss, _ = head.loss(z, target, 0.0)
+        loss, _ = head.loss(z, target)
         loss.backward()
         optimizer.step()
     return modes, head

@@ -34,3 +34,29 @@ def test_an_optimizer_other_than_adamw_is_refused_by_name():
     object.__setattr__(config, "get_optimizer_preset", lambda: AdamConfig())
     with pytest.raises(TypeError, match="GMPConfig.get_optimizer_preset\\(\\): the trainer runs AdamW, got AdamConfig"):
         make_optimizer(torch.nn.Linear(3, 2), config, "foreach")
+
+
+def test_every_registered_policy_meets_the_contract_and_a_policy_that_does_not_is_named(built_dataset):
+    """What the trainer and the controllers use of a policy (training/policies/contract.py), asked of
+    every registry variant as built for the dataset, and the error for one that lacks a member."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDatasetMetadata
+
+    from training.policies.contract import CopolicyPolicy, check_policy
+    from training.registry import POLICIES
+    from training.trainer import TrainConfig, build_policy
+
+    meta = LeRobotDatasetMetadata("copolicy/chime", root=built_dataset[0])
+    for name in POLICIES:
+        policy, _, _, config = build_policy(TrainConfig(policy=name), meta)  # build_policy runs check_policy
+        assert isinstance(policy, CopolicyPolicy), name
+        assert config.mode in ("keyframe", "chunk", "refine") and config.training_stages(10)[-1].mode == config.mode, name
+
+    class NoReadOuts(torch.nn.Module):
+        config = policy.config
+        image_key = "observation.image"
+
+        def forward(self, batch):
+            return batch
+
+    with pytest.raises(TypeError, match=r"'bare'.*lacks predict_action_chunk, reset, image_feature, aux_heads"):
+        check_policy(NoReadOuts(), "bare")

@@ -145,8 +145,13 @@ def test_the_diffusion_warm_up_schedule_is_chi_et_al_s():
     assert not EMASchedule().enabled and EMASchedule(decay=0.5).enabled
     with pytest.raises(ValueError, match="ema decay"):
         EMASchedule(decay=1.0)
-    assert ema_schedule(0.9, type("C", (), {"ema_power": 0.75})()).power == 0.75
-    assert ema_schedule(0.9, object()) == EMASchedule(decay=0.9)
+    from training.policies.contract import PolicyConfigContract
+
+    class OwnSchedule(PolicyConfigContract):  # a config asking for Diffusion Policy's EMA recipe
+        ema_power = 0.75
+
+    assert ema_schedule(0.9, OwnSchedule()).power == 0.75
+    assert ema_schedule(0.9, PolicyConfigContract()) == EMASchedule(decay=0.9)  # the contract's default: the run's constant decay
 
 
 def test_the_weight_average_follows_its_schedule():

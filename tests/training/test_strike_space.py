@@ -69,7 +69,7 @@ def test_a_strike_space_gmp_fits_its_demonstrations_and_executes_them_as_joint_s
             errors.append(np.abs(segment - sample["action"][0].numpy()).max())
     assert max(errors) < 0.15, errors  # the rendered strike follows the demonstrated segment after fitting
     row, _, _ = run_trial(world_config, teleop_config, ablation_scenarios[0], controller)
-    assert row["calls"] == 1 and row["controller"] == "gmp"
+    assert row.calls == 1 and row.controller == "gmp"
 
 
 def test_auxiliary_targets_are_the_recorded_rack_pose_and_camera_jitter(built_dataset):
@@ -205,5 +205,5 @@ def test_a_refine_policy_re_predicts_on_each_approach_frame_then_holds_its_last_
     expected = [
         scenario.onset_s - k * dt for k in range(teleop_config.horizon_steps) if k == 0 or scenario.onset_s - k * dt >= REFINE_LEAD_S
     ]
-    assert row["calls"] == teleop_config.horizon_steps  # one act() a tick; forward passes only on the approach
+    assert row.calls == teleop_config.horizon_steps  # one act() a tick; forward passes only on the approach
     assert np.allclose(forward, expected, atol=1e-5) and len(forward) > 1

@@ -1,13 +1,15 @@
 import csv
 import json
+import random
 import shutil
 
+import numpy as np
 import pytest
 import torch
 from safetensors.torch import load_file
 
 from tests.helpers import train_killed_after_checkpoint
-from training.policies.segment_config import TrainingStage
+from training.policies.contract import TrainingStage
 from training.trainer import RUN_INFO, TrainConfig, _lr_lambda, train
 
 SMALL = {
@@ -31,9 +33,20 @@ def test_training_is_deterministic_and_resumes_exactly(built_dataset, tmp_path, 
     root, _ = built_dataset
     config = TrainConfig(steps=6, batch_size=2, val_every=3, checkpoint_every=3, warmup_steps=2, threads=1, overrides=SMALL)
     a = train(root, tmp_path / "a", config, progress=False)
+    random.seed(7), np.random.seed(7)  # as another process would start: its global generators elsewhere
     b = train(root, tmp_path / "b", config, progress=False)
     wa, wb = weights(tmp_path / "a"), weights(tmp_path / "b")
     assert all(torch.equal(wa[k], wb[k]) for k in wa) and a["final_train_loss"] == b["final_train_loss"]
+    # every file of the two runs byte-equal, the checkpoint's generator states and metrics.json included
+    # (E-057: stages downstream read the folder, so a retrained run must hash as it did)
+    files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(tmp_path / "b") for p in (tmp_path / "b").rglob("*") if p.is_file())
+    assert [f for f in files if (tmp_path / "a" / f).read_bytes() != (tmp_path / "b" / f).read_bytes()] == []
+    assert (
+        a["timing"]["wall_s"] > 0
+        and a["timing"]["samples_per_s"] > 0
+        and "wall_s" not in json.loads((tmp_path / "a" / "metrics.json").read_text())
+    )
     # the same run killed right after its step-3 checkpoint, then started again
     train_killed_after_checkpoint(monkeypatch, 3, root, tmp_path / "c", config, progress=False)
     assert not (tmp_path / "c" / "model").exists()
@@ -246,7 +259,7 @@ def test_auto_precision_uses_bf16_only_where_the_cpu_computes_it_natively(monkey
 
 def test_every_adamw_path_makes_the_same_update_and_a_resumed_state_keeps_the_chosen_path():
     from training.config import ADAMW_IMPLS
-    from training.policies.segment_config import TrainerPresetsMixin
+    from training.policies.contract import TrainerPresetsMixin
     from training.trainer import make_optimizer, set_adamw_impl
 
     class Hyper(TrainerPresetsMixin):  # a policy config's optimizer fields, nothing else

@@ -5,7 +5,7 @@ import pytest
 import torch
 from torchvision.models.swin_transformer import ShiftedWindowAttention
 
-from pipeline.onnx_runtime import cpu_session
+from infra.onnx_runtime import cpu_session
 from training.policies.gsa import GSAConfig, SwinStream
 from training.policies.window_attention import MASKED, CachedWindowAttention, shift_mask
 

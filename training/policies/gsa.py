@@ -29,6 +29,9 @@ POOLS = ("mean", "keypoints")
 
 @dataclass(frozen=True)
 class GSAConfig:
+    """GSA encoder sizes: input resolution (px), the Swin and DenseNet streams, the attention width and heads,
+    pooling, and the three ablation switches."""
+
     image_size: int = 128  # frames are resized to image_size x image_size
     swin_dim: int = 32  # channels after the 4x4 patch embedding; doubles at the patch merge
     swin_depths: tuple[int, int] = (2, 2)
@@ -55,6 +58,7 @@ class GSAConfig:
 
     @property
     def grid(self) -> int:
+        """Side of the streams' common token grid: image_size / 8."""
         return self.image_size // 8
 
 
@@ -79,6 +83,7 @@ class SwinStream(nn.Module):
         )
 
     def forward(self, x: Tensor) -> Tensor:
+        """F2 (B, N, Cs): the Swin stream's tokens of images (B, 3, H, W) on the g x g grid."""
         f = self.embed(x).permute(0, 2, 3, 1)  # channels last
         f = self.stage2(self.merge(self.stage1(f)))
         return f.flatten(1, 2)
@@ -101,6 +106,7 @@ class DenseStream(nn.Module):
         self.out_dim = c1 // 2 + cfg.dense_layers[1] * cfg.dense_growth
 
     def forward(self, x: Tensor) -> Tensor:
+        """F1 (B, C1, g, g): the DenseNet stream's feature map of images (B, 3, H, W)."""
         return self.body(self.stem(x))
 
 
@@ -115,6 +121,7 @@ class AWCA(nn.Module):
         )
 
     def forward(self, f: Tensor) -> Tensor:
+        """F1 (B, C, h, w) reweighted per channel from a learned mix of its average and max pools."""
         a = torch.sigmoid(self.mix)
         pooled = a * f.mean((2, 3)) + (1 - a) * f.amax((2, 3))
         return f * torch.sigmoid(self.mlp(pooled))[:, :, None, None]
@@ -132,6 +139,7 @@ class PSNL(nn.Module):
         self.gamma = nn.Parameter(torch.zeros(1))
 
     def forward(self, f: Tensor) -> Tensor:
+        """F (B, C, h, w) plus gamma x a second-order non-local term over its 2 x 2 patches (shape kept)."""
         b, _, h, w = f.shape
         x = self.reduce(f)  # (B, r, h, w)
         patches = nn.functional.avg_pool2d(x, 2)  # (B, r, h/2, w/2)
@@ -159,6 +167,8 @@ class GuidedAttention(nn.Module):
         self.out = nn.Linear(dim, dim)
 
     def forward(self, q: Tensor, k: Tensor, v: Tensor) -> Tensor:
+        """G (B, N, d): the queries (B, N, d) attending to keys and values (B, N, d), heads split, with the
+        relative-position bias."""
         b, n, d = q.shape
         split = lambda t: t.view(b, -1, self.heads, self.d_k).transpose(1, 2)  # noqa: E731
         # The queries (N x d_k) are scaled instead of the scores (N x N), and the bias is added in place
@@ -183,6 +193,7 @@ class SpatialSoftmax(nn.Module):
         self.log_temperature = nn.Parameter(torch.zeros(1))
 
     def forward(self, tokens: Tensor) -> Tensor:
+        """Keypoints (B, 2C): per channel of tokens (B, N, C) the softmax-weighted mean (x, y) on the grid."""
         weights = torch.softmax(tokens / self.log_temperature.exp(), dim=1)  # (B, N, C)
         return (weights.transpose(1, 2) @ self.coords).flatten(1)  # (B, C, 2) -> (B, 2C)
 
@@ -211,6 +222,8 @@ class GSAEncoder(nn.Module):
         self.out_dim = pooled + local_dim if cfg.use_gsa else query_dim + local_dim
 
     def forward(self, image: Tensor) -> Tensor:
+        """h (B, D) of images (B, 3, H, W) in [0, 1]: the pooled guided term and the average of F1 (or, with
+        use_gsa False, the two pooled streams)."""
         if image.shape[-1] != self.cfg.image_size or image.shape[-2] != self.cfg.image_size:
             image = nn.functional.interpolate(image, size=(self.cfg.image_size,) * 2, mode="bilinear", align_corners=False)
         f2 = self.swin(image) if self.swin is not None else None  # (B, N, Cs)

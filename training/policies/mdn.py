@@ -16,11 +16,25 @@ from torch.distributions import Categorical, Independent, LowRankMultivariateNor
 
 
 class MixtureDensityHead(nn.Module):
-    def __init__(self, in_dim: int, out_dim: int, num_components: int = 6, min_scale: float = 1e-3, lowrank_rank: int = 0):
+    """K components over the flattened segment (D = `out_dim`) from a latent (B, `in_dim`).
+    `mean_weight` (lambda) and `inference` are the defaults of `loss` and `predict`, set from the
+    policy's config so that the policy asks the head nothing per call."""
+
+    def __init__(
+        self,
+        in_dim: int,
+        out_dim: int,
+        num_components: int = 6,
+        min_scale: float = 1e-3,
+        lowrank_rank: int = 0,
+        mean_weight: float = 0.0,
+        inference: str = "mode",
+    ):
         super().__init__()
         if num_components < 1 or out_dim < 1:
             raise ValueError(f"num_components and out_dim must be >= 1, got {num_components}, {out_dim}")
         self.out_dim, self.k, self.min_scale, self.rank = out_dim, num_components, min_scale, lowrank_rank
+        self.mean_weight, self.inference = mean_weight, inference
         self.logits = nn.Linear(in_dim, num_components)
         self.means = nn.Linear(in_dim, num_components * out_dim)
         self.scales = nn.Linear(in_dim, num_components * out_dim)
@@ -37,6 +51,7 @@ class MixtureDensityHead(nn.Module):
         return logits, means, scales, factor
 
     def distribution(self, z: Tensor) -> MixtureSameFamily:
+        """p(tau | z) as a torch distribution over (D,) per row of z (B, in_dim)."""
         logits, means, scales, factor = self.parameters_of(z)
         if factor is None:
             components = Independent(Normal(means, scales), 1)
@@ -51,8 +66,10 @@ class MixtureDensityHead(nn.Module):
         log_normal = -0.5 * (z**2).sum(-1) - torch.log(scales).sum(-1) - 0.5 * means.shape[-1] * math.log(2 * math.pi)
         return torch.logsumexp(torch.log_softmax(logits, -1) + log_normal, dim=-1)
 
-    def loss(self, z: Tensor, target: Tensor, mean_weight: float) -> tuple[Tensor, dict]:
-        """L = -log p(target)/D + lambda·mean((sum_k pi_k mu_k - target)^2); target (B, D)."""
+    def loss(self, z: Tensor, target: Tensor, mean_weight: float | None = None) -> tuple[Tensor, dict]:
+        """L = -log p(target)/D + lambda·mean((sum_k pi_k mu_k - target)^2); target (B, D);
+        lambda = `mean_weight`, else the head's own."""
+        mean_weight = self.mean_weight if mean_weight is None else mean_weight
         dist = self.distribution(z)
         nll = -dist.log_prob(target) / self.out_dim
         expectation = dist.mean
@@ -60,8 +77,10 @@ class MixtureDensityHead(nn.Module):
         loss = (nll + mean_weight * mse).mean()
         return loss, {"nll_per_dim": nll.mean().item(), "mean_mse": mse.mean().item()}
 
-    def predict(self, z: Tensor, inference: str) -> Tensor:
-        """One forward pass: the most likely component's mean ('mode') or the mixture mean ('mean'). (B, D)."""
+    def predict(self, z: Tensor, inference: str | None = None) -> Tensor:
+        """One forward pass: the most likely component's mean ('mode') or the mixture mean ('mean'),
+        `inference` or else the head's own. (B, D)."""
+        inference = self.inference if inference is None else inference
         logits, means, _, _ = self.parameters_of(z)
         if inference == "mean":
             return (torch.softmax(logits, -1)[..., None] * means).sum(1)
@@ -77,9 +96,11 @@ class MSEHead(nn.Module):
         super().__init__()
         self.out = nn.Linear(in_dim, out_dim)
 
-    def loss(self, z: Tensor, target: Tensor, mean_weight: float = 0.0) -> tuple[Tensor, dict]:
+    def loss(self, z: Tensor, target: Tensor) -> tuple[Tensor, dict]:
+        """Mean squared error of the prediction against `target` (B, D)."""
         mse = ((self.out(z) - target) ** 2).mean()
         return mse, {"mse": mse.item()}
 
-    def predict(self, z: Tensor, inference: str = "mean") -> Tensor:
+    def predict(self, z: Tensor) -> Tensor:
+        """The prediction (B, D)."""
         return self.out(z)

@@ -31,10 +31,13 @@ def full_precision(x: Tensor):
 
 
 class ReadOutMixin:
+    """The training-only read-outs of a policy's image feature (module docstring); the policy supplies
+    `image_key` and `image_feature`."""
+
     def _init_read_outs(self, config, feature_dim: int) -> None:
         """One linear read-out (feature_dim -> target dim) per auxiliary weight > 0 in `config`."""
         for name, _, weight, dim in READ_OUTS:
-            setattr(self, name, nn.Linear(feature_dim, dim) if getattr(config, weight, 0.0) > 0 else None)
+            setattr(self, name, nn.Linear(feature_dim, dim) if getattr(config, weight) > 0 else None)
 
     def aux_heads(self) -> list[tuple[str, nn.Module, str, float]]:
         """(name, read-out, batch key, weight) of the auxiliary perception losses this policy has."""

@@ -19,6 +19,9 @@ from training.policies.read_outs import ReadOutMixin, full_precision
 
 
 class SegmentPolicyMixin(ReadOutMixin):
+    """The one-frame segment policy's inputs, conditioning and fusion, the action queue and the read-outs (module
+    docstring)."""
+
     def _init_io(self, config) -> None:
         self.image_key = next(iter(config.image_features))
         self.action_dim = config.action_feature.shape[0]
@@ -39,9 +42,11 @@ class SegmentPolicyMixin(ReadOutMixin):
         self._init_read_outs(config, encoder_dim)
 
     def get_optim_params(self) -> dict:
+        """Every parameter (one AdamW group)."""
         return self.parameters()
 
     def reset(self) -> None:
+        """Empty the action queue (a new episode)."""
         self._queue.clear()
 
     @staticmethod
@@ -83,19 +88,21 @@ class SegmentPolicyMixin(ReadOutMixin):
         (`train.precision: bf16`) the encoder runs in bf16; the head, read-outs and losses in fp32."""
         z, h = self._latent_and_feature(batch)
         with full_precision(z):
-            loss, info = self.head.loss(z.float(), batch[ACTION].flatten(1), getattr(self.config, "mean_weight", 0.0))
+            loss, info = self.head.loss(z.float(), batch[ACTION].flatten(1))
             aux_loss, aux_info = self.read_out_loss(h.float(), batch)
         return loss + aux_loss, {**info, **aux_info}
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
         """The whole segment (B, H, A) in one forward pass."""
-        flat = self.head.predict(self._latent(batch), getattr(self.config, "inference", "mean"))
+        flat = self.head.predict(self._latent(batch))
         return flat.view(flat.shape[0], self.config.horizon, self.action_dim)
 
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
-        if getattr(self.config, "action_space", "joints") != "joints":
+        """The next joint target (B, 12) from the queue, refilled by one forward pass when empty; joint-space
+        policies only."""
+        if self.config.action_space != "joints":
             raise NotImplementedError(
                 f"{self.name}: a {self.config.action_space!r}-space policy has no per-tick action; "
                 "execute it with evaluation.controllers.PolicyController (it renders the strike with the arm model)"

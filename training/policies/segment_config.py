@@ -1,9 +1,8 @@
 """Config members every copolicy segment policy shares (used beside LeRobot's PreTrainedConfig):
-one observation step, an action segment of `horizon` steps, the optimizer the trainer runs, and the
-training-stage schedule (one stage unless a recipe says otherwise).
-`SegmentPolicyConfig` declares the fields and checks GMP, BC and GP2E share; LeRobot-based configs
-(Diffusion Policy, ACT) take the mixins, their dataclass supplying horizon, mode, optimizer_lr and
-optimizer_weight_decay."""
+one observation step and an action segment of `horizon` steps in the joint or the strike action
+space, on top of the policy contract (`training.policies.contract`).
+`SegmentPolicyConfig` declares the fields and checks GMP, BC and GP2E share; the LeRobot-based
+configs (Diffusion Policy, ACT) take `PolicyConfigContract` and the action-space constants."""
 
 from __future__ import annotations
 
@@ -12,20 +11,8 @@ from typing import ClassVar
 
 from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
-from lerobot.optim.optimizers import AdamWConfig
 
-
-@dataclass(frozen=True)
-class TrainingStage:
-    """Steps [start_step, next stage's start) train on `mode` samples at `lr_scale` x the schedule,
-    with parameters whose names start with one of `frozen` held fixed."""
-
-    name: str
-    start_step: int
-    mode: str
-    lr_scale: float = 1.0
-    frozen: tuple[str, ...] = ()
-
+from training.policies.contract import PolicyConfigContract
 
 ACTION_SPACES = ("joints", "strike")
 MODES = ("keyframe", "chunk", "refine")
@@ -34,29 +21,12 @@ REFINE_LEAD_S = 0.3  # refine: training frames and re-calls up to this long (s) 
 
 
 def check_mode(policy: str, mode: str) -> None:
+    """Raise ValueError naming `policy` unless `mode` is one of MODES."""
     if mode not in MODES:
         raise ValueError(f"{policy}.mode: expected one of {MODES}, got {mode!r}")
 
 
-class TrainerPresetsMixin:
-    """The optimizer and schedule presets of every copolicy policy config, as `training.trainer` runs them.
-
-    The trainer builds AdamW from `get_optimizer_preset()` (lr, betas, eps, weight decay, gradient
-    clipping; the config supplies `optimizer_lr` and `optimizer_weight_decay`). The learning-rate
-    schedule is the training recipe's, the same for every method (`train.warmup_steps` of linear
-    warm-up, cosine decay to 5 % of the peak at `train.steps`, times each training stage's
-    `lr_scale`), recorded in every saved model's `copolicy_policy.json`; a config carries none, so
-    it claims no schedule that did not run. List this mixin before a LeRobot config class so that
-    its presets win."""
-
-    def get_optimizer_preset(self) -> AdamWConfig:
-        return AdamWConfig(lr=self.optimizer_lr, weight_decay=self.optimizer_weight_decay)
-
-    def get_scheduler_preset(self) -> None:
-        return None
-
-
-class SegmentConfigMixin(TrainerPresetsMixin):
+class SegmentConfigMixin(PolicyConfigContract):
     """`action_space` "joints": the segment tau (horizon, 12) rad; "strike": the task-space strike
     (1, 8) (`pipeline.teleop.strike.StrikeTarget`), rendered to joints by the robot's own IK at
     execution, so it needs horizon = n_action_steps = 1, and mode "keyframe" (one call on the
@@ -65,6 +35,7 @@ class SegmentConfigMixin(TrainerPresetsMixin):
     approach and re-rendering the rest of the strike)."""
 
     def validate_action_space(self, policy: str) -> None:
+        """Raise ValueError naming `policy` for an unknown action space or a mode/horizon it cannot run."""
         if self.action_space not in ACTION_SPACES:
             raise ValueError(f"{policy}.action_space: expected one of {ACTION_SPACES}, got {self.action_space!r}")
         if self.action_space == "joints" and self.mode == "refine":
@@ -84,18 +55,18 @@ class SegmentConfigMixin(TrainerPresetsMixin):
 
     @property
     def observation_delta_indices(self) -> None:
+        """None: one observation step."""
         return None
 
     @property
     def action_delta_indices(self) -> list[int]:
+        """The `horizon` action steps a sample's target spans, from its frame on."""
         return list(range(self.horizon))
 
     @property
     def reward_delta_indices(self) -> None:
+        """None: no rewards."""
         return None
-
-    def training_stages(self, total_steps: int) -> tuple[TrainingStage, ...]:
-        return (TrainingStage("train", 0, self.mode),)
 
 
 def _segment_normalization() -> dict[str, NormalizationMode]:
@@ -139,6 +110,7 @@ class SegmentPolicyConfig(SegmentConfigMixin, PreTrainedConfig):
             raise ValueError(f"{self.policy_name}.n_action_steps must be in [1, horizon={self.horizon}], got {self.n_action_steps}")
 
     def validate_features(self) -> None:
+        """Raise ValueError unless the features are one image, the environment state and an action."""
         if len(self.image_features) != 1:
             raise ValueError(f"{self.policy_name} needs exactly one image input, got {list(self.image_features)}")
         if self.env_state_feature is None:

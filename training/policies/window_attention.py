@@ -47,6 +47,8 @@ class CachedWindowAttention(ShiftedWindowAttention):
 
     def forward(self, x: Tensor) -> Tensor:
         # Plain ints (constants when traced for ONNX: the mask is then a graph constant) and -1 for the batch.
+        """Torchvision's shifted-window attention of x (B, H, W, C), with the relative-position index and shift
+        mask computed once per shape."""
         height, width, c = (int(d) for d in x.shape[1:])
         wh, ww = self.window_size
         if height % wh or width % ww:

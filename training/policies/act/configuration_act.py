@@ -9,14 +9,15 @@ from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
 from lerobot.policies.act.configuration_act import ACTConfig
 
-from training.policies.segment_config import TrainerPresetsMixin
+from training.policies.contract import PolicyConfigContract
+from training.policies.segment_config import STRIKE_MODES
 
 BACKBONE_NORMS = ("group", "frozen_batch")
 
 
 @PreTrainedConfig.register_subclass("copolicy_act")
 @dataclass
-class CopolicyACTConfig(TrainerPresetsMixin, ACTConfig):
+class CopolicyACTConfig(PolicyConfigContract, ACTConfig):
     """ACT predicting the task-space strike (8,) as a chunk of one (`chunk_size` = 1).
 
     `backbone_norm` "group": every `FrozenBatchNorm2d` of the ResNet backbone becomes a trainable
@@ -28,6 +29,7 @@ class CopolicyACTConfig(TrainerPresetsMixin, ACTConfig):
 
     chunk_size: int = 1
     n_action_steps: int = 1
+    mode: str = "keyframe"  # or "refine" (a strike-space policy: training.policies.segment_config.STRIKE_MODES)
     pretrained_backbone_weights: str | None = None
     backbone_norm: str = "group"
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the pooled backbone feature
@@ -43,6 +45,8 @@ class CopolicyACTConfig(TrainerPresetsMixin, ACTConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.mode not in STRIKE_MODES:
+            raise ValueError(f"copolicy_act.mode: a strike-space policy trains in one of {STRIKE_MODES}, got {self.mode!r}")
         if self.backbone_norm not in BACKBONE_NORMS:
             raise ValueError(f"copolicy_act.backbone_norm: expected one of {BACKBONE_NORMS}, got {self.backbone_norm!r}")
         if self.chunk_size != 1 or self.n_action_steps != 1:
@@ -56,6 +60,7 @@ class CopolicyACTConfig(TrainerPresetsMixin, ACTConfig):
 
     @property
     def action_space(self) -> str:
+        """Always "strike": ACT here predicts the task-space strike."""
         return "strike"
 
     @property

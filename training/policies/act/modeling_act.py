@@ -60,6 +60,8 @@ class CopolicyACTPolicy(ReadOutMixin, ACTPolicy):
         return batch
 
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
+        """ACT's loss on a normalised batch (L1 on the strike, plus the KL term when its VAE is on) plus the
+        read-outs' losses on the pooled backbone feature; (loss, logged terms)."""
         batch = self._inputs(batch)
         self._captured.clear()
         actions_hat, (mu, log_sigma_x2) = self.model(batch)
@@ -83,6 +85,7 @@ class CopolicyACTPolicy(ReadOutMixin, ACTPolicy):
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor]) -> Tensor:
+        """The predicted strike (B, 1, 8) for a normalised batch, in eval mode."""
         self.eval()
         actions = self.model(self._inputs({k: v for k, v in batch.items() if k != ACTION}))[0]
         self._captured.clear()

@@ -27,6 +27,7 @@ class ResNetEncoder(nn.Module):
         self.register_buffer("std", torch.tensor(IMAGENET_STD)[None, :, None, None], persistent=False)
 
     def forward(self, image: Tensor) -> Tensor:
+        """The ResNet-18 feature (B, 512) of images (B, 3, H, W) in [0, 1], resized and ImageNet-normalised."""
         image = nn.functional.interpolate(image, size=(self.image_size,) * 2, mode="bilinear", align_corners=False)
         return self.net((image - self.mean) / self.std)
 
@@ -47,6 +48,7 @@ class TokenEncoder(nn.Module):
         self.out_dim = d
 
     def forward(self, image: Tensor) -> Tensor:
+        """The class-token feature (B, d) of a transformer over the image's patch tokens (DROID-adapted BC)."""
         image = nn.functional.interpolate(image, size=(self.image_size,) * 2, mode="bilinear", align_corners=False)
         tokens = self.patch(image).flatten(2).transpose(1, 2)
         tokens = torch.cat([self.cls.expand(tokens.shape[0], -1, -1), tokens], 1) + self.pos
@@ -57,6 +59,9 @@ ENCODER_CLASSES = {"resnet": lambda c: ResNetEncoder(c.image_size), "tokens": To
 
 
 class BCPolicy(SegmentPolicyMixin, PreTrainedPolicy):
+    """Behaviour cloning baseline: a ResNet-18 or patch-token encoder, the shared conditioning and an MSE head
+    over the segment (or the strike)."""
+
     config_class = BCConfig
     name = "bc"
 

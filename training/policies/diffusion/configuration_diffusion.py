@@ -9,12 +9,13 @@ from lerobot.configs.policies import PreTrainedConfig
 from lerobot.configs.types import NormalizationMode
 from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
 
-from training.policies.segment_config import ACTION_SPACES, TrainerPresetsMixin
+from training.policies.contract import PolicyConfigContract
+from training.policies.segment_config import ACTION_SPACES, check_mode
 
 
 @PreTrainedConfig.register_subclass("copolicy_diffusion")
 @dataclass
-class CopolicyDiffusionConfig(TrainerPresetsMixin, DiffusionConfig):
+class CopolicyDiffusionConfig(PolicyConfigContract, DiffusionConfig):
     """`action_space` "strike": the task-space strike (8,) that every copolicy policy predicts,
     tiled over the U-Net's `horizon` (LeRobot requires horizon % 2**len(down_dims) == 0) and read
     back as the mean over that axis; "joints": LeRobot's own dense segment (horizon, 12).
@@ -25,6 +26,7 @@ class CopolicyDiffusionConfig(TrainerPresetsMixin, DiffusionConfig):
     EMA of the weights (training.ema)."""
 
     action_space: str = "strike"
+    mode: str = "keyframe"  # the frames it trains on and how it is called (training.policies.segment_config.MODES)
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
     aux_camera_weight: float = 0.0  # > 0: the same for the recorded camera jitter
     ema_power: float = 0.75  # Chi et al.'s EMAModel: power 0.75, inv_gamma 1, max decay 0.9999
@@ -41,8 +43,11 @@ class CopolicyDiffusionConfig(TrainerPresetsMixin, DiffusionConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        check_mode("copolicy_diffusion", self.mode)
         if self.action_space not in ACTION_SPACES:
             raise ValueError(f"copolicy_diffusion.action_space: expected one of {ACTION_SPACES}, got {self.action_space!r}")
+        if self.action_space == "joints" and self.mode == "refine":
+            raise ValueError("copolicy_diffusion.mode 'refine' re-renders a strike: it needs action_space 'strike'")
         if self.action_space == "strike" and (self.n_obs_steps != 1 or self.n_action_steps != self.horizon):
             raise ValueError(
                 "copolicy_diffusion over the strike: needs n_obs_steps = 1 and n_action_steps = horizon (the tiled axis), "

@@ -82,6 +82,8 @@ class SegmentDiffusionPolicy(ReadOutMixin, DiffusionPolicy):
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], noise: Tensor | None = None) -> Tensor:
+        """Sample the action (B, horizon, A) by denoising from `noise` (drawn when None); over the strike, the
+        mean over the tiled axis (B, 1, 8)."""
         actions = self.diffusion.generate_actions(self._scaled(batch), noise=noise)
         self._captured.clear()
         if self.config.action_space == "strike":

@@ -60,6 +60,7 @@ class GMPConfig(SegmentPolicyConfig):
         self.gsa_config()  # validates the encoder sizes
 
     def gsa_config(self) -> GSAConfig:
+        """The GSA encoder's config from this config's sizes and ablation switches (validated there)."""
         return GSAConfig(
             image_size=self.image_size,
             swin_dim=self.swin_dim,

@@ -23,10 +23,14 @@ class PoseEncoder(nn.Module):
         self.out_dim = out_dim
 
     def forward(self, pose: Tensor) -> Tensor:
+        """h (B, out_dim) of the recorded rack pose (B, 4)."""
         return self.net(pose)
 
 
 class GMPPolicy(SegmentPolicyMixin, PreTrainedPolicy):
+    """GMP: the GSA encoder of one frame, fused with the note plan, c and the joint state, and the K-component
+    mixture-density head over the segment (or the strike)."""
+
     config_class = GMPConfig
     name = "gmp"
 
@@ -37,7 +41,15 @@ class GMPPolicy(SegmentPolicyMixin, PreTrainedPolicy):
         self._init_segment(config, self.encoder.out_dim)
         out_dim = config.horizon * self.action_dim
         if config.head == "mdn":
-            self.head = MixtureDensityHead(config.fusion_dim, out_dim, config.num_components, config.min_scale, config.lowrank_rank)
+            self.head = MixtureDensityHead(
+                config.fusion_dim,
+                out_dim,
+                config.num_components,
+                config.min_scale,
+                config.lowrank_rank,
+                config.mean_weight,
+                config.inference,
+            )
         else:
             self.head = MSEHead(config.fusion_dim, out_dim)
 

@@ -7,7 +7,8 @@ from typing import ClassVar
 
 from lerobot.configs.policies import PreTrainedConfig
 
-from training.policies.segment_config import MODES, SegmentPolicyConfig, TrainingStage
+from training.policies.contract import TrainingStage
+from training.policies.segment_config import MODES, SegmentPolicyConfig
 
 
 @PreTrainedConfig.register_subclass("gp2e")

@@ -25,10 +25,14 @@ class ConvStem(nn.Module):
         self.net = nn.Sequential(*layers)
 
     def forward(self, image: Tensor) -> Tensor:
+        """Patch tokens (B, N, d) of images (B, 3, H, W)."""
         return self.net(image).flatten(2).transpose(1, 2)
 
 
 class GP2EPolicy(SegmentPolicyMixin, PreTrainedPolicy):
+    """The ManiSkill2 1st-place recipe (GP2E): a convolutional stem's patch tokens and the conditioning attended
+    jointly, pre-trained on chunks, fine-tuned on keyframes."""
+
     config_class = GP2EConfig
     name = "gp2e"
 
