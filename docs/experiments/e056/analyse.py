@@ -1,20 +1,25 @@
 """E-056 (and E-058): per-seed Acc_a of each (recipe, policy) on validation-300 and the paired difference B - A per policy.
 
 Run from the repository root after run.sh: `.venv/bin/python docs/experiments/e056/analyse.py [out.json [EVAL_ROOT]]`
-(EVAL_ROOT: runs/e056/eval, holding <recipe>/<policy>/<seed>/trials/*.json)."""
+(EVAL_ROOT: runs/e056/eval, holding <recipe>/<policy>/<seed>/trials/*.json, trial rows of the
+current `evaluation.trial_row.TrialRow`; E-056's own files, written at 7e071f4, predate it)."""
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
 
 from evaluation.seed_stats import method_summary, paired_difference, seed_scene
+from evaluation.trial_row import TrialRow
 
 root = Path(sys.argv[2] if len(sys.argv) > 2 else "runs/e056/eval")
 rows = {}
 for path in sorted(root.glob("*/*/*/trials/*.json")):
     recipe, policy, seed = path.parts[-5], path.parts[-4], int(path.parts[-3])
-    trial = json.loads(path.read_text())
-    rows.setdefault((recipe, policy), []).append({**trial, "seed": seed})
+    trial = TrialRow.from_dict(json.loads(path.read_text()), str(path))
+    if trial.training_seed != seed:
+        raise ValueError(f"{path}: a trial of training seed {trial.training_seed} in the folder of seed {seed}")
+    rows.setdefault((recipe, policy), []).append(trial)
 out = {}
 for (recipe, policy), r in sorted(rows.items()):
     data = seed_scene(r)
@@ -25,7 +30,7 @@ for (recipe, policy), r in sorted(rows.items()):
 for policy in sorted({p for _, p in rows}):
     if ("A", policy) in rows and ("B", policy) in rows:
         for metric in ("acc_a", "acc"):
-            pick = (lambda r: {**r, "acc_t": 1.0}) if metric == "acc_a" else (lambda r: r)  # Acc_a alone: Acc_t held at 1
+            pick = (lambda r: dataclasses.replace(r, acc_t=1.0)) if metric == "acc_a" else (lambda r: r)  # Acc_a alone: Acc_t held at 1
             b, a = ([pick(r) for r in rows[(x, policy)]] for x in ("B", "A"))
             d = paired_difference(seed_scene(b), seed_scene(a))
             out[f"B-A/{policy}/{metric}"] = d
