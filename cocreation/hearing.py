@@ -8,7 +8,8 @@ Each note a performer struck is put in one context, first match wins:
   gives every such heard note to the human; the ringing-subtraction hearing lets the human note
   take one, so the robot's is heard when it is an onset of its own (about 40 ms or more after the
   human's; `listeners.Hearing`, E-053);
-- ``collision``: a human note of another pitch within `COLLISION_S`: one onset for two strikes;
+- ``collision``: a human note of another pitch within `COLLISION_S`: often one onset for two
+  strikes, the later heard by the step in its note's new sound (`pipeline.music.strikes.Step`, E-061);
 - ``re-strike``: the same tube sounded (by either player) less than `RINGING_S` before: the tube
   still rings, so the strike only adds to (or, out of phase, takes from) its partials;
 - ``free``: none of these.

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.music.instrument import Instrument
-from pipeline.music.strikes import StrikeAnalyser
+from pipeline.music.strikes import NewNote, StrikeAnalyser
 from pipeline.music.transcribe import HOP, TranscribedNote, TranscriberConfig, detect_onsets, precise_fundamental, quantize
 
 ATTACK_WINDOW_S = 0.0015  # energy window of the attack search (s)
@@ -41,6 +41,12 @@ class StrikeHearingConfig:
     min_onset_weight: float = 0.5  # a note that was ringing: its new energy in the first half of the window over the
     # second half's; a strike starts at its onset (median 1.0), while the ringing's continuation, drifting off a
     # partial a little away from the instrument's ratio, grows late (0.07-0.43)
+    step_min_ratio: float = 4.0  # a ringing note that fails the onset-weight test is struck where its new sound
+    # steps up this much inside the window (E-061: a strike 20-40 ms after another is one onset to the
+    # detector; a merged strike steps up 200-9,000x, a note leaking from another's strike 1-3x)
+    step_min_weight: float = 0.6  # ... and decays after the step (a continuation drifting as t^2 weighs <= 0.51
+    # after any step in the window's first half)
+    step_shadow_s: float = 0.05  # a later onset this close after a step hears the stepped strike's continuation
     merge_s: float = 0.03  # detections of the same note closer than this are one strike (the most new energy wins)
     max_notes_per_onset: int = 1  # > 1: also report the runner-up notes struck at the same onset (two players)
     chord_ratio: float = 0.15  # a runner-up counts when its new energy is at least this share of the best note's
@@ -69,27 +75,41 @@ def strike_onsets(y: np.ndarray, sr: int, config: StrikeHearingConfig) -> list[f
 def struck_notes(
     y: np.ndarray, sr: int, onsets: list[float], instrument: Instrument, config: StrikeHearingConfig
 ) -> list[tuple[float, int, float]]:
-    """(onset s, note index, share of the onset's new sound) of every strike: the notes each onset
-    newly sounds that pass the config's tests, one per strike (detections of one note within
-    `merge_s` keep the one with the most new energy)."""
+    """(onset s, note index, share of the onset's new sound) of every strike, by time: the notes
+    each onset newly sounds that pass the config's tests, a ringing note that fails the
+    onset-weight test heard by the step in its new sound (`_stepped_strike`; a later onset's
+    detection of that note within `step_shadow_s` is its continuation), one per strike
+    (detections of one note within `merge_s` keep the one with the most new energy)."""
     analyser = StrikeAnalyser(y, sr, instrument, config.ringing_s, config.listen_s)
     candidates = []
     for i, t in enumerate(onsets):
         previous, following = onsets[i - 1] if i else None, onsets[i + 1] if i + 1 < len(onsets) else None
         for note in analyser.new_notes(t, previous, following, config.max_notes_per_onset, config.chord_ratio):
-            if (
-                note.new_ratio >= config.min_new_ratio
-                and note.snr >= config.min_snr
-                and note.share >= config.min_share
-                and (not note.was_ringing or note.onset_weight >= config.min_onset_weight)
-            ):
-                candidates.append((t, note.index, note.share, note.energy))
+            if note.new_ratio < config.min_new_ratio or note.snr < config.min_snr or note.share < config.min_share:
+                continue
+            if not note.was_ringing or note.onset_weight >= config.min_onset_weight:
+                candidates.append((t, note.index, note.share, note.energy, False))
+            else:
+                candidates += _stepped_strike(t, note, config)
+    stepped = [(c[0], c[1]) for c in candidates if c[4]]
+    candidates = [c for c in candidates if c[4] or not any(k == c[1] and 0 < c[0] - s <= config.step_shadow_s for s, k in stepped)]
     kept = []
-    for t, index, share, _ in candidates:
+    for t, index, share, _, _ in candidates:
         rivals = [c for c in candidates if c[1] == index and abs(c[0] - t) < config.merge_s]
         if max(rivals, key=lambda c: c[3])[0] == t:
             kept.append((t, index, share))
-    return kept
+    return sorted(kept)
+
+
+def _stepped_strike(onset_s: float, note: NewNote, config: StrikeHearingConfig) -> list[tuple[float, int, float, float, bool]]:
+    """The strike of a ringing note that failed the onset-weight test, at the step in its new
+    sound (`strikes.Step`) where that sound steps up by `step_min_ratio` and decays after it: a
+    strike the onset detector merged with an earlier one of another tube; none otherwise (the
+    note's ringing drifting, or leaking from the onset's own strike)."""
+    step = note.step
+    if step is None or step.ratio < config.step_min_ratio or step.weight_after < config.step_min_weight:
+        return []
+    return [(onset_s + step.at_s, note.index, note.share, note.energy, True)]
 
 
 def hear_strikes(

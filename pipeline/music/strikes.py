@@ -20,8 +20,10 @@ milliseconds after another player's note (a collision or unison), is heard by wh
 A note is newly struck when its new energy is at least `min_new_ratio` of the energy it was
 ringing with (the ringing's continuation is not exact: decay over the window, a partial slightly
 off the instrument's ratios) and at least `min_snr` times what the clip's quietest window holds
-in its partials (room noise, hum). Limits (E-053): two strikes of one tube closer than ~40 ms
-are one onset to the onset detector and are heard as one note.
+in its partials (room noise, hum). Two strikes 20-40 ms apart are one onset to the onset
+detector; the later one shows as a step in its note's new sound inside that onset's window
+(`Step`, E-061). Limits: a strike whose attack falls in the ringing window of the next onset
+(the onset detector kept only the later of two strikes of one tube) is fitted as ringing.
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ MIN_RINGING_S = 0.03  # a shorter window before the onset fits no ringing (the w
 MIN_LISTEN_S = 0.02  # an onset with less sound than this before the next one is not analysed
 NYQUIST_MARGIN_HZ = 200.0  # partials this close to Nyquist are left out of the model
 RINGING_OVER_FLOOR = 10.0  # a note rings when its fitted energy is this many times the quiet stretches'
+STEP_MIN_S = 0.015  # a step (a second strike inside one onset's window) is looked for from this far into the window
+STEP_GRID_S = 0.0025  # ... every this many seconds, up to half the window
 
 
 @dataclass(frozen=True)
@@ -51,6 +55,18 @@ class NewNote:
     share: float  # energy over the residual's whole energy (0..1): how much of the new sound it explains
     onset_weight: float  # its energy in the first half of the window over the second half's
     was_ringing: bool  # the note rang before the onset (its ringing was continued and subtracted)
+    step: Step | None = None  # where its new sound steps up inside the window (looked for in notes that were ringing)
+
+
+@dataclass(frozen=True)
+class Step:
+    """Where a note's new sound steps up inside one listening window: a strike the onset detector
+    merged with the onset's own (two strikes 20-40 ms apart, E-061). Energies are rates (per
+    sample) of the residual in the note's partials, fitted at any phase on each side."""
+
+    at_s: float  # the step's time from the onset (s)
+    ratio: float  # energy rate after the step over the rate before it (the largest over the grid)
+    weight_after: float  # onset weight of the part after it: a strike decays (~1), a drifting continuation grows (< 0.6)
 
 
 def _solve(basis: np.ndarray, x: np.ndarray, ridge: float) -> np.ndarray:
@@ -108,6 +124,27 @@ class StrikeAnalyser:
         beating or decaying is removed whole, not left to leak into a neighbour's bands."""
         basis = np.concatenate([basis, basis * t[:, None]], axis=1)
         return basis @ _solve(basis, x, 1e-9)
+
+    def _rate(self, x: np.ndarray, basis: np.ndarray) -> float:
+        """Energy per sample of `x` (n,) in a note's partials (`basis` rows on the same samples)."""
+        return self._note_energy(x, basis) / len(x)
+
+    def _weight(self, x: np.ndarray, basis: np.ndarray) -> float:
+        """Onset weight of `x`: the energy rate in its first half over its second half's."""
+        half = len(x) // 2
+        return self._rate(x[:half], basis[:half]) / (self._rate(x[half:], basis[half:]) + 1e-30)
+
+    def _step(self, x: np.ndarray, basis: np.ndarray) -> Step | None:
+        """The step of `x` (the window's residual) in the note of `basis` with the largest rate ratio,
+        between `STEP_MIN_S` and half the window (a later one is the next onset's to hear); None
+        where the window is too short to hold one."""
+        n, lo = len(x), int(STEP_MIN_S * self.sr)
+        grid = range(lo, n // 2 + 1, max(1, int(STEP_GRID_S * self.sr)))
+        if n < 2 * lo or not grid:
+            return None
+        rates = [(self._rate(x[:k], basis[:k]), self._rate(x[k:], basis[k:]), k) for k in grid]
+        before, after, k = max(rates, key=lambda r: r[1] / (r[0] + 1e-30))
+        return Step((k + int(LISTEN_DELAY_S * self.sr)) / self.sr, after / (before + 1e-30), self._weight(x[k:], basis[k:]))
 
     def _floor_energy(self) -> np.ndarray:
         """Per note, the energy a listening window of the clip's quiet stretches holds in its
@@ -175,6 +212,7 @@ class StrikeAnalyser:
                     min(1.0, energy / total),
                     float(explained[:half] @ explained[:half]) / (float(explained[half:] @ explained[half:]) + 1e-30),
                     bool(ringing_energy[best] > 0),
+                    self._step(residual, bases[best]) if ringing_energy[best] > 0 else None,
                 )
             )
             residual = residual - explained

@@ -168,3 +168,17 @@ def test_the_strike_recogniser_hears_nothing_in_noise_and_hum():
         noise = (np.random.default_rng(seed).standard_normal(22050 * 2) * 0.01).astype(np.float32)
         assert hear_strikes(background, 22050, 120.0, Instrument.nominal(DIATONIC7)) == [], seed
         assert hear_strikes(noise, 22050, 120.0, Instrument.nominal(DIATONIC7)) == [], seed
+
+
+def test_the_strike_recogniser_hears_two_tubes_struck_25_to_40_ms_apart_as_two_strikes():
+    """E-061: a strike 20-40 ms after another is one onset to the detector; the later tube's new
+    sound steps up inside that onset's window, and is heard at its own time."""
+    from pipeline.music.strike_hearing import StrikeHearingConfig, hear_strikes
+
+    rng = np.random.default_rng(11)
+    for gap_s in (0.025, 0.03, 0.035, 0.04):
+        # D4 and E4 set ringing, then struck again 1.2 s in, E4 first
+        audio = _session([1, 2, 2, 1], [0.3, 0.6, 1.2, 1.2 + gap_s], RACK, rng)
+        notes = hear_strikes(audio, 22050, 120.0, Instrument.nominal(DIATONIC7), StrikeHearingConfig(max_notes_per_onset=2))
+        assert [n.note for n in notes] == ["D4", "E4", "E4", "D4"], gap_s
+        assert abs(notes[3].onset_s - (1.2 + gap_s)) < 0.012, (gap_s, notes[3].onset_s)
