@@ -364,6 +364,8 @@ stages:
         - pipeline/music/instrument.py
         - pipeline/music/pitch.py
         - pipeline/music/plan.py
+        - pipeline/music/strike_hearing.py
+        - pipeline/music/strikes.py
         - pipeline/music/transcribe.py
         - pipeline/music/tuning.py
         - pipeline/record/__init__.py
@@ -439,6 +441,8 @@ stages:
         - pipeline/music/instrument.py
         - pipeline/music/pitch.py
         - pipeline/music/plan.py
+        - pipeline/music/strike_hearing.py
+        - pipeline/music/strikes.py
         - pipeline/music/transcribe.py
         - pipeline/music/tuning.py
         - pipeline/record/__init__.py
@@ -514,6 +518,8 @@ stages:
       - pipeline/music/instrument.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
+      - pipeline/music/strike_hearing.py
+      - pipeline/music/strikes.py
       - pipeline/music/transcribe.py
       - pipeline/music/tuning.py
       - pipeline/record/__init__.py
@@ -586,6 +592,8 @@ stages:
       - pipeline/music/instrument.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
+      - pipeline/music/strike_hearing.py
+      - pipeline/music/strikes.py
       - pipeline/music/transcribe.py
       - pipeline/music/tuning.py
       - pipeline/record/__init__.py
@@ -748,6 +756,8 @@ stages:
       - pipeline/music/instrument.py
       - pipeline/music/pitch.py
       - pipeline/music/plan.py
+      - pipeline/music/strike_hearing.py
+      - pipeline/music/strikes.py
       - pipeline/music/transcribe.py
       - pipeline/music/tuning.py
       - pipeline/record/__init__.py
@@ -829,6 +839,8 @@ stages:
         - pipeline/music/instrument.py
         - pipeline/music/pitch.py
         - pipeline/music/plan.py
+        - pipeline/music/strike_hearing.py
+        - pipeline/music/strikes.py
         - pipeline/music/transcribe.py
         - pipeline/music/tuning.py
         - pipeline/record/__init__.py

@@ -38,7 +38,7 @@ PARTS = (
     ("physics", ("pipeline/sim/world.py", "step")),
     ("controller.act", (None, "act")),
     ("synthesis", ("pipeline/sim/audio.py", "synthesize")),
-    ("transcription", ("pipeline/music/transcribe.py", "transcribe")),
+    ("transcription", ("pipeline/music/strike_hearing.py", "hear_strikes")),
 )
 COMPARED = ("success", "reason", "first_tube", "acc_a", "acc_t", "heard_notes", "label", "realised_mode", "impulse_ns")
 

@@ -1,5 +1,5 @@
 """One closed-loop trial: pre-action frame -> controller call(s) (timed) -> execution with the
-demonstrations' controller (20 Hz first-order hold) -> contacts -> audio -> transcription ->
+demonstrations' controller (20 Hz first-order hold) -> contacts -> audio -> the listeners' recogniser (E-061) ->
 Acc_a, Acc_t, error label, realised strike mode."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from evaluation.strike_mode import classify_mode, travel_yaw_deg
 from evaluation.trial_row import TrialRow
 from pipeline.dataset.layout import environment_state
 from pipeline.music.instrument import Instrument
-from pipeline.music.transcribe import transcribe
+from pipeline.music.strike_hearing import hear_strikes
 from pipeline.music.tuning import tuning_accuracy
 from pipeline.sim.audio import synthesize
 from pipeline.sim.config import WorldConfig
@@ -131,7 +131,7 @@ def run_trial(
     audio = synthesize(
         events, freqs, scenario.scene.vibrating, duration, wc.sound, wc.physics.audio_rate_hz, np.random.default_rng([scenario.seed, 5])
     )
-    heard = transcribe(audio, wc.physics.audio_rate_hz, scenario.tempo_bpm, Instrument(scenario.notes, tuple(float(f) for f in freqs)))
+    heard = hear_strikes(audio, wc.physics.audio_rate_hz, scenario.tempo_bpm, Instrument(scenario.notes, tuple(float(f) for f in freqs)))
     played = [n for n in heard if n.onset_s >= config.listen_after_s]
     detected = played[0].frequency_hz if played else None
     acc_t = tuning_accuracy(detected, float(freqs[scenario.target_tube]), tuple(float(f) for f in freqs))

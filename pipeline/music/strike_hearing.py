@@ -5,9 +5,9 @@ subtracted, the new sound explained note by note), one note per strike, quantise
 It hears a re-strike of a still-ringing tube, a collision and a unison heard as its own onset
 where `pipeline.music.transcribe` (an energy-gain test) misses about a third of them (E-049).
 It is measured against clips whose every strike is known (`cocreation.hearing_bench`,
-`tests/cocreation/test_hearing_targets.py`) and reported beside the panel's recogniser in every
-study; the listeners adopt it once the panel is recalibrated on it (E-053: with every strike
-heard, the random-scatter control scores above its novelty band).
+`tests/cocreation/test_hearing_targets.py`), the energy-gain recogniser reported beside it in
+every study. The listeners' panel hears with it (E-060, once novelty was measured against chance),
+and so does Acc_t in every striking trial (E-061).
 """
 
 from __future__ import annotations
