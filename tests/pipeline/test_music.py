@@ -124,6 +124,10 @@ def test_transcribe_cli_prints_json(tmp_path, capsys):
     assert main(["transcribe", str(wav), "--tempo", "120", "--instrument", str(rack)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [n["note"] for n in out["notes"]] == ["C4", "G4"] and out["notes"][1]["onset_beats"] == 1.0
+    restruck = tmp_path / "restruck.wav"  # G4 struck again while it rings: the default recogniser hears both
+    sf.write(restruck, _session([4, 4], [0.3, 0.75], RACK, rng), 22050)
+    assert main(["transcribe", str(restruck), "--tempo", "120", "--instrument", str(rack)]) == 0
+    assert [n["note"] for n in json.loads(capsys.readouterr().out)["notes"]] == ["G4", "G4"]
     (tmp_path / "bad.wav").write_bytes(b"not audio")
     assert main(["transcribe", str(tmp_path / "bad.wav"), "--tempo", "120"]) == 2
     assert "bad.wav: not a readable audio file" in capsys.readouterr().err
