@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from pipeline.music.instrument import Instrument
 from pipeline.music.strikes import NewNote, StrikeAnalyser
@@ -112,6 +114,12 @@ def _stepped_strike(onset_s: float, note: NewNote, config: StrikeHearingConfig) 
     return [(onset_s + step.at_s, note.index, note.share, note.energy, True)]
 
 
+@cache
+def _blas() -> ThreadpoolController:
+    """The process's BLAS libraries (scanned once: a scan costs ~13 ms)."""
+    return ThreadpoolController()
+
+
 def hear_strikes(
     y: np.ndarray,
     sr: int,
@@ -127,9 +135,12 @@ def hear_strikes(
     y = np.asarray(y, dtype=np.float32)
     if y.ndim != 1:
         raise ValueError(f"expected mono audio, got shape {y.shape}")
-    found = [
-        (t, precise_fundamental(y, sr, t, instrument.fundamentals_hz[k]), instrument.notes[k], share)
-        for t, k, share in struck_notes(y, sr, strike_onsets(y, sr, config), instrument, config)
-    ]
+    # Its least-squares systems are small (<= ~150 columns): on BLAS threads they wait on each other, and
+    # on a machine whose cores are busy they wait on everything else (E-061: 6.7x slower on 2 loaded cores).
+    with _blas().limit(limits=1, user_api="blas"):
+        found = [
+            (t, precise_fundamental(y, sr, t, instrument.fundamentals_hz[k]), instrument.notes[k], share)
+            for t, k, share in struck_notes(y, sr, strike_onsets(y, sr, config), instrument, config)
+        ]
     beats, durations = quantize([f[0] for f in found], tempo_bpm, config.subdivisions, t0_s)
     return [TranscribedNote(t, b, d, f, n, c) for (t, f, n, c), b, d in zip(found, beats, durations)]
