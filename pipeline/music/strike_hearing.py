@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cache
+from typing import NamedTuple
 
 import numpy as np
 from threadpoolctl import ThreadpoolController
@@ -54,6 +55,16 @@ class StrikeHearingConfig:
     chord_ratio: float = 0.15  # a runner-up counts when its new energy is at least this share of the best note's
 
 
+class _Candidate(NamedTuple):
+    """A note an onset newly sounds, before detections of one strike are merged."""
+
+    onset_s: float
+    index: int  # the instrument's note index
+    share: float
+    energy: float
+    stepped: bool  # found at the step in its new sound, not at the onset
+
+
 def attack_time(y: np.ndarray, sr: int, onset_s: float) -> float:
     """The onset moved to its attack (s): where the energy of the signal's first difference (its
     upper partials and the mallet's click) rises fastest, within two frames before and one after
@@ -86,24 +97,29 @@ def struck_notes(
     candidates = []
     for i, t in enumerate(onsets):
         previous, following = onsets[i - 1] if i else None, onsets[i + 1] if i + 1 < len(onsets) else None
-        for note in analyser.new_notes(t, previous, following, config.max_notes_per_onset, config.chord_ratio):
+        notes = analyser.new_notes(t, previous, following, config.max_notes_per_onset, config.chord_ratio, config.min_onset_weight)
+        for note in notes:
             if note.new_ratio < config.min_new_ratio or note.snr < config.min_snr or note.share < config.min_share:
                 continue
             if not note.was_ringing or note.onset_weight >= config.min_onset_weight:
-                candidates.append((t, note.index, note.share, note.energy, False))
+                candidates.append(_Candidate(t, note.index, note.share, note.energy, False))
             else:
                 candidates += _stepped_strike(t, note, config)
-    stepped = [(c[0], c[1]) for c in candidates if c[4]]
-    candidates = [c for c in candidates if c[4] or not any(k == c[1] and 0 < c[0] - s <= config.step_shadow_s for s, k in stepped)]
+    stepped = [c for c in candidates if c.stepped]
+    candidates = [
+        c
+        for c in candidates
+        if c.stepped or not any(s.index == c.index and 0 < c.onset_s - s.onset_s <= config.step_shadow_s for s in stepped)
+    ]
     kept = []
-    for t, index, share, _, _ in candidates:
-        rivals = [c for c in candidates if c[1] == index and abs(c[0] - t) < config.merge_s]
-        if max(rivals, key=lambda c: c[3])[0] == t:
-            kept.append((t, index, share))
+    for c in candidates:
+        rivals = [r for r in candidates if r.index == c.index and abs(r.onset_s - c.onset_s) < config.merge_s]
+        if max(rivals, key=lambda r: r.energy).onset_s == c.onset_s:
+            kept.append((c.onset_s, c.index, c.share))
     return sorted(kept)
 
 
-def _stepped_strike(onset_s: float, note: NewNote, config: StrikeHearingConfig) -> list[tuple[float, int, float, float, bool]]:
+def _stepped_strike(onset_s: float, note: NewNote, config: StrikeHearingConfig) -> list[_Candidate]:
     """The strike of a ringing note that failed the onset-weight test, at the step in its new
     sound (`strikes.Step`) where that sound steps up by `step_min_ratio` and decays after it: a
     strike the onset detector merged with an earlier one of another tube; none otherwise (the
@@ -111,7 +127,7 @@ def _stepped_strike(onset_s: float, note: NewNote, config: StrikeHearingConfig) 
     step = note.step
     if step is None or step.ratio < config.step_min_ratio or step.weight_after < config.step_min_weight:
         return []
-    return [(onset_s + step.at_s, note.index, note.share, note.energy, True)]
+    return [_Candidate(onset_s + step.at_s, note.index, note.share, note.energy, True)]
 
 
 @cache
@@ -136,7 +152,7 @@ def hear_strikes(
     if y.ndim != 1:
         raise ValueError(f"expected mono audio, got shape {y.shape}")
     # Its least-squares systems are small (<= ~150 columns): on BLAS threads they wait on each other, and
-    # on a machine whose cores are busy they wait on everything else (E-061: 6.7x slower on 2 loaded cores).
+    # on a machine whose cores are busy they wait on everything else (E-061: ~6x slower on 2 loaded cores).
     with _blas().limit(limits=1, user_api="blas"):
         found = [
             (t, precise_fundamental(y, sr, t, instrument.fundamentals_hz[k]), instrument.notes[k], share)

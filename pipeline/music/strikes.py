@@ -55,7 +55,7 @@ class NewNote:
     share: float  # energy over the residual's whole energy (0..1): how much of the new sound it explains
     onset_weight: float  # its energy in the first half of the window over the second half's
     was_ringing: bool  # the note rang before the onset (its ringing was continued and subtracted)
-    step: Step | None = None  # where its new sound steps up inside the window (looked for in notes that were ringing)
+    step: Step | None = None  # where its new sound steps up inside the window (looked for where `new_notes` asks)
 
 
 @dataclass(frozen=True)
@@ -177,10 +177,17 @@ class StrikeAnalyser:
         return listen_basis @ coef, np.where(ringing, per_sample * len(t_listen), 0.0)
 
     def new_notes(
-        self, onset_s: float, previous_s: float | None, next_s: float | None, max_notes: int, chord_ratio: float
+        self,
+        onset_s: float,
+        previous_s: float | None,
+        next_s: float | None,
+        max_notes: int,
+        chord_ratio: float,
+        step_below_weight: float = 0.0,
     ) -> list[NewNote]:
         """The notes the onset at `onset_s` newly sounds, best first (at most `max_notes`); the
-        previous and next onsets (s) bound the windows."""
+        previous and next onsets (s) bound the windows. A note that was ringing and whose onset
+        weight is below `step_below_weight` carries its `Step`."""
         onset = int(onset_s * self.sr)
         a, b = onset + int(LISTEN_DELAY_S * self.sr), onset + int(self.listen_s * self.sr)
         if next_s is not None:
@@ -203,6 +210,8 @@ class StrikeAnalyser:
                 break
             explained = self._explained(residual, t, bases[best])
             half = len(t) // 2
+            weight = float(explained[:half] @ explained[:half]) / (float(explained[half:] @ explained[half:]) + 1e-30)
+            ringing = bool(ringing_energy[best] > 0)
             out.append(
                 NewNote(
                     best,
@@ -210,9 +219,9 @@ class StrikeAnalyser:
                     energy / (ringing_energy[best] + 1e-30),
                     energy / (self.floor[best] + 1e-30),
                     min(1.0, energy / total),
-                    float(explained[:half] @ explained[:half]) / (float(explained[half:] @ explained[half:]) + 1e-30),
-                    bool(ringing_energy[best] > 0),
-                    self._step(residual, bases[best]) if ringing_energy[best] > 0 else None,
+                    weight,
+                    ringing,
+                    self._step(residual, bases[best]) if ringing and weight < step_below_weight else None,
                 )
             )
             residual = residual - explained
