@@ -92,9 +92,9 @@ class Hearing:
 
 
 STRIKE_HEARING_CONFIG = StrikeHearingConfig(max_notes_per_onset=2)
-ENERGY_GAIN_HEARING = Hearing("energy gain (Acc_t's; E-049)", _energy_gain_recogniser, one_each=False, summary_key="hearing")
+ENERGY_GAIN_HEARING = Hearing("energy gain (E-049; reported beside)", _energy_gain_recogniser, one_each=False, summary_key="hearing")
 STRIKE_HEARING = Hearing(
-    "ringing subtraction (the panel's; E-053, E-060)", _strike_recogniser, one_each=True, summary_key="hearing_strikes"
+    "ringing subtraction (the panel's and Acc_t's; E-053, E-060, E-061)", _strike_recogniser, one_each=True, summary_key="hearing_strikes"
 )
 PANEL_HEARING = STRIKE_HEARING
 HEARINGS = (ENERGY_GAIN_HEARING, STRIKE_HEARING)

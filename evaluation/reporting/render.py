@@ -220,7 +220,7 @@ def hearing_sections(c: dict, labels: dict) -> list[Section]:
     out = []
     for key, title in (
         ("hearing_strikes", "Listener validity: what the panel hears of a clean performance (ringing subtraction)"),
-        ("hearing", "Listener validity: what the energy-gain recogniser (Acc_t's) hears of the same clips"),
+        ("hearing", "Listener validity: what the energy-gain recogniser (E-049) hears of the same clips"),
     ):
         if not c.get(key):
             continue

@@ -196,7 +196,7 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     assert titles[0] == "Co-creation performance — computational raters (proxy)" and titles[-1] == "Co-creation: notes struck cleanly"
     panel_hears = "Listener validity: what the panel hears of a clean performance (ringing subtraction)"
     assert titles.index("Listener validity: the checks") < titles.index(panel_hears)
-    assert titles.index(panel_hears) < titles.index("Listener validity: what the energy-gain recogniser (Acc_t's) hears of the same clips")
+    assert titles.index(panel_hears) < titles.index("Listener validity: what the energy-gain recogniser (E-049) hears of the same clips")
     assert len(sections["Co-creation performance — computational raters (proxy)"].figures) == 3
     heard = sections[panel_hears].table.rows
     assert [row[0] for row in heard] == [
@@ -205,6 +205,6 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     planned_notes = sum(len(NotePlan.from_dict(p["response"]).notes) for p in json.loads((out / "plans.json").read_text()))
     assert [k["struck"] for k in summary["hearing_known"]] == [planned_notes, planned_notes]  # both recognisers, the same known strikes
     assert [h["performer"] for h in summary["hearing_strikes"]] == [h["performer"] for h in summary["hearing"]]
-    energy_gain = sections["Listener validity: what the energy-gain recogniser (Acc_t's) hears of the same clips"].table.rows
+    energy_gain = sections["Listener validity: what the energy-gain recogniser (E-049) hears of the same clips"].table.rows
     assert len(energy_gain) == len(summary["hearing"]) + 1
     assert heard[[h["performer"] for h in summary["hearing_strikes"]].index("expert")][1] == str(hearing["expert"]["clips"])
