@@ -25,7 +25,7 @@ class EvaluateConfig:
     resamples, audio kept, Ray, and the rollout."""
 
     workers: int = 2
-    threads: int = 1  # torch threads per worker and for the latency pass
+    threads: int = 1  # torch and BLAS threads per worker, torch threads for the latency pass
     latency_calls: int = 50
     latency_warmup: int = 5
     max_trials_per_group: int | None = None  # smoke runs

@@ -28,10 +28,14 @@ _WORKER: dict = {}
 
 def init_worker(spec: ControllerSpec, world: WorldConfig, teleop: TeleopConfig, rollout: RolloutConfig, threads: int) -> None:
     """Per-process state; the controller is built on the first trial, so a failure there reaches
-    the parent through the result."""
+    the parent through the result. `threads` bounds torch's threads and the BLAS library's: a
+    trial's numpy work (IK, the recogniser) is small systems, which BLAS threads only slow down
+    beside other workers (E-061: a trial's CPU 0.32 -> 0.26 s on one BLAS thread, two busy cores)."""
     import torch
+    from threadpoolctl import threadpool_limits
 
     torch.set_num_threads(threads)
+    threadpool_limits(limits=threads, user_api="blas")
     _WORKER.update(spec=spec, controller=None, renderer=None, world=world, teleop=teleop, rollout=rollout)
 
 
