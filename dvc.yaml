@@ -192,6 +192,7 @@ stages:
       - infra/onnx_runtime.py
       - infra/outputs.py
       - infra/ray_cluster.py
+      - infra/resume_store.py
       - pipeline/__init__.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
@@ -243,6 +244,7 @@ stages:
       - infra/onnx_runtime.py
       - infra/outputs.py
       - infra/ray_cluster.py
+      - infra/resume_store.py
       - pipeline/__init__.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
@@ -294,6 +296,7 @@ stages:
       - infra/onnx_runtime.py
       - infra/outputs.py
       - infra/ray_cluster.py
+      - infra/resume_store.py
       - pipeline/__init__.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
@@ -355,6 +358,7 @@ stages:
         - infra/config_loading.py
         - infra/outputs.py
         - infra/ray_cluster.py
+        - infra/resume_store.py
         - pipeline/__init__.py
         - pipeline/dataset/__init__.py
         - pipeline/dataset/config.py
@@ -432,6 +436,7 @@ stages:
         - infra/config_loading.py
         - infra/outputs.py
         - infra/ray_cluster.py
+        - infra/resume_store.py
         - pipeline/__init__.py
         - pipeline/dataset/__init__.py
         - pipeline/dataset/config.py
@@ -509,6 +514,7 @@ stages:
       - infra/config_loading.py
       - infra/outputs.py
       - infra/ray_cluster.py
+      - infra/resume_store.py
       - pipeline/__init__.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
@@ -583,6 +589,7 @@ stages:
       - infra/config_loading.py
       - infra/outputs.py
       - infra/ray_cluster.py
+      - infra/resume_store.py
       - pipeline/__init__.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
@@ -678,6 +685,7 @@ stages:
       - infra/config_loading.py
       - infra/onnx_runtime.py
       - infra/outputs.py
+      - infra/resume_store.py
       - pipeline/__init__.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
@@ -747,6 +755,7 @@ stages:
       - infra/config_loading.py
       - infra/outputs.py
       - infra/ray_cluster.py
+      - infra/resume_store.py
       - pipeline/__init__.py
       - pipeline/dataset/__init__.py
       - pipeline/dataset/config.py
@@ -830,6 +839,7 @@ stages:
         - infra/config_loading.py
         - infra/outputs.py
         - infra/ray_cluster.py
+        - infra/resume_store.py
         - pipeline/__init__.py
         - pipeline/dataset/__init__.py
         - pipeline/dataset/config.py

@@ -25,7 +25,10 @@ from copolicy.params import load_params
 from copolicy.repro import STAMP_FORMAT
 
 STAGE_STARTED = re.compile(r"^(\S+) Stage '([^']+)' started")
-STAGE_FINISHED = re.compile(r"^(\S+) Stage '([^']+)' finished: (?:ran in ([0-9.]+) s|(restored from the run cache|up to date)|failed)")
+STAGE_RESUMES = re.compile(r"^(\S+) Stage '([^']+)' resumes the partial work kept")
+STAGE_FINISHED = re.compile(
+    r"^(\S+) Stage '([^']+)' finished: (?:ran in ([0-9.]+) s|(restored from the run cache|up to date)|failed(?: \(rc -?\d+\) after ([0-9.]+) s)?)"
+)
 LOG_START = re.compile(r"^(\S+) START ")
 LOG_END = re.compile(r"^(\S+) END rc (\d+)")
 STAMP = re.compile(r"^(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ) ")
@@ -41,7 +44,8 @@ class StageTime:
 
     stage: str
     how: str  # "ran" | "interrupted" | "failed" | "restored from the run cache" | "up to date"
-    seconds: float | None  # wall time of a stage that ran to its end
+    seconds: float | None  # wall time of a stage that ran to its end, the interrupted attempts it resumed included
+    resumed_s: float = 0.0  # of `seconds`: the interrupted attempts whose kept work it resumed (each to its run's last line)
 
 
 def stage_times(log_lines: list[str]) -> list[StageTime]:
@@ -50,9 +54,14 @@ def stage_times(log_lines: list[str]) -> list[StageTime]:
     A log may hold several runs (a run resumed after an interruption appends its own START ... END):
     a stage that started in a run that ended before it finished is "interrupted", and a later run's
     entry for the same stage replaces an earlier one, except that a stage an earlier run ran stays
-    "ran" when the resumed run finds it up to date."""
+    "ran" when the resumed run finds it up to date. A stage that `resumes the partial work kept` by
+    an interrupted attempt adds that attempt's time, from its start to the last line of its run
+    (the runner writes a line a minute), or a failed one's, to its own."""
     times: dict[str, StageTime] = {}
-    started: set[str] = set()
+    began: dict[str, datetime] = {}
+    interrupted_s: dict[str, float] = {}
+    resuming: set[str] = set()
+    last: datetime | None = None
 
     def record(time: StageTime) -> None:
         if time.how in ("up to date", "restored from the run cache") and times.get(time.stage, time).how == "ran":
@@ -60,19 +69,31 @@ def stage_times(log_lines: list[str]) -> list[StageTime]:
         times.pop(time.stage, None)
         times[time.stage] = time
 
+    def cut_off() -> None:
+        for stage in sorted(began):
+            interrupted_s[stage] = interrupted_s.get(stage, 0.0) * (stage in resuming) + (last - began[stage]).total_seconds()
+            record(StageTime(stage, "interrupted", None))
+        began.clear()
+        resuming.clear()
+
     for line in log_lines:
-        if (m := STAGE_STARTED.match(line)) is not None:
-            started.add(m.group(2))
+        stamp = STAMP.match(line)
+        if (m := STAGE_RESUMES.match(line)) is not None:
+            resuming.add(m.group(2))
+        elif (m := STAGE_STARTED.match(line)) is not None:
+            began[m.group(2)] = _utc(m.group(1))
         elif (m := STAGE_FINISHED.match(line)) is not None:
-            started.discard(m.group(2))
-            ran, other = m.group(3), m.group(4)
-            record(StageTime(m.group(2), "ran" if ran else other or "failed", float(ran) if ran else None))
+            name, ran, other, failed_after = m.group(2), m.group(3), m.group(4), m.group(5)
+            began.pop(name, None)
+            carried = interrupted_s.pop(name, 0.0) if name in resuming else 0.0
+            resuming.discard(name)
+            if failed_after is not None:  # a failed attempt's kept work may be resumed, as a cut-off one's
+                interrupted_s[name] = carried + float(failed_after)
+            record(StageTime(name, "ran" if ran else other or "failed", float(ran) + carried if ran else None, carried if ran else 0.0))
         elif LOG_START.match(line) or LOG_END.match(line):
-            for stage in sorted(started):
-                record(StageTime(stage, "interrupted", None))
-            started.clear()
-    for stage in sorted(started):
-        record(StageTime(stage, "interrupted", None))
+            cut_off()
+        last = _utc(stamp.group(1)) if stamp is not None else last
+    cut_off()
     return list(times.values())
 
 
@@ -166,7 +187,10 @@ def provenance_lines(commit: str, profile: str, cpu: str, precisions: dict[str, 
             "",
             "| stage | s |",
             "|---|---|",
-            *[f"| `{t.stage}` | {t.seconds:.0f} |" for t in ran],
+            *[
+                f"| `{t.stage}` | {t.seconds:.0f}" + (f" ({t.resumed_s:.0f} of them before an interruption)" if t.resumed_s else "") + " |"
+                for t in ran
+            ],
             "",
         ]
     return lines

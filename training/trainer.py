@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from infra.atomic import atomic_open, atomic_write_json
 from infra.outputs import own_output
+from infra.resume_store import keep_copy, restore_copy
 from training.augment import random_shift
 from training.config import TrainConfig
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
@@ -313,6 +314,17 @@ def _resume(out: Path, policy, optimizer, scheduler, ema: WeightAverage | None) 
     return step, json.loads((last / "curve.json").read_text())
 
 
+def _restore_kept_checkpoint(out: Path, store: Path) -> None:
+    """Put the checkpoint kept in `store` into `out` when `out` has none of its own (a folder
+    without `LAST` holds only an interrupted write, replaced)."""
+    if (out / CHECKPOINTS / LAST).exists():
+        return
+    shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
+    if restore_copy(store, out / CHECKPOINTS):
+        step = json.loads((out / CHECKPOINTS / LAST).read_text())["step"]
+        print(f"train: resuming at step {step} from the checkpoint kept in {store}", file=sys.stderr)
+
+
 def _perception_samples(policy, perception: Path | str | None, config: TrainConfig) -> PerceptionSamples | None:
     """The perception set's batches when `perception_batch` > 0 and the policy has a read-out to train."""
     if config.perception_batch == 0:
@@ -411,10 +423,13 @@ def train_step(run: TrainingRun, config: TrainConfig, step: int, stage: Training
     return loss.item()
 
 
-def train_loop(run: TrainingRun, out: Path, config: TrainConfig, step: int, curve: list[dict], progress: bool) -> int:
+def train_loop(
+    run: TrainingRun, out: Path, config: TrainConfig, step: int, curve: list[dict], progress: bool, resume_store: Path | None = None
+) -> int:
     """Steps from `step` (0, or a resumed checkpoint's) to `config.steps`, appending a curve row
-    each step (val loss every `val_every`), a checkpoint every `checkpoint_every` and at the end.
-    Returns the samples trained on."""
+    each step (val loss every `val_every`), a checkpoint every `checkpoint_every` and at the end;
+    each checkpoint is also kept in `resume_store` when given (`infra.resume_store`). Returns the
+    samples trained on."""
     bar = tqdm(total=config.steps, initial=step, desc=f"train {config.policy} seed {config.seed}", unit="step", disable=not progress)
     run.policy.train()
     stage, samples_seen = None, 0
@@ -434,6 +449,8 @@ def train_loop(run: TrainingRun, out: Path, config: TrainConfig, step: int, curv
         if step % config.checkpoint_every == 0 or step == config.steps:
             with standard_layout(run.policy, run.optimizer, run.channels_last):
                 _save_checkpoint(out, step, run.policy, run.pre, run.post, run.optimizer, run.scheduler, run.ema, curve)
+            if resume_store is not None:
+                keep_copy(out / CHECKPOINTS, resume_store, f"step_{step:07d}")
     bar.close()
     return samples_seen
 
@@ -524,9 +541,12 @@ def train(
     progress: bool = True,
     perception: Path | str | None = None,
     force: bool = False,
+    resume_store: Path | None = None,
 ) -> dict:
     """Train and write `out/model/` (final weights, EMA if enabled), `metrics.json`, `curve.csv`;
-    resumes from `out`'s newest checkpoint. `perception`: a perception set directory, used when
+    resumes from `out`'s newest checkpoint, or, when `out` has none, from the one kept in
+    `resume_store` (a folder outside the work tree that outlives DVC's removal of `out`;
+    `infra.resume_store`). `perception`: a perception set directory, used when
     `config.perception_batch` > 0. Returns the metrics with this process's `run_timing` under
     `timing` (not written into `out`: `copolicy train --timing FILE` keeps it beside the run)."""
     torch.set_num_threads(config.threads)
@@ -534,12 +554,14 @@ def train(
     np.random.seed(config.seed)  # two runs of one seed write the same bytes (E-057); torch is seeded where the policy is built
     out = own_output(out, "train", inputs=[dataset, perception], force=force)  # resumes its own run; never writes into another folder
     run = build_run(Path(dataset), perception, config)
+    if resume_store is not None:
+        _restore_kept_checkpoint(out, resume_store)
     step, curve = _resume(out, run.policy, run.optimizer, run.scheduler, run.ema)
     set_adamw_impl(run.optimizer, config.adamw_impl)  # a resumed optimizer state carries the path it was saved with
     if run.channels_last:
         _set_layout(run.policy, run.optimizer, torch.channels_last)
     start = time.perf_counter()
-    samples_seen = train_loop(run, out, config, step, curve, progress)
+    samples_seen = train_loop(run, out, config, step, curve, progress, resume_store)
     seconds = time.perf_counter() - start
     save_model(run, out, config)
     metrics = run_metrics(run, config, curve)

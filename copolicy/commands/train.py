@@ -24,7 +24,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "train",
         help="train one policy with one seed on the LeRobot dataset",
         description="AdamW, warm-up + cosine, optional EMA, validation loss, resumable safetensors checkpoints, "
-        "metrics.json and curve.csv under --out. Policies: " + ", ".join(f"{k} ({v.description})" for k, v in POLICIES.items()),
+        "metrics.json and curve.csv under --out. With COPOLICY_RESUME_DIR set (`make repro` sets it for each training "
+        "stage), the newest checkpoint is also kept there and an empty --out resumes from it. Policies: "
+        + ", ".join(f"{k} ({v.description})" for k, v in POLICIES.items()),
     )
     p.add_argument("--policy", required=True, choices=sorted(POLICIES))
     p.add_argument("--dataset", type=Path, required=True)
@@ -83,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
 
     from copolicy.params import params_from_args
     from infra.atomic import atomic_write_json
+    from infra.resume_store import store_from_env
     from training.trainer import train
 
     config = params_from_args(args).train
@@ -112,7 +115,15 @@ def run(args: argparse.Namespace) -> int:
 
         metrics = train_on_ray(config.ray_address, args.dataset, args.out, config, args.perception, force=args.force)
     else:
-        metrics = train(args.dataset, args.out, config, progress=not args.no_progress, perception=args.perception, force=args.force)
+        metrics = train(
+            args.dataset,
+            args.out,
+            config,
+            progress=not args.no_progress,
+            perception=args.perception,
+            force=args.force,
+            resume_store=store_from_env(),  # set by `python -m copolicy.repro` (`make repro`) for the stage it runs
+        )
     timing = metrics["timing"]
     if args.timing:
         atomic_write_json(args.timing, timing)

@@ -45,6 +45,26 @@ def test_stage_times_follow_the_log_across_an_interrupted_and_a_resumed_run():
     assert run_wall_seconds(log) == 420.0 + 304.0  # the cut-off run to its last line, then the resumed run
 
 
+def test_a_stage_that_resumed_kept_work_adds_the_interrupted_attempts_time_and_a_restart_does_not():
+    log = [
+        "2026-12-20T01:00:00Z START commit abc",
+        "2026-12-20T01:00:00Z Stage 'train@gmp-0' keeps its partial work in /c/resume/k0",
+        "2026-12-20T01:00:00Z Stage 'train@gmp-0' started (1/2, 1 core)",
+        "2026-12-20T01:00:00Z Stage 'train@gmp-1' started (2/2, 1 core)",
+        "2026-12-20T01:59:00Z running: train@gmp-0 (59 min), train@gmp-1 (59 min)",  # cut off after this line
+        "2026-12-20T03:00:00Z START commit abc",
+        "2026-12-20T03:00:00Z Stage 'train@gmp-0' resumes the partial work kept in /c/resume/k0",
+        "2026-12-20T03:00:00Z Stage 'train@gmp-0' started (1/2, 1 core)",
+        "2026-12-20T03:00:00Z Stage 'train@gmp-1' started (2/2, 1 core)",  # kept nothing: starts again
+        "2026-12-20T03:10:00Z Stage 'train@gmp-0' finished: ran in 600.0 s",
+        "2026-12-20T04:00:00Z Stage 'train@gmp-1' finished: ran in 3600.0 s",
+        "2026-12-20T04:00:01Z END rc 0",
+    ]
+    times = {t.stage: t for t in stage_times(log)}
+    assert (times["train@gmp-0"].seconds, times["train@gmp-0"].resumed_s) == (600.0 + 3540.0, 3540.0)
+    assert (times["train@gmp-1"].seconds, times["train@gmp-1"].resumed_s) == (3600.0, 0.0)
+
+
 def test_a_failed_stage_is_not_a_stage_time():
     log = [
         "2026-12-20T01:00:00Z START commit abc",

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from copolicy.publish_report import stage_times
-from copolicy.repro import PlannedStage, StampedOutput, dvc_command, plan, run_plan, stage_cores, startable
+from copolicy.repro import PlannedStage, StampedOutput, dvc_command, plan, run_plan, stage_cores, stage_key, startable
 
 WORK = """import pathlib, sys, time
 name, inputs = sys.argv[1], sys.argv[2:]
@@ -111,3 +111,72 @@ def test_main_rejects_fewer_than_one_core(cores, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["--cores", str(cores), "--dry"])
     assert exc.value.code == 2 and "expected at least 1" in capsys.readouterr().err
+
+
+COUNT = """import pathlib, sys
+from infra.resume_store import keep_copy, restore_copy, store_from_env
+store, work = store_from_env(), pathlib.Path("count.out")
+work.mkdir()  # DVC removed the output before running the stage
+state = work / "state"
+if store is not None:
+    restore_copy(store, state)
+done = int((state / "n").read_text()) if state.exists() else 0
+ran = []
+for n in range(done + 1, 6):
+    ran.append(n)
+    state.mkdir(exist_ok=True)
+    (state / "n").write_text(str(n))
+    if store is not None:
+        keep_copy(state, store, f"n{n}")
+    if n == 3 and pathlib.Path("crash.once").exists():
+        pathlib.Path("crash.once").unlink()
+        sys.exit(9)
+(work / "ran.txt").write_text(" ".join(map(str, ran)))
+"""
+
+
+def _counting_project(tmp_path: Path) -> Path:
+    """A git + DVC project with one stage that counts to 5, keeping each count in its resume store."""
+    repo = tmp_path / "p"
+    repo.mkdir()
+    (repo / "count.py").write_text(COUNT)
+    (repo / "dvc.yaml").write_text(f"stages:\n  count:\n    cmd: {sys.executable} count.py\n    deps: [count.py]\n    outs: [count.out]\n")
+    for argv in (["git", "init", "-q"], [sys.executable, "-m", "dvc", "init", "-q"]):
+        subprocess.run(argv, cwd=repo, check=True, capture_output=True)
+    return repo
+
+
+def _run_counting(repo: Path, stores: Path) -> tuple[int, list[str]]:
+    text = io.StringIO()
+    stages = plan(repo, [], lambda name, cmd: 1, resumable=lambda cmd: "count.py" in cmd)
+    rc = run_plan(stages, 1, dvc_command, StampedOutput(text), repo, resume_root=stores)
+    return rc, text.getvalue().splitlines()
+
+
+def test_a_stage_cut_off_resumes_from_the_work_it_kept_under_its_run_cache_key(tmp_path):
+    repo, stores = _counting_project(tmp_path), tmp_path / "stores"
+    key = stage_key(repo, "count")
+    (repo / "crash.once").touch()
+    rc, first = _run_counting(repo, stores)
+    assert rc != 0 and (stores / key / "latest.json").exists(), "\n".join(first)
+    rc, second = _run_counting(repo, stores)  # DVC removes count.out, the store gives back count 3
+    assert rc == 0, "\n".join(second)
+    assert (repo / "count.out" / "ran.txt").read_text() == "4 5"
+    assert any(f"resumes the partial work kept in {stores / key}" in line for line in second)
+    assert not (stores / key).exists()  # finished: the run cache holds it now
+    (times,) = stage_times(first + second)
+    assert times.how == "ran" and times.resumed_s > 0 and times.seconds > times.resumed_s
+    # the key is DVC's own: the run cache holds the finished stage under it
+    assert (repo / ".dvc" / "cache" / "runs" / key[:2] / key).is_dir()
+
+
+def test_a_changed_dependency_gives_the_stage_a_fresh_store(tmp_path):
+    repo, stores = _counting_project(tmp_path), tmp_path / "stores"
+    (repo / "crash.once").touch()
+    before = stage_key(repo, "count")
+    assert _run_counting(repo, stores)[0] != 0
+    (repo / "count.py").write_text(COUNT + "# edited\n")  # what it computes may differ now
+    assert stage_key(repo, "count") != before
+    rc, log = _run_counting(repo, stores)
+    assert rc == 0 and (repo / "count.out" / "ran.txt").read_text() == "1 2 3 4 5", "\n".join(log)
+    assert (stores / before / "latest.json").exists()  # the old key's work is left, never resumed by the new code

@@ -291,3 +291,24 @@ def test_every_adamw_path_makes_the_same_update_and_a_resumed_state_keeps_the_ch
     assert resumed.param_groups[0]["foreach"] is False  # the saved path came back with the state
     set_adamw_impl(resumed, "foreach")
     assert resumed.param_groups[0]["foreach"] is True
+
+
+def test_a_run_whose_output_was_removed_resumes_from_the_checkpoint_kept_in_its_store(built_dataset, tmp_path, monkeypatch):
+    root, _ = built_dataset
+    config = TrainConfig(steps=6, batch_size=2, val_every=3, checkpoint_every=2, warmup_steps=2, threads=1, overrides=SMALL)
+    train(root, tmp_path / "whole", config, progress=False)
+    store = tmp_path / "store"
+    # killed right after its step-4 checkpoint, before that one was kept: the store holds step 2
+    train_killed_after_checkpoint(monkeypatch, 4, root, tmp_path / "cut", config, progress=False, resume_store=store)
+    assert json.loads((store / "latest.json").read_text()) == {"dir": "step_0000002"}
+    shutil.rmtree(tmp_path / "cut")  # as DVC removes a stage's outputs before running it again
+    import training.trainer as trainer
+
+    steps_run, step_once = [], trainer.train_step
+    monkeypatch.setattr(trainer, "train_step", lambda run, cfg, step, stage: steps_run.append(step) or step_once(run, cfg, step, stage))
+    train(root, tmp_path / "cut", config, progress=False, resume_store=store)
+    assert steps_run == [2, 3, 4, 5]  # from the kept step-2 checkpoint, not from step 0
+    whole, resumed = weights(tmp_path / "whole"), weights(tmp_path / "cut")
+    assert all(torch.equal(whole[k], resumed[k]) for k in whole)
+    assert (tmp_path / "cut" / "curve.csv").read_bytes() == (tmp_path / "whole" / "curve.csv").read_bytes()
+    assert json.loads((store / "latest.json").read_text()) == {"dir": "step_0000006"}
