@@ -70,11 +70,11 @@ def perception_set(world_config, teleop_config, tmp_path_factory):
 def small_bank(tmp_path_factory):
     """A 24-anchor bank from a bounded corpus read (forces the hand-made fill for rare styles)."""
     from cocreation.anchors.bank import build_bank
-    from cocreation.anchors.config import AnchorConfig
     from pipeline.sim.config import DIATONIC7
+    from tests.helpers import small_anchor_config
 
     out = tmp_path_factory.mktemp("anchors")
-    stats = build_bank(out, DIATONIC7, AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5), progress=False)
+    stats = build_bank(out, DIATONIC7, small_anchor_config(), progress=False)
     return out, stats
 
 

@@ -146,3 +146,18 @@ def trial_row(**fields):
         "n_events": 1,
     }
     return TrialRow(**{**values, **fields})
+
+
+def small_anchor_config():
+    """The `small_bank` fixture's anchor config: 24 anchors from a bounded corpus read (forces the hand-made fill)."""
+    from cocreation.anchors.config import AnchorConfig
+
+    return AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5)
+
+
+def cocreate_on_small_bank(config, world_config, teleop_config, small_bank, out) -> dict:
+    """`run_cocreate(config)` with the default rollout over the `small_bank` fixture's bank, into `out`; its summary."""
+    from cocreation.study import run_cocreate
+    from evaluation.config import RolloutConfig
+
+    return run_cocreate(config, world_config, teleop_config, RolloutConfig(), small_bank[0], small_anchor_config(), out, progress=False)

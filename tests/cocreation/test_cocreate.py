@@ -9,9 +9,9 @@ from cocreation.features import features
 from cocreation.listeners import AXES_BY_KIND, Brief, make_panel
 from cocreation.ratings.study import KEY_FILE, RATINGS_FILE
 from cocreation.sessions import load_sessions
-from evaluation.config import RolloutConfig
 from infra.config_loading import ConfigError
 from pipeline.music.plan import NotePlan
+from tests.helpers import cocreate_on_small_bank
 
 
 def test_builtin_sessions_cover_both_kinds_and_bad_files_name_the_field(tmp_path):
@@ -116,8 +116,7 @@ def test_novelty_is_relation_beyond_chance_so_random_lines_score_low():
 def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
     world_config, teleop_config, small_bank, tiny_checkpoint, tmp_path
 ):
-    from cocreation.anchors.config import AnchorConfig
-    from cocreation.study import PROXY_SOURCE, run_cocreate
+    from cocreation.study import PROXY_SOURCE
 
     (tmp_path / "ckpts" / "gmp").mkdir(parents=True)
     (tmp_path / "ckpts" / "gmp" / "0").symlink_to(tiny_checkpoint)
@@ -130,16 +129,7 @@ def test_cocreate_grid_builds_a_blinded_balanced_study_rated_by_the_proxy_panel(
         controls=("planned_clean", "silence"),
     )
     out = tmp_path / "cc"
-    summary = run_cocreate(
-        config,
-        world_config,
-        teleop_config,
-        RolloutConfig(),
-        small_bank[0],
-        AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5),
-        out,
-        progress=False,
-    )
+    summary = cocreate_on_small_bank(config, world_config, teleop_config, small_bank, out)
     key = pq.read_table(out / "study" / KEY_FILE).to_pylist()
     conditions = {k["condition"] for k in key}
     assert conditions == {

@@ -29,43 +29,43 @@ def test_the_beat_grid():
         LiveConfig(tempo_bpm=5)
 
 
+def _clear_scene(world_config, rng):
+    """A sampled scene with nothing occluded and no tube ringing at the start."""
+    scene = sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, rng)
+    return dataclasses.replace(scene, occluded=(), vibrating=())
+
+
+def _live(controller, instruction, notes, world_config, teleop_config, scene, config, audio_seed, seed):
+    """`run_live` answering a synthesized seed of `notes` (one beat each) with the expert's reach."""
+    audio, end_s, _ = synthesize_seed(notes, (1.0,) * len(notes), world_config, scene, config, np.random.default_rng(audio_seed))
+    result = run_live(
+        controller,
+        UnanchoredParser(),
+        instruction,
+        audio,
+        world_config.physics.audio_rate_hz,
+        end_s,
+        world_config,
+        teleop_config,
+        scene,
+        reachability(world_config, scene, teleop_config),
+        config,
+        seed=seed,
+    )
+    return result, end_s
+
+
 @pytest.fixture(scope="module")
 def interaction(world_config, teleop_config):
-    rng = np.random.default_rng(np.random.SeedSequence([3, 7]))
-    scene = dataclasses.replace(
-        sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, rng), occluded=(), vibrating=()
-    )
-    reach = reachability(world_config, scene, teleop_config)
-    parser, expert = UnanchoredParser(), ExpertController(teleop_config)
-    out = {}
-    for rule in ("anticipate", "end"):
-        config = LiveConfig(commit=rule)
-        audio, end_s, _ = synthesize_seed(
-            ("C4", "E4", "G4", "C5" if "C5" in world_config.rack.notes else "B4"),
-            (1.0, 1.0, 1.0, 1.0),
-            world_config,
-            scene,
-            config,
-            np.random.default_rng(1),
+    scene = _clear_scene(world_config, np.random.default_rng(np.random.SeedSequence([3, 7])))
+    notes = ("C4", "E4", "G4", "C5" if "C5" in world_config.rack.notes else "B4")
+    expert = ExpertController(teleop_config)
+    return {
+        rule: _live(
+            expert, "play something happy and bright back to me", notes, world_config, teleop_config, scene, LiveConfig(commit=rule), 1, 3
         )
-        out[rule] = (
-            run_live(
-                expert,
-                parser,
-                "play something happy and bright back to me",
-                audio,
-                world_config.physics.audio_rate_hz,
-                end_s,
-                world_config,
-                teleop_config,
-                scene,
-                reach,
-                config,
-                seed=3,
-            ),
-            end_s,
-        )
-    return out
+        for rule in ("anticipate", "end")
+    }
 
 
 def test_the_timeline_is_consistent(interaction, teleop_config):
@@ -118,55 +118,21 @@ def test_anticipation_commits_earlier_and_answers_sooner(interaction):
 
 
 def test_a_commit_planned_before_the_first_note_waits_until_one_is_heard(world_config, teleop_config):
-    scene = dataclasses.replace(
-        sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(5)),
-        occluded=(),
-        vibrating=(),
-    )
+    scene = _clear_scene(world_config, np.random.default_rng(5))
     config = LiveConfig(commit="anticipate", commit_margin_s=5.0)  # a margin a slow machine might measure
-    audio, end_s, _ = synthesize_seed(("C4", "E4", "G4"), (1.0, 1.0, 1.0), world_config, scene, config, np.random.default_rng(4))
-    t = run_live(
-        ExpertController(teleop_config),
-        UnanchoredParser(),
-        "answer me",
-        audio,
-        world_config.physics.audio_rate_hz,
-        end_s,
-        world_config,
-        teleop_config,
-        scene,
-        reachability(world_config, scene, teleop_config),
-        config,
-        seed=1,
-    ).timeline
+    result, end_s = _live(
+        ExpertController(teleop_config), "answer me", ("C4", "E4", "G4"), world_config, teleop_config, scene, config, 4, 1
+    )
+    t = result.timeline
     assert t["commit_planned_s"] < config.lead_in_s  # before the first note's onset
     assert config.lead_in_s < t["commit_s"] < end_s and t["seed_notes_heard_at_commit"][:1] == ["C4"]
     assert t["seed_notes_missed_by_commit"] >= 1 and t["ready_s"] >= t["commit_s"]
 
 
 def test_a_slow_policy_is_called_ahead_by_its_measured_latency(world_config, teleop_config):
-    scene = dataclasses.replace(
-        sample_scene(world_config.rack, world_config.randomization, world_config.sound.detune_cents_max, np.random.default_rng(6)),
-        occluded=(),
-        vibrating=(),
-    )
+    scene = _clear_scene(world_config, np.random.default_rng(6))
     slow = SlowedController(ExpertController(teleop_config), 0.4)
-    config = LiveConfig(commit="end")
-    audio, end_s, _ = synthesize_seed(("C4", "E4", "G4"), (1.0, 1.0, 1.0), world_config, scene, config, np.random.default_rng(2))
-    t = run_live(
-        slow,
-        UnanchoredParser(),
-        "echo me",
-        audio,
-        world_config.physics.audio_rate_hz,
-        end_s,
-        world_config,
-        teleop_config,
-        scene,
-        reachability(world_config, scene, teleop_config),
-        config,
-        seed=2,
-    ).timeline
+    t = _live(slow, "echo me", ("C4", "E4", "G4"), world_config, teleop_config, scene, LiveConfig(commit="end"), 2, 2)[0].timeline
     assert t["policy_call_estimate_ms"] >= 400 and len(t["notes"]) >= 2
     first = t["notes"][0]
     assert first["call_s"] == pytest.approx(first["command_s"] - t["policy_call_estimate_ms"] / 1e3)  # the call goes out 0.4 s early

@@ -8,8 +8,8 @@ import pytest
 from cocreation.config import CONTROLS, CocreateConfig
 from cocreation.controls import control_notes
 from cocreation.validity import BANDS, MIDDLE, Check, ControlCell, checks
-from evaluation.config import RolloutConfig
 from pipeline.music.plan import Note, NotePlan
+from tests.helpers import cocreate_on_small_bank
 
 RACK = ("C4", "D4", "E4", "F4", "G4", "A4", "B4")
 
@@ -61,20 +61,8 @@ def test_checks_fail_when_the_order_breaks():
 @pytest.mark.heavy
 def test_the_panel_ranks_the_controls_on_the_default_and_held_out_sessions(world_config, teleop_config, small_bank, tmp_path):
     """The pipeline's configuration (params `cocreate.validity_sessions: [heldout]`): every check passes."""
-    from cocreation.anchors.config import AnchorConfig
-    from cocreation.study import run_cocreate
-
     config = dataclasses.replace(CocreateConfig(), policies=(), workers=1, bootstrap=500, validity_sessions=("heldout",))
-    summary = run_cocreate(
-        config,
-        world_config,
-        teleop_config,
-        RolloutConfig(),
-        small_bank[0],
-        AnchorConfig(count=24, max_tunes_read=40, handmade_share_max=0.5),
-        tmp_path / "cc",
-        progress=False,
-    )
+    summary = cocreate_on_small_bank(config, world_config, teleop_config, small_bank, tmp_path / "cc")
     validity = summary["validity"]
     results = [Check(**c) for c in validity["checks"]]
     assert len(results) == 2 * 7 + 5 + 3 * len(BANDS)

@@ -21,35 +21,11 @@ def test_report_renders_every_table_with_n_seeds_and_not_run_rows(
     evaluate(
         ControllerSpec("expert"), ablation_scenarios[:2], world_config, teleop_config, runs / "expert" / "default", fast, progress=False
     )
-    for suite in ("default", "ablation"):
-        evaluate(
-            ControllerSpec("policy", str(tiny_checkpoint)),
-            ablation_scenarios[:2],
-            world_config,
-            teleop_config,
-            runs / "gmp" / suite / "seed-0",
-            fast,
-            progress=False,
-        )
-    # the same checkpoint as an ablation variant and as a baseline row: paired on the same scenes and seed, ΔAcc is exactly 0
-    evaluate(
-        ControllerSpec("policy", str(tiny_checkpoint)),
-        ablation_scenarios[:2],
-        world_config,
-        teleop_config,
-        runs / "bc_tokens" / "default" / "seed-0",
-        fast,
-        progress=False,
-    )
-    evaluate(
-        ControllerSpec("policy", str(tiny_checkpoint)),
-        ablation_scenarios[:2],
-        world_config,
-        teleop_config,
-        runs / "gmp_mse" / "ablation" / "seed-0",
-        fast,
-        progress=False,
-    )
+    policy = ControllerSpec("policy", str(tiny_checkpoint))
+    # the same checkpoint as GMP on two suites, an ablation variant and a baseline row: paired on the same
+    # scenes and seed, ΔAcc is exactly 0
+    for row in ("gmp/default", "gmp/ablation", "bc_tokens/default", "gmp_mse/ablation"):
+        evaluate(policy, ablation_scenarios[:2], world_config, teleop_config, runs / row / "seed-0", fast, progress=False)
     train = tmp_path / "train" / "gmp"
     train.mkdir(parents=True)
     (train / "0").symlink_to(tiny_checkpoint)
