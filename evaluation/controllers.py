@@ -129,14 +129,20 @@ class PolicyController:
     @torch.no_grad()
     def read_outs(self, observation: Observation) -> dict[str, np.ndarray]:
         """The training-only auxiliary read-outs of the image feature, in physical units
-        (`training.data.AUX_SCALES`): `aux.rack_pose` (4,) m, m, m, deg and `aux.camera_pose` (6,) m;
-        empty for a checkpoint without them. A diagnostic of what the encoder perceives; no
+        (`training.data.AUX_SCALES`): `aux.rack_pose` (4,) m, m, m, deg, `aux.camera_pose` (6,) m and
+        `aux.target_tube` (2,) m (the planned tube's); empty for a checkpoint without them. A diagnostic of what the encoder perceives; no
         controller acts on it."""
+        from training.policies.read_outs import apply_read_out
+
         heads = self._read_out_heads()
         if not heads:
             return {}
-        h = self.image_feature(observation)
-        return {key: module(h)[0].cpu().numpy().astype(np.float64) * np.asarray(AUX_SCALES[key]) for _, module, key, _ in heads}
+        batch = self._batch(observation)
+        h = self.policy.image_feature(batch)
+        return {
+            key: apply_read_out(module, h, batch)[0].cpu().numpy().astype(np.float64) * np.asarray(AUX_SCALES[key])
+            for _, module, key, _ in heads
+        }
 
     def act(self, observation: Observation) -> np.ndarray:
         """Joint targets (T, 12) rad: one policy call rendered whole, or in mode "refine" a fresh call each tick

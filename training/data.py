@@ -13,11 +13,14 @@ from training.policies.segment_config import MODES, REFINE_LEAD_S
 
 AUX_POSE_KEY = "aux.rack_pose"
 AUX_CAMERA_KEY = "aux.camera_pose"
+AUX_TARGET_KEY = "aux.target_tube"
 RACK_OFFSET_SCALE_M, RACK_YAW_SCALE_DEG = 0.025, 8.0
 CAMERA_POSITION_SCALE_M, CAMERA_LOOKAT_SCALE_M = 0.008, 0.015
-AUX_SCALES = {  # target unit -> physical unit (m, m, m, deg and m x 6), per auxiliary key
+TARGET_TUBE_SCALE_M = 0.1  # the tubes of the widest layout lie within about +-0.27 m of the rack's centre
+AUX_SCALES = {  # target unit -> physical unit (m, m, m, deg; m x 6; m x 2), per auxiliary key
     AUX_POSE_KEY: (RACK_OFFSET_SCALE_M,) * 3 + (RACK_YAW_SCALE_DEG,),
     AUX_CAMERA_KEY: (CAMERA_POSITION_SCALE_M,) * 3 + (CAMERA_LOOKAT_SCALE_M,) * 3,
+    AUX_TARGET_KEY: (TARGET_TUBE_SCALE_M,) * 2,
 }
 
 
@@ -35,6 +38,22 @@ def camera_pose_target(scene: dict) -> torch.Tensor:
     frame (`evaluation.perturbed_expert.rack_seen_from_nominal_camera`)."""
     values = [*scene["camera_offset_m"], *scene["camera_lookat_offset_m"]]
     return torch.tensor([v / k for v, k in zip(values, AUX_SCALES[AUX_CAMERA_KEY])], dtype=torch.float32)
+
+
+def target_tube_target(episode: dict) -> torch.Tensor:
+    """(2,) where the tube of the planned note hangs: its top's x, y in the world frame relative to
+    the nominal rack centre (m) / 0.1 m, from an episode's record (`target_tube`, `notes`,
+    `rack_spacing_m` and the scene's rack offset and yaw; tubes along the crossbar as
+    `pipeline.sim.mjcf.tube_y_positions` places them, lowest note at +y). The training-only target
+    of the planned-tube read-out: the rack pose says where the rack is, this where the tube that
+    sounds the planned note is (issue #36)."""
+    scene = episode["scene"]
+    n, i = len(episode["notes"]), int(episode["target_tube"])
+    along = -(i - (n - 1) / 2.0) * float(episode["rack_spacing_m"])
+    yaw = math.radians(scene["rack_yaw_deg"])
+    x = scene["rack_offset_m"][0] - math.sin(yaw) * along
+    y = scene["rack_offset_m"][1] + math.cos(yaw) * along
+    return torch.tensor([x / TARGET_TUBE_SCALE_M, y / TARGET_TUBE_SCALE_M], dtype=torch.float32)
 
 
 class PerceptionSamples:
@@ -84,9 +103,9 @@ class SegmentSamples:
     `observation_indices` (a policy config's `observation_delta_indices`, e.g. [0] or [-1, 0])
     gives observations a time axis (B, T, ...); None keeps them (B, ...). `action_key` names the
     learned feature, served as `action` (e.g. `action.strike` (8,) for strike-space policies; the
-    joint segment then stays available as `action.joints`). `aux_pose` adds `aux.rack_pose` (4,)
-    and `aux.camera_pose` (6,) from `meta/copolicy_episodes.parquet` (training targets only;
-    never a policy input). `percent` < 100 keeps the first ceil(percent / 100 x n) episodes of the split
+    joint segment then stays available as `action.joints`). `aux_pose` adds `aux.rack_pose` (4,),
+    `aux.camera_pose` (6,) and `aux.target_tube` (2,) from `meta/copolicy_episodes.parquet`
+    (training targets only; never a policy input). `percent` < 100 keeps the first ceil(percent / 100 x n) episodes of the split
     in its order (ascending episode index, as `copolicy build` writes it; at least one): nested
     subsets, for the data-scaling curve.
     """
@@ -134,9 +153,17 @@ class SegmentSamples:
         if aux_pose:
             import pyarrow.parquet as pq
 
-            side = pq.read_table(root / "meta" / "copolicy_episodes.parquet", columns=["episode_index", "scene_json"]).to_pylist()
-            scenes = {int(r["episode_index"]): json.loads(r["scene_json"]) for r in side}
-            pose = {e: {AUX_POSE_KEY: rack_pose_target(scenes[e]), AUX_CAMERA_KEY: camera_pose_target(scenes[e])} for e in episodes}
+            columns = ["episode_index", "scene_json", "target_tube", "notes", "rack_spacing_m"]
+            side = pq.read_table(root / "meta" / "copolicy_episodes.parquet", columns=columns).to_pylist()
+            records = {int(r["episode_index"]): {**r, "scene": json.loads(r["scene_json"])} for r in side}
+            pose = {
+                e: {
+                    AUX_POSE_KEY: rack_pose_target(records[e]["scene"]),
+                    AUX_CAMERA_KEY: camera_pose_target(records[e]["scene"]),
+                    AUX_TARGET_KEY: target_tube_target(records[e]),
+                }
+                for e in episodes
+            }
             self._pose = {i: pose[e] for e in episodes for i in range(starts[e], ends[e])}
         if mode == "keyframe":
             self.indices = [starts[e] for e in episodes]

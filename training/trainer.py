@@ -33,7 +33,7 @@ from infra.outputs import own_output
 from infra.resume_store import keep_copy, restore_copy
 from training.augment import random_shift
 from training.config import TrainConfig
-from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
+from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, AUX_TARGET_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
 from training.ema import WeightAverage, ema_schedule
 from training.policies.contract import TrainingStage, check_policy
 from training.policies.processors import constant_features_unscaled
@@ -43,7 +43,7 @@ from training.registry import policy_spec
 CHECKPOINTS = "checkpoints"
 LAST = "last.json"
 RUN_INFO = "copolicy_policy.json"  # beside the LeRobot config in every saved model: registry name, mode, stages
-TRAINING_ONLY_KEYS = (AUX_POSE_KEY, AUX_CAMERA_KEY)
+TRAINING_ONLY_KEYS = (AUX_POSE_KEY, AUX_CAMERA_KEY, AUX_TARGET_KEY)
 ACTION_BATCH_KEY = "action"
 
 
@@ -369,7 +369,9 @@ def build_run(dataset: Path, perception: Path | str | None, config: TrainConfig)
     stages = policy_config.training_stages(config.steps)
     obs_indices = policy_config.observation_delta_indices
     key = policy_config.action_key
-    aux = policy_config.privileged_pose or policy_config.aux_pose_weight > 0 or policy_config.aux_camera_weight > 0
+    aux = policy_config.privileged_pose or any(
+        w > 0 for w in (policy_config.aux_pose_weight, policy_config.aux_camera_weight, policy_config.aux_target_weight)
+    )
     train_samples = {
         m: SegmentSamples(
             dataset, "train", policy_config.horizon, m, obs_indices, action_key=key, aux_pose=aux, percent=config.train_percent

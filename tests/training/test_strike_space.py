@@ -158,7 +158,7 @@ def test_the_perception_loss_trains_the_read_outs_only_when_asked(built_dataset,
     plain, _, _, _ = build_policy(
         TrainConfig(overrides={**SMALL, **STRIKE, "aux_pose_weight": 0.0}), LeRobotDatasetMetadata("copolicy/chime", root=root)
     )
-    with pytest.raises(ValueError, match="needs an auxiliary read-out"):
+    with pytest.raises(ValueError, match="needs an auxiliary read-out of the scene"):
         plain.perception_loss(PerceptionSamples(perception_set, IMAGE_KEY).batch([0]))
     with pytest.raises(ValueError, match="perception_batch must be >= 0"):
         TrainConfig(perception_batch=-1)

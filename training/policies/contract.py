@@ -10,7 +10,7 @@ Config (`PolicyConfigContract` and the config's own fields):
 - `action_space` ("joints" | "strike") and `action_key` (the dataset feature it learns);
 - `mode` ("keyframe" | "chunk" | "refine": which frames it trains on and how it is executed);
 - `horizon` and `n_action_steps` (steps of the learned target, steps executed per call);
-- `aux_pose_weight`, `aux_camera_weight` (> 0: training-only read-outs of the image feature);
+- `aux_pose_weight`, `aux_camera_weight`, `aux_target_weight` (> 0: training-only read-outs of the image feature);
 - `privileged_pose` (the ladder's reference reads the recorded rack pose: not a policy);
 - `ema_power`, `ema_inv_gamma`, `ema_max_decay` (the policy's own EMA schedule; power 0: the
   run's `train.ema_decay`);
@@ -70,6 +70,7 @@ CONFIG_MEMBERS = (
     "n_action_steps",
     "aux_pose_weight",
     "aux_camera_weight",
+    "aux_target_weight",
     "privileged_pose",
     "ema_power",
     "ema_inv_gamma",

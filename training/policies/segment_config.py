@@ -97,6 +97,7 @@ class SegmentPolicyConfig(SegmentConfigMixin, PreTrainedConfig):
     action_space: str = "joints"  # or "strike" (see SegmentConfigMixin)
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
     aux_camera_weight: float = 0.0  # > 0: training-only loss on the recorded camera jitter read out from the image feature
+    aux_target_weight: float = 0.0  # > 0: training-only loss on where the planned note's tube hangs, read per tube slot
     normalization_mapping: dict[str, NormalizationMode] = field(default_factory=_segment_normalization)
     image_size: int = 128  # px; frames are resized to image_size x image_size
     optimizer_lr: float = 3e-4

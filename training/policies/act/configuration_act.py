@@ -34,6 +34,7 @@ class CopolicyACTConfig(PolicyConfigContract, ACTConfig):
     backbone_norm: str = "group"
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the pooled backbone feature
     aux_camera_weight: float = 0.0  # > 0: the same for the recorded camera jitter
+    aux_target_weight: float = 0.0  # > 0: the same for where the planned note's tube hangs (read per tube slot)
     normalization_mapping: dict[str, NormalizationMode] = field(
         default_factory=lambda: {
             "VISUAL": NormalizationMode.IDENTITY,

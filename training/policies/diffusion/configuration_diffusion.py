@@ -29,6 +29,7 @@ class CopolicyDiffusionConfig(PolicyConfigContract, DiffusionConfig):
     mode: str = "keyframe"  # the frames it trains on and how it is called (training.policies.segment_config.MODES)
     aux_pose_weight: float = 0.0  # > 0: training-only loss on the recorded rack pose read out from the image feature
     aux_camera_weight: float = 0.0  # > 0: the same for the recorded camera jitter
+    aux_target_weight: float = 0.0  # > 0: the same for where the planned note's tube hangs (read per tube slot)
     ema_power: float = 0.75  # Chi et al.'s EMAModel: power 0.75, inv_gamma 1, max decay 0.9999
     ema_inv_gamma: float = 1.0
     ema_max_decay: float = 0.9999
