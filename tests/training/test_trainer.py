@@ -312,3 +312,18 @@ def test_a_run_whose_output_was_removed_resumes_from_the_checkpoint_kept_in_its_
     assert all(torch.equal(whole[k], resumed[k]) for k in whole)
     assert (tmp_path / "cut" / "curve.csv").read_bytes() == (tmp_path / "whole" / "curve.csv").read_bytes()
     assert json.loads((store / "latest.json").read_text()) == {"dir": "step_0000006"}
+
+
+def test_copolicy_train_keeps_its_checkpoints_in_the_store_the_runner_names(built_dataset, tmp_path, monkeypatch):
+    from copolicy.cli import main
+    from infra.resume_store import RESUME_ENV
+
+    root, _ = built_dataset
+    params = tmp_path / "params.yaml"
+    params.write_text("train: {threads: 1, perception_batch: 0, checkpoint_every: 1, val_every: 2, warmup_steps: 1}\n")
+    monkeypatch.setenv(RESUME_ENV, str(tmp_path / "store"))
+    argv = ["train", "--policy", "gmp", "--dataset", str(root), "--out", str(tmp_path / "run"), "--steps", "2", "--batch-size", "2"]
+    assert main([*argv, "--set", "image_size=64", "--no-progress", "--params", str(params)]) == 0
+    assert json.loads((tmp_path / "store" / "latest.json").read_text()) == {"dir": "step_0000002"}
+    kept = tmp_path / "store" / "step_0000002"
+    assert json.loads((kept / "last.json").read_text())["step"] == 2 and (kept / "step_0000002" / "training_state").is_dir()
