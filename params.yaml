@@ -96,6 +96,7 @@ train:
   checkpoint_every: 100
   val_batches: 4
   image_shift_px: 4         # random-shift augmentation of training frames, pixels (training.augment); E-020, E-022, E-023
+  image_brightness: [1.0, 1.0]   # (low, high) gain on each training frame's colours (training.augment); off until selected (issue #36)
   perception_batch: 16      # perception-set frames per step for the auxiliary read-outs (0 = off); E-023
   ray_address: null         # e.g. auto or ray://head:10001: each training run is a Ray task there (docs/speed.md, "Scale-out")
   overrides: {}             # policy config fields, e.g. {mode: chunk}

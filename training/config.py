@@ -26,6 +26,10 @@ class TrainConfig:
     checkpoint_every: int = 100
     val_batches: int = 4
     image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
+    image_brightness: tuple[float, float] = (
+        1.0,
+        1.0,
+    )  # (low, high): each training frame's colours times a gain uniform in it (training.augment); (1, 1) = off
     perception_batch: int = 0  # > 0: frames per step from the perception set for the auxiliary losses (policies with read-outs)
     precision: str = "fp32"  # "bf16": the forward passes under bf16 autocast, fp32 weights, heads and losses (training.trainer.autocast); "auto": bf16 where the device has native bf16 (training.trainer.resolved_precision)
     adamw_impl: str = "foreach"  # "loop" (torch's CPU default: a few ops per weight tensor), "foreach" (one op per step for all tensors) or "fused"; the same update (E-051)
@@ -47,5 +51,7 @@ class TrainConfig:
             raise ValueError(f"train.adamw_impl must be one of {ADAMW_IMPLS}, got {self.adamw_impl!r}")
         if self.image_shift_px < 0:
             raise ValueError(f"train.image_shift_px must be >= 0, got {self.image_shift_px}")
+        if len(self.image_brightness) != 2 or not 0.0 < self.image_brightness[0] <= self.image_brightness[1]:
+            raise ValueError(f"train.image_brightness must be [low, high] with 0 < low <= high, got {list(self.image_brightness)}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise ValueError(f"train.ema_decay must be in [0, 1), got {self.ema_decay}")

@@ -31,7 +31,7 @@ from tqdm import tqdm
 from infra.atomic import atomic_open, atomic_write_json
 from infra.outputs import own_output
 from infra.resume_store import keep_copy, restore_copy
-from training.augment import random_shift
+from training.augment import random_brightness, random_shift
 from training.config import TrainConfig
 from training.data import AUX_CAMERA_KEY, AUX_POSE_KEY, AUX_TARGET_KEY, EmptySplitError, PerceptionSamples, SegmentSamples
 from training.ema import WeightAverage, ema_schedule
@@ -168,16 +168,23 @@ def _batch_positions(n: int, batch: int, seed: int, step: int, stream: int = 0) 
 
 
 PERCEPTION_STREAM, SHIFT_STREAM = 3_333_333, 7_777_777  # offsets of the perception-batch and shift generators
+BRIGHTNESS_STREAM = 11_111_111  # the brightness gains' generator, offset from the shifts'
 
 
 def augment(batch: dict[str, torch.Tensor], config: TrainConfig, step: int, stream: int = SHIFT_STREAM) -> dict[str, torch.Tensor]:
-    """The batch with its frames randomly shifted (`image_shift_px`); the shifts depend only on
-    (seed, step, stream), so a resumed run sees the same ones. Only image tensors (B, [T,] C, H, W)
-    move: LeRobot's `<image key>_is_pad` masks (B, T) stay as they are."""
-    if config.image_shift_px == 0:
+    """The batch with its frames randomly shifted (`image_shift_px`), then scaled in brightness
+    (`image_brightness`); both depend only on (seed, step, stream), each from its own generator, so
+    a resumed run sees the same ones and turning one on leaves the other's draws as they were. Only
+    image tensors (B, [T,] C, H, W) change: LeRobot's `<image key>_is_pad` masks (B, T) stay."""
+    low, high = config.image_brightness
+    if config.image_shift_px == 0 and low == high == 1.0:
         return batch
-    g = torch.Generator().manual_seed(config.seed * 1_000_003 + step + stream)
-    return {k: random_shift(v, config.image_shift_px, g) if _is_frame(k, v) else v for k, v in batch.items()}
+    shifts = torch.Generator().manual_seed(config.seed * 1_000_003 + step + stream)
+    gains = torch.Generator().manual_seed(config.seed * 1_000_003 + step + stream + BRIGHTNESS_STREAM)
+    return {
+        k: random_brightness(random_shift(v, config.image_shift_px, shifts), low, high, gains) if _is_frame(k, v) else v
+        for k, v in batch.items()
+    }
 
 
 def _set_layout(policy, optimizer, memory_format) -> None:

@@ -199,6 +199,27 @@ def test_random_shift_translates_each_sample_and_is_reproducible():
         TrainConfig(image_shift_px=-2)
 
 
+def test_random_brightness_scales_each_sample_by_one_gain_in_range_and_leaves_the_shifts_as_they_were():
+    from training.augment import random_brightness
+    from training.trainer import augment
+
+    timed = torch.rand(5, 2, 3, 8, 8) * 0.5  # (B, T, C, H, W) in [0, 0.5]: gains up to 2 stay below 1
+    out = random_brightness(timed, 0.4, 2.0, torch.Generator().manual_seed(3))
+    gains = out / timed
+    for i in range(5):  # one gain a sample, over its time steps and pixels, within the range
+        assert torch.allclose(gains[i], gains[i].flatten()[0].expand_as(gains[i]), rtol=1e-5) and 0.4 <= float(gains[i].flatten()[0]) <= 2.0
+    assert len({round(float(g.flatten()[0]), 6) for g in gains}) == 5
+    assert float(random_brightness(torch.full((1, 3, 2, 2), 0.8), 1.5, 1.5, torch.Generator()).max()) == 1.0  # clipped to [0, 1]
+    assert random_brightness(timed, 1.0, 1.0, torch.Generator()) is timed
+    frames = {"observation.images.ego": torch.rand(2, 3, 16, 16)}
+    shifted = augment(frames, TrainConfig(image_shift_px=2), step=5)["observation.images.ego"]
+    both = augment(frames, TrainConfig(image_shift_px=2, image_brightness=(0.5, 0.9)), step=5)["observation.images.ego"]
+    ratio = both / shifted.clamp_min(1e-6)
+    assert all(0.5 - 1e-4 <= float(ratio[i].median()) <= 0.9 + 1e-4 for i in range(2))  # the same shifts, then a gain
+    with pytest.raises(ValueError, match="image_brightness must be"):
+        TrainConfig(image_brightness=(0.9, 0.5))
+
+
 def test_shift_augmented_training_is_deterministic_and_changes_the_run(built_dataset, tmp_path):
     root, _ = built_dataset
     config = TrainConfig(
