@@ -1,4 +1,4 @@
-"""E-056 (and E-058): per-seed Acc_a of each (recipe, policy) on validation-300 and the paired difference B - A per policy.
+"""E-056 (and E-058, E-063): per-seed Acc_a of each (recipe, policy) on a suite and the paired difference of every other recipe - A per policy.
 
 Run from the repository root after run.sh: `.venv/bin/python docs/experiments/e056/analyse.py [out.json [EVAL_ROOT]]`
 (EVAL_ROOT: runs/e056/eval, holding <recipe>/<policy>/<seed>/trials/*.json, trial rows of the
@@ -27,19 +27,18 @@ for (recipe, policy), r in sorted(rows.items()):
     summary = method_summary(data)
     out[f"{recipe}/{policy}"] = {"n_scenes": len(data.scenes), "per_seed_acc_a": per_seed, "acc_a": summary["acc_a"], "acc": summary["acc"]}
     print(recipe, policy, "n", len(data.scenes), "per seed Acc_a", per_seed, "Acc_a", summary["acc_a"])
-for policy in sorted({p for _, p in rows}):
-    if ("A", policy) in rows and ("B", policy) in rows:
-        for metric in ("acc_a", "acc"):
-            pick = (lambda r: dataclasses.replace(r, acc_t=1.0)) if metric == "acc_a" else (lambda r: r)  # Acc_a alone: Acc_t held at 1
-            b, a = ([pick(r) for r in rows[(x, policy)]] for x in ("B", "A"))
-            d = paired_difference(seed_scene(b), seed_scene(a))
-            out[f"B-A/{policy}/{metric}"] = d
-            print(
-                "B - A",
-                policy,
-                metric,
-                {k: d[k] for k in ("mean", "ci95", "n_scenes", "seeds_a", "seeds_b")},
-                "resolves at",
-                d["resolves_at"],
-            )
+for recipe, policy in sorted(k for k in rows if k[0] != "A" and ("A", k[1]) in rows):  # every recipe against A, paired
+    for metric in ("acc_a", "acc"):
+        pick = (lambda r: dataclasses.replace(r, acc_t=1.0)) if metric == "acc_a" else (lambda r: r)  # Acc_a alone: Acc_t held at 1
+        b, a = ([pick(r) for r in rows[(x, policy)]] for x in (recipe, "A"))
+        d = paired_difference(seed_scene(b), seed_scene(a))
+        out[f"{recipe}-A/{policy}/{metric}"] = d
+        print(
+            f"{recipe} - A",
+            policy,
+            metric,
+            {k: d[k] for k in ("mean", "ci95", "n_scenes", "seeds_a", "seeds_b")},
+            "resolves at",
+            d["resolves_at"],
+        )
 Path(sys.argv[1] if len(sys.argv) > 1 else "runs/e056/result.json").write_text(json.dumps(out, indent=1, default=float))
