@@ -96,7 +96,6 @@ def stage_key(root: Path, name: str) -> str | None:
             if attempt == 2:
                 return None
             time.sleep(1.0)
-    return None
 
 
 def plan(
