@@ -22,7 +22,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from copolicy.params import load_params
-from copolicy.repro import STAMP_FORMAT
+from copolicy.repro import HEARTBEAT_S, STAMP_FORMAT
 
 STAGE_STARTED = re.compile(r"^(\S+) Stage '([^']+)' started")
 STAGE_RESUMES = re.compile(r"^(\S+) Stage '([^']+)' resumes the partial work kept")
@@ -32,6 +32,8 @@ STAGE_FINISHED = re.compile(
 LOG_START = re.compile(r"^(\S+) START ")
 LOG_END = re.compile(r"^(\S+) END rc (\d+)")
 STAMP = re.compile(r"^(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ) ")
+HEARTBEAT = re.compile(r"^\S+ running: ")
+STOPPED_GAP_S = 3 * HEARTBEAT_S  # no line for this long while stages ran: the run was stopped (SIGSTOP, a suspended machine)
 
 
 class PublishError(RuntimeError):
@@ -46,6 +48,7 @@ class StageTime:
     how: str  # "ran" | "interrupted" | "failed" | "restored from the run cache" | "up to date"
     seconds: float | None  # wall time of a stage that ran to its end, the interrupted attempts it resumed included
     resumed_s: float = 0.0  # of `seconds`: the interrupted attempts whose kept work it resumed (each to its run's last line)
+    stopped_s: float = 0.0  # left out of `seconds`: the time the run was stopped while the stage ran (gaps in the log)
 
 
 def stage_times(log_lines: list[str]) -> list[StageTime]:
@@ -56,12 +59,16 @@ def stage_times(log_lines: list[str]) -> list[StageTime]:
     entry for the same stage replaces an earlier one, except that a stage an earlier run ran stays
     "ran" when the resumed run finds it up to date. A stage that `resumes the partial work kept` by
     an interrupted attempt adds that attempt's time, from its start to the last line of its run
-    (the runner writes a line a minute), or a failed one's, to its own."""
+    (the runner writes a line a minute), or a failed one's, to its own. Where a run that writes that
+    line has none for longer than `STOPPED_GAP_S` while stages ran, it was stopped: that gap, less the
+    heartbeat's minute, is left out of the stages running across it."""
     times: dict[str, StageTime] = {}
     began: dict[str, datetime] = {}
     interrupted_s: dict[str, float] = {}
     resuming: set[str] = set()
+    stopped: dict[str, float] = {}
     last: datetime | None = None
+    beating = False  # this run writes the runner's `running: ...` line (logs before it had none)
 
     def record(time: StageTime) -> None:
         if time.how in ("up to date", "restored from the run cache") and times.get(time.stage, time).how == "ran":
@@ -71,13 +78,19 @@ def stage_times(log_lines: list[str]) -> list[StageTime]:
 
     def cut_off() -> None:
         for stage in sorted(began):
-            interrupted_s[stage] = interrupted_s.get(stage, 0.0) * (stage in resuming) + (last - began[stage]).total_seconds()
+            attempt = (last - began[stage]).total_seconds() - stopped.pop(stage, 0.0)
+            interrupted_s[stage] = interrupted_s.get(stage, 0.0) * (stage in resuming) + attempt
             record(StageTime(stage, "interrupted", None))
         began.clear()
         resuming.clear()
 
     for line in log_lines:
         stamp = STAMP.match(line)
+        now = _utc(stamp.group(1)) if stamp is not None else last
+        if beating and began and not LOG_START.match(line) and (now - last).total_seconds() > STOPPED_GAP_S:
+            for stage in began:
+                stopped[stage] = stopped.get(stage, 0.0) + (now - last).total_seconds() - HEARTBEAT_S
+        beating = (beating or HEARTBEAT.match(line) is not None) and not LOG_START.match(line)
         if (m := STAGE_RESUMES.match(line)) is not None:
             resuming.add(m.group(2))
         elif (m := STAGE_STARTED.match(line)) is not None:
@@ -86,25 +99,33 @@ def stage_times(log_lines: list[str]) -> list[StageTime]:
             name, ran, other, failed_after = m.group(2), m.group(3), m.group(4), m.group(5)
             began.pop(name, None)
             carried = interrupted_s.pop(name, 0.0) if name in resuming else 0.0
+            paused = stopped.pop(name, 0.0)
             resuming.discard(name)
             if failed_after is not None:  # a failed attempt's kept work may be resumed, as a cut-off one's
-                interrupted_s[name] = carried + float(failed_after)
-            record(StageTime(name, "ran" if ran else other or "failed", float(ran) + carried if ran else None, carried if ran else 0.0))
+                interrupted_s[name] = carried + float(failed_after) - paused
+            if ran:
+                record(StageTime(name, "ran", float(ran) - paused + carried, carried, paused))
+            else:
+                record(StageTime(name, other or "failed", None))
         elif LOG_START.match(line) or LOG_END.match(line):
             cut_off()
-        last = _utc(stamp.group(1)) if stamp is not None else last
+        last = now
     cut_off()
     return list(times.values())
 
 
 def run_wall_seconds(log_lines: list[str]) -> float:
     """Wall time of the run(s) in a log: each START to its END (or to the last line before the next
-    START, for a run cut off), summed over the runs a resumed log holds."""
-    total, begun, last = 0.0, None, None
+    START, for a run cut off), summed over the runs a resumed log holds, less the time a run that
+    writes the runner's minute line was stopped (as in `stage_times`)."""
+    total, begun, last, beating = 0.0, None, None, False
     for line in log_lines:
         if (m := STAMP.match(line)) is None:
             continue
         t = _utc(m.group(1))
+        if beating and begun is not None and not LOG_START.match(line) and (t - last).total_seconds() > STOPPED_GAP_S:
+            total -= (t - last).total_seconds() - HEARTBEAT_S
+        beating = (beating or HEARTBEAT.match(line) is not None) and not LOG_START.match(line)
         if LOG_START.match(line):
             if begun is not None:
                 total += (last - begun).total_seconds()
@@ -188,7 +209,10 @@ def provenance_lines(commit: str, profile: str, cpu: str, precisions: dict[str, 
             "| stage | s |",
             "|---|---|",
             *[
-                f"| `{t.stage}` | {t.seconds:.0f}" + (f" ({t.resumed_s:.0f} of them before an interruption)" if t.resumed_s else "") + " |"
+                f"| `{t.stage}` | {t.seconds:.0f}"
+                + (f" ({t.resumed_s:.0f} of them before an interruption)" if t.resumed_s else "")
+                + (f" (and {t.stopped_s:.0f} stopped, left out)" if t.stopped_s else "")
+                + " |"
                 for t in ran
             ],
             "",

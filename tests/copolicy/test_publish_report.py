@@ -65,6 +65,26 @@ def test_a_stage_that_resumed_kept_work_adds_the_interrupted_attempts_time_and_a
     assert (times["train@gmp-1"].seconds, times["train@gmp-1"].resumed_s) == (3600.0, 0.0)
 
 
+def test_the_time_a_run_was_stopped_is_left_out_of_its_stages_and_its_wall_time():
+    log = [
+        "2026-12-20T01:00:00Z START commit abc",
+        "2026-12-20T01:00:00Z Stage 'train@gmp-0' started (1/2, 1 core)",
+        "2026-12-20T01:01:00Z running: train@gmp-0 (1 min)",
+        "2026-12-20T01:02:00Z running: train@gmp-0 (2 min)",  # then SIGSTOP for 25 min
+        "2026-12-20T01:28:00Z running: train@gmp-0 (28 min)",
+        "2026-12-20T01:30:00Z Stage 'train@gmp-0' finished: ran in 1800.0 s",
+        "2026-12-20T01:30:00Z Stage 'report' started (2/2, 2 cores)",
+        "2026-12-20T01:30:30Z Stage 'report' finished: ran in 30.0 s",
+        "2026-12-20T01:30:30Z END rc 0",
+    ]
+    times = {t.stage: t for t in stage_times(log)}
+    assert (times["train@gmp-0"].seconds, times["train@gmp-0"].stopped_s) == (1800.0 - 1500.0, 1500.0)
+    assert (times["report"].seconds, times["report"].stopped_s) == (30.0, 0.0)
+    assert run_wall_seconds(log) == 1830.0 - 1500.0
+    without_heartbeats = [line for line in log if " running: " not in line]  # a log before the runner wrote them
+    assert {t.stage: t.seconds for t in stage_times(without_heartbeats)}["train@gmp-0"] == 1800.0
+
+
 def test_a_failed_stage_is_not_a_stage_time():
     log = [
         "2026-12-20T01:00:00Z START commit abc",
