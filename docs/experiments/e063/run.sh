@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# E-063 (prepared 2026-12-22, not yet run): the layouts recipe (world.layouts.enabled: true, E-050),
+# E-063 (prepared 2026-12-22, not yet run; run end to end on the smoke profile): the layouts recipe (world.layouts.enabled: true, E-050),
 # one change at a time, GMP seeds 0-1, selected on `validation` (fixed rack, 60 scenes) and
 # `validation-layouts` (60 drawn layouts) only — never on an evaluation suite (issue #36):
 #   A  the layouts recipe of E-050 (the default profile with layouts drawn);
