@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# E-065 (prepared 2026-12-22, not yet run): the expert-consistency check for every policy under the
+# E-065 (prepared 2026-12-22, not yet run; run end to end on the smoke profile): the expert-consistency check for every policy under the
 # hearing of E-061 (issue #37), on the untouched `check` sessions (calibration study: heldout, 10
 # raters, panel seed 0), with the default profile's checkpoints: seed 0 of every policy the default
 # trains, seeds 1 and 2 of the two it trains three times (GMP, BC-ResNet). One `copolicy cocreate`
