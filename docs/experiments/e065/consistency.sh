@@ -34,5 +34,5 @@ PY
   copolicy cocreate --params "$params" --bank "$run/datasets/anchors" --out $out/seed-$seed --no-progress
 done
 for seed in 0 1 2; do
-  .venv/bin/python -c "import json,sys; s=json.load(open(sys.argv[1])); print(sys.argv[2], [(c['policy'], round(c['mean'],1), [round(x,1) for x in c['ci95']], c['n_pairs'], c['passed']) for c in s['consistency']], 'validity', s['validity']['passed'])" "$out/seed-$seed/summary.json" "seed $seed"
+  .venv/bin/python -c "import json,sys; s=json.load(open(sys.argv[1])); rows=[(c['policy'], round(c['mean'],1), [round(x,1) for x in c['ci95']], c['n_pairs'], c['passed']) for c in s['consistency']]; print(sys.argv[2], rows or 'no plan performed cleanly by a policy and the expert', 'validity', s['validity']['passed'])" "$out/seed-$seed/summary.json" "seed $seed"
 done
