@@ -26,10 +26,8 @@ class TrainConfig:
     checkpoint_every: int = 100
     val_batches: int = 4
     image_shift_px: int = 0  # > 0: random-shift augmentation of training frames by up to this many pixels (training.augment)
-    image_brightness: tuple[float, float] = (
-        1.0,
-        1.0,
-    )  # (low, high): each training frame's colours times a gain uniform in it (training.augment); (1, 1) = off
+    # (low, high): each training frame's colours times a gain uniform in it (training.augment); (1, 1) = off
+    image_brightness: tuple[float, float] = (1.0, 1.0)
     perception_batch: int = 0  # > 0: frames per step from the perception set for the auxiliary losses (policies with read-outs)
     precision: str = "fp32"  # "bf16": the forward passes under bf16 autocast, fp32 weights, heads and losses (training.trainer.autocast); "auto": bf16 where the device has native bf16 (training.trainer.resolved_precision)
     adamw_impl: str = "foreach"  # "loop" (torch's CPU default: a few ops per weight tensor), "foreach" (one op per step for all tensors) or "fused"; the same update (E-051)
